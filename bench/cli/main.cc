@@ -1,0 +1,46 @@
+// mtpbench: the command-line tool. Bad input is reported as one line on stderr with exit code 2;
+// failures of the outside world (files, EGL) exit with code 3; a broken invariant aborts.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "bench/cli/commands.h"
+#include "common/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"mtpbench: simulation benchmark harness for visuomotor robot policies"};
+  app.require_subcommand(1);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(log_level)); });
+
+  mtp::cli::AddEnvCommand(app);
+  mtp::cli::AddRenderCommand(app);
+  mtp::cli::AddVideoCommand(app);
+  mtp::cli::AddDemosCommand(app);
+  mtp::cli::AddReplayCommand(app);
+  mtp::cli::AddFlowCommand(app);
+  mtp::cli::AddTrainCommand(app);
+
+  spdlog::set_pattern("[%H:%M:%S] [%^%l%$] %v");
+  spdlog::set_default_logger(spdlog::stderr_color_mt("mtpbench"));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const mtp::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const mtp::SystemError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,41 @@
+#include "common/config.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+
+namespace mtp {
+
+YAML::Node LoadYamlFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SystemError(Msg("cannot read config '", path, "': ", std::strerror(errno)));
+  try {
+    return YAML::Load(in);
+  } catch (const YAML::Exception& e) {
+    throw InputError(Msg("config '", path, "' is not valid YAML: ", e.what()));
+  }
+}
+
+void RejectUnknownKeys(const YAML::Node& node, const std::string& where,
+                       const std::set<std::string>& known) {
+  if (!node || !node.IsMap()) return;
+  for (const auto& kv : node) {
+    const auto key = kv.first.as<std::string>();
+    if (!known.count(key)) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw InputError(Msg("unknown config key '", where.empty() ? key : where + "." + key,
+                           "' (known: ", list, ")"));
+    }
+  }
+}
+
+std::string ProjectRoot() {
+  if (const char* env = std::getenv("MTP_ROOT"); env && *env) return env;
+  return MTP_SOURCE_DIR;
+}
+
+std::string AssetPath(const std::string& relative) { return ProjectRoot() + "/assets/" + relative; }
+
+}  // namespace mtp

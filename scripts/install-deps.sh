@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package that mtpbench's build, tests and benchmarks need.
+# Non-interactive and idempotent: when everything is present it only checks and returns.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git ccache
+  libeigen3-dev libbullet-dev
+  liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev
+  libopencv-dev libopencv-contrib-dev
+  libassimp-dev
+  libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libepoxy-dev
+  libhdf5-dev
+  libtorch-dev
+  libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
+  libbenchmark-dev libgtest-dev libgmock-dev
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]} == 0)); then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

@@ -1,0 +1,60 @@
+// Demonstration datasets in ManiSkill's trajectory layout (tasks.md "Demonstrations"):
+// trajectory.rgb.<control_mode>.bullet.h5 plus its JSON. This header is the in-memory form the
+// training code reads.
+//
+// CONTRACT (tasks/ owner implements the reader/writer; policy/ reads Dataset).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mtp::tasks {
+
+// One episode. T = number of actions; observations have T + 1 entries (ManiSkill's layout).
+struct EpisodeData {
+  int episode_id = 0;
+  std::uint64_t seed = 0;
+  bool success = false;
+  int num_steps = 0;                 // T
+  std::vector<float> actions;        // [T, action_dim]
+  std::vector<std::uint8_t> rgb;     // [T + 1, height, width, 3]
+  std::vector<float> state;          // [T + 1, state_dim]: qpos 9, qvel 9, tcp_pose 7 (+ goal 3)
+  std::vector<bool> success_flags;   // [T]
+
+  const float* action(int t, int action_dim) const { return actions.data() + t * action_dim; }
+  const std::uint8_t* frame(int t, int height, int width) const {
+    return rgb.data() + static_cast<size_t>(t) * height * width * 3;
+  }
+  const float* state_at(int t, int state_dim) const { return state.data() + t * state_dim; }
+};
+
+struct DatasetInfo {
+  std::string task;          // "PushCube", ...
+  std::string control_mode;  // "pd_ee_delta_pos", ...
+  int action_dim = 0;
+  int state_dim = 0;
+  int height = 128;
+  int width = 128;
+  int max_episode_steps = 0;
+};
+
+struct Dataset {
+  DatasetInfo info;
+  std::vector<EpisodeData> episodes;
+  std::string path;  // the .h5 file it was read from ("" if built in memory)
+};
+
+struct ReadOptions {
+  std::string expect_task;          // "" = any; else InputError on another task's dataset
+  std::string expect_control_mode;  // "" = any
+  int max_episodes = -1;            // -1 = all
+  bool load_rgb = true;
+};
+
+// Reads an .h5 dataset (and the JSON beside it). Throws InputError naming the file and the
+// problem for a truncated/corrupt file, missing datasets, wrong shapes, or a task/control-mode
+// mismatch; SystemError if unreadable.
+Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options = {});
+
+}  // namespace mtp::tasks
