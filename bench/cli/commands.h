@@ -13,5 +13,6 @@ void AddDemosCommand(CLI::App& app);   // scripted-expert datasets
 void AddReplayCommand(CLI::App& app);  // re-simulate a dataset
 void AddFlowCommand(CLI::App& app);    // optical flow between two images
 void AddTrainCommand(CLI::App& app);   // train a policy
+void AddFlowAccuracyCommand(CLI::App& app);  // flow-accuracy suite -> results/flow_accuracy.md
 
 }  // namespace mtp::cli

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   mtp::cli::AddReplayCommand(app);
   mtp::cli::AddFlowCommand(app);
   mtp::cli::AddTrainCommand(app);
+  mtp::cli::AddFlowAccuracyCommand(app);
 
   spdlog::set_pattern("[%H:%M:%S] [%^%l%$] %v");
   spdlog::set_default_logger(spdlog::stderr_color_mt("mtpbench"));
