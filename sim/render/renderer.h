@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -16,6 +17,7 @@
 namespace mtp::sim {
 
 // Pinhole camera from look_at(eye, target) with world z up; vertical field of view fovy.
+// The exact pixel conventions and helpers to project points are in sim/render/camera.h.
 struct Camera {
   Eigen::Vector3d eye{0.3, 0.0, 0.6};
   Eigen::Vector3d target{-0.1, 0.0, 0.1};
@@ -40,19 +42,28 @@ struct Lights {
 
 struct RenderRequest {
   bool rgb = true;
-  bool depth = false;         // metric depth along the camera axis, CV_32FC1
+  bool depth = false;         // metric depth along the camera axis (not the ray length), CV_32FC1
   bool segmentation = false;  // SceneBody::segmentation_id per pixel, CV_32SC1 (0 = background)
 };
 
+// Buffers are reused between renders unless a caller still holds a (shallow) copy of them, in
+// which case fresh ones are allocated: a kept frame is never overwritten. Outputs that were not
+// requested are released (empty).
 struct RenderOutput {
   cv::Mat rgb;           // CV_8UC3, RGB order, row 0 = top of the image
-  cv::Mat depth;
-  cv::Mat segmentation;
+  cv::Mat depth;         // CV_32FC1, metres along the camera axis; 0 where nothing is drawn
+  cv::Mat segmentation;  // CV_32SC1, SceneBody::segmentation_id; 0 where nothing is drawn
 };
 
 struct RendererConfig {
-  std::string device = "auto";  // "auto" (NVIDIA if present, else Mesa software), "software", or an index
+  // "auto" (NVIDIA if present, else Mesa software), "nvidia", "software", a device index, or
+  // "none" (behave as if no EGL device existed). $MTP_EGL_DEVICE overrides it.
+  std::string device = "auto";
+  // > 0: the colour image is drawn multisampled and resolved; depth and ids stay single-sampled.
   int msaa_samples = 0;
+  std::array<float, 3> background{0, 0, 0};  // colour where nothing is drawn
+  int shadow_map_size = 1024;                // texels per side, per directional light
+  double shadow_extent = 1.5;                // m: shadows are computed within this radius of the origin
 };
 
 class Renderer {
@@ -60,11 +71,17 @@ class Renderer {
   // Creates the EGL context. Throws SystemError with a one-line reason if no EGL device exists.
   static std::unique_ptr<Renderer> Create(const RendererConfig& config = {});
   virtual ~Renderer() = default;
-  // Uploads the scene's meshes and textures (once per scene; bodies are fixed afterwards).
+  // Uploads the scene's meshes (once per scene; bodies are fixed afterwards). Geoms with
+  // colour alpha 0 are skipped; other alpha values are ignored (everything is opaque).
+  // Lighting: colour = albedo * (ambient + sum_i max(0, n.l_i) c_i) + a small Blinn-Phong
+  // highlight, clipped to [0, 1]; albedo = VisualGeom colour * mesh material colour * texture.
   virtual void SetScene(const SceneDescription& scene) = 0;
   // Draws one frame of the scene with body poses `poses` (same order as the scene's bodies).
+  // Throws InputError for a pose count that does not match the scene or a bad camera.
+  // A Renderer owns its GL context: use it from one thread at a time.
   virtual void Render(const ScenePoses& poses, const Camera& camera, const Lights& lights,
                       const RenderRequest& request, RenderOutput* out) = 0;
+  // The EGL device and GL renderer in use, e.g. "EGL device 0 (Mesa software): llvmpipe ...".
   virtual std::string device_description() const = 0;
 };
 

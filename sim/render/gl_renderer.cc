@@ -1,0 +1,517 @@
+// The GL 3.3 core renderer behind sim::Renderer: one VBO/IBO holding every geom of the scene
+// (sizes baked in at SetScene), one draw call per geom, one framebuffer with three colour
+// attachments (RGBA8 colour, R32F camera-axis depth, R32I segmentation id) and a depth buffer.
+#include <epoxy/gl.h>
+
+#include <array>
+#include <cmath>
+#include <cstring>
+
+#include "common/error.h"
+#include "sim/render/camera.h"
+#include "sim/render/egl_context.h"
+#include "sim/render/mesh.h"
+#include "sim/render/renderer.h"
+
+namespace mtp::sim {
+namespace {
+
+constexpr int kMaxLights = 4;
+
+const char* kVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_color;
+uniform mat4 u_model;
+uniform mat3 u_normal_mat;
+uniform mat4 u_view;
+uniform mat4 u_proj;
+out vec3 v_world;
+out vec3 v_normal;
+out vec3 v_color;
+out vec3 v_local;
+out float v_depth;
+void main() {
+  vec4 w = u_model * vec4(a_pos, 1.0);
+  vec4 e = u_view * w;
+  v_world = w.xyz;
+  v_normal = u_normal_mat * a_normal;
+  v_color = a_color;
+  v_local = a_pos;
+  v_depth = -e.z;
+  gl_Position = u_proj * e;
+}
+)";
+
+const char* kFragmentShader = R"(#version 330 core
+in vec3 v_world;
+in vec3 v_normal;
+in vec3 v_color;
+in vec3 v_local;
+in float v_depth;
+uniform vec3 u_color;
+uniform int u_texture;
+uniform int u_seg;
+uniform vec3 u_eye;
+uniform vec3 u_ambient;
+uniform int u_num_lights;
+uniform vec3 u_light_dir[4];
+uniform vec3 u_light_color[4];
+uniform int u_shadows;
+uniform mat4 u_light_vp[4];
+uniform sampler2DArrayShadow u_shadow_map;
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out float o_depth;
+layout(location = 2) out int o_seg;
+
+float Hash(vec2 p) { return fract(sin(dot(p, vec2(127.1, 311.7))) * 43758.5453); }
+float Noise(vec2 p) {
+  vec2 i = floor(p), f = fract(p);
+  vec2 u = f * f * (3.0 - 2.0 * f);
+  return mix(mix(Hash(i), Hash(i + vec2(1, 0)), u.x), mix(Hash(i + vec2(0, 1)), Hash(i + vec2(1, 1)), u.x), u.y);
+}
+vec3 Albedo() {
+  vec3 base = u_color * v_color;
+  if (u_texture == 1) {  // wood: grain along local x, warped by low-frequency noise
+    vec2 p = v_local.xy;
+    float g = p.y * 30.0 + 3.0 * Noise(p * vec2(2.0, 5.0)) + 0.8 * Noise(p * vec2(1.5, 40.0));
+    float t = 0.5 + 0.5 * sin(g * 6.2831853);
+    t = t * t * t;
+    vec3 wood = mix(vec3(0.60, 0.43, 0.27), vec3(0.42, 0.28, 0.16), t);
+    return base * wood * (0.92 + 0.16 * Noise(p * vec2(80.0, 6.0)));
+  }
+  if (u_texture == 2) {  // ground: 0.5 m grey tiles
+    vec2 c = floor(v_local.xy * 2.0);
+    return base * mix(vec3(0.33), vec3(0.40), mod(c.x + c.y, 2.0));
+  }
+  return base;
+}
+float ShadowVisibility(int i, vec3 n) {
+  vec4 p = u_light_vp[i] * vec4(v_world + 0.003 * n, 1.0);
+  vec3 q = p.xyz / p.w * 0.5 + 0.5;
+  if (any(lessThan(q, vec3(0.0))) || any(greaterThan(q, vec3(1.0)))) return 1.0;
+  vec2 texel = 1.0 / vec2(textureSize(u_shadow_map, 0).xy);
+  float s = 0.0;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      s += texture(u_shadow_map, vec4(q.xy + vec2(dx, dy) * texel, float(i), q.z - 0.002));
+  return s / 9.0;
+}
+void main() {
+  vec3 n = normalize(v_normal);
+  vec3 v = normalize(u_eye - v_world);
+  if (dot(n, v) < 0.0) n = -n;  // two-sided: thin or inside-out meshes still light correctly
+  vec3 a = Albedo();
+  vec3 c = u_ambient * a;
+  for (int i = 0; i < u_num_lights; ++i) {
+    vec3 l = -normalize(u_light_dir[i]);
+    float d = dot(n, l);
+    if (d <= 0.0) continue;
+    float vis = u_shadows != 0 ? ShadowVisibility(i, n) : 1.0;
+    vec3 h = normalize(l + v);
+    c += vis * u_light_color[i] * (a * d + 0.15 * pow(max(dot(n, h), 0.0), 32.0));
+  }
+  o_color = vec4(clamp(c, 0.0, 1.0), 1.0);
+  o_depth = v_depth;
+  o_seg = u_seg;
+}
+)";
+
+const char* kShadowVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_pos;
+uniform mat4 u_mvp;
+void main() { gl_Position = u_mvp * vec4(a_pos, 1.0); }
+)";
+const char* kShadowFragmentShader = R"(#version 330 core
+void main() {}
+)";
+
+GLuint Compile(GLenum type, const char* src) {
+  GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetShaderInfoLog(s, sizeof(log), nullptr, log);
+    MTP_CHECK(false, "shader compile failed: ", log);
+  }
+  return s;
+}
+
+GLuint Link(const char* vs, const char* fs) {
+  GLuint p = glCreateProgram();
+  GLuint v = Compile(GL_VERTEX_SHADER, vs), f = Compile(GL_FRAGMENT_SHADER, fs);
+  glAttachShader(p, v);
+  glAttachShader(p, f);
+  glLinkProgram(p);
+  GLint ok = 0;
+  glGetProgramiv(p, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetProgramInfoLog(p, sizeof(log), nullptr, log);
+    MTP_CHECK(false, "shader link failed: ", log);
+  }
+  glDeleteShader(v);
+  glDeleteShader(f);
+  return p;
+}
+
+int TextureId(const std::string& name, const std::string& body) {
+  if (name.empty()) return 0;
+  if (name == "wood") return 1;
+  if (name == "ground") return 2;
+  throw InputError(Msg("body '", body, "' uses unknown texture '", name,
+                       "' (known: \"\", \"wood\", \"ground\")"));
+}
+
+// (Re)allocates `m` unless it already is a continuous, unshared h x w `type` buffer: a frame the
+// caller kept (a shallow cv::Mat copy) is never overwritten by the next render.
+void PrepareMat(cv::Mat* m, int h, int w, int type) {
+  if (!m->empty() && (!m->isContinuous() || (m->u && m->u->refcount > 1) ||
+                      m->rows != h || m->cols != w || m->type() != type))
+    m->release();
+  m->create(h, w, type);
+}
+
+struct GpuGeom {
+  int body = 0;
+  Eigen::Matrix4f local;  // geom frame in the body frame
+  Eigen::Vector3f color;
+  int texture = 0;
+  int seg = 0;
+  GLsizei count = 0;
+  size_t first = 0;  // index offset
+};
+
+class GlRenderer final : public Renderer {
+ public:
+  explicit GlRenderer(const RendererConfig& config) : config_(config), ctx_(config.device) {
+    if (config.msaa_samples < 0 || config.msaa_samples > 16)
+      throw InputError(Msg("renderer msaa_samples must be in [0, 16], got ", config.msaa_samples));
+    if (config.shadow_map_size < 16 || config.shadow_map_size > 8192)
+      throw InputError(Msg("renderer shadow_map_size must be in [16, 8192], got ",
+                           config.shadow_map_size));
+    program_ = Link(kVertexShader, kFragmentShader);
+    shadow_program_ = Link(kShadowVertexShader, kShadowFragmentShader);
+    auto loc = [&](const char* n) { return glGetUniformLocation(program_, n); };
+    u_ = {loc("u_model"), loc("u_normal_mat"), loc("u_view"), loc("u_proj"), loc("u_color"),
+          loc("u_texture"), loc("u_seg"), loc("u_eye"), loc("u_ambient"), loc("u_num_lights"),
+          loc("u_light_dir"), loc("u_light_color"), loc("u_shadows"), loc("u_light_vp"),
+          loc("u_shadow_map")};
+    shadow_mvp_loc_ = glGetUniformLocation(shadow_program_, "u_mvp");
+    glGenVertexArrays(1, &vao_);
+    glGenBuffers(1, &vbo_);
+    glGenBuffers(1, &ibo_);
+    glGenFramebuffers(1, &fbo_);
+    glGenFramebuffers(1, &fbo_ms_);
+    glGenFramebuffers(1, &shadow_fbo_);
+    glGenRenderbuffers(4, rb_);
+    glGenRenderbuffers(2, rb_ms_);
+    glGenTextures(1, &shadow_tex_);
+    AllocateShadowMap(1);  // a valid (tiny) texture is always bound to the shadow sampler
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glEnable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);  // lighting is two-sided; meshes of unknown winding stay visible
+  }
+
+  ~GlRenderer() override {
+    ctx_.MakeCurrent();
+    glDeleteProgram(program_);
+    glDeleteProgram(shadow_program_);
+    glDeleteVertexArrays(1, &vao_);
+    glDeleteBuffers(1, &vbo_);
+    glDeleteBuffers(1, &ibo_);
+    glDeleteFramebuffers(1, &fbo_);
+    glDeleteFramebuffers(1, &fbo_ms_);
+    glDeleteFramebuffers(1, &shadow_fbo_);
+    glDeleteRenderbuffers(4, rb_);
+    glDeleteRenderbuffers(2, rb_ms_);
+    glDeleteTextures(1, &shadow_tex_);
+  }
+
+  void SetScene(const SceneDescription& scene) override {
+    ctx_.MakeCurrent();
+    MeshData all;
+    std::vector<GpuGeom> geoms;
+    for (size_t b = 0; b < scene.bodies.size(); ++b) {
+      const SceneBody& body = scene.bodies[b];
+      if (body.segmentation_id < 0)
+        throw InputError(Msg("body '", body.name, "' has a negative segmentation id ",
+                             body.segmentation_id));
+      for (const VisualGeom& g : body.geoms) {
+        if (g.color.a <= 0) continue;  // fully transparent: nothing to draw
+        GpuGeom gg;
+        gg.body = static_cast<int>(b);
+        gg.local = g.local.ToIsometry().matrix().cast<float>();
+        gg.color = Eigen::Vector3f(g.color.r, g.color.g, g.color.b);
+        gg.texture = TextureId(g.texture, body.name);
+        gg.seg = body.segmentation_id;
+        MeshData m;
+        try {
+          m = BuildShapeMesh(g.shape);
+        } catch (const InputError& e) {
+          throw InputError(Msg("body '", body.name, "': ", e.what()));
+        }
+        gg.first = all.indices.size();
+        gg.count = static_cast<GLsizei>(m.indices.size());
+        all.Append(m);
+        geoms.push_back(gg);
+      }
+    }
+    // Interleaved pos, normal, colour (9 floats per vertex).
+    std::vector<float> v;
+    v.reserve(all.positions.size() * 9);
+    for (size_t i = 0; i < all.positions.size(); ++i)
+      for (const Eigen::Vector3f* a : {&all.positions[i], &all.normals[i], &all.colors[i]})
+        v.insert(v.end(), {a->x(), a->y(), a->z()});
+    glBindVertexArray(vao_);
+    glBindBuffer(GL_ARRAY_BUFFER, vbo_);
+    glBufferData(GL_ARRAY_BUFFER, v.size() * sizeof(float), v.data(), GL_STATIC_DRAW);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, all.indices.size() * sizeof(uint32_t),
+                 all.indices.data(), GL_STATIC_DRAW);
+    for (int a = 0; a < 3; ++a) {
+      glEnableVertexAttribArray(a);
+      glVertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float),
+                            reinterpret_cast<void*>(a * 3 * sizeof(float)));
+    }
+    geoms_ = std::move(geoms);
+    num_bodies_ = scene.bodies.size();
+    has_scene_ = true;
+  }
+
+  void Render(const ScenePoses& poses, const Camera& camera, const Lights& lights,
+              const RenderRequest& request, RenderOutput* out) override {
+    MTP_CHECK(out != nullptr);
+    if (!has_scene_) throw InputError("Renderer::Render called before SetScene");
+    if (poses.size() != num_bodies_)
+      throw InputError(Msg("render poses: got ", poses.size(), " poses for a scene of ",
+                           num_bodies_, " bodies"));
+    ValidateCamera(camera);
+    if (static_cast<int>(lights.directional.size()) > kMaxLights)
+      throw InputError(Msg("lights: at most ", kMaxLights, " directional lights, got ",
+                           lights.directional.size()));
+    ctx_.MakeCurrent();
+    EnsureFramebuffers(camera.width, camera.height);
+
+    body_mats_.resize(poses.size());
+    for (size_t i = 0; i < poses.size(); ++i)
+      body_mats_[i] = poses[i].ToIsometry().matrix().cast<float>();
+    glBindVertexArray(vao_);
+
+    std::array<Eigen::Matrix4f, kMaxLights> light_vp;
+    const bool shadows = lights.shadows && !lights.directional.empty() && request.rgb;
+    if (shadows) RenderShadowMaps(lights, &light_vp);
+
+    glUseProgram(program_);
+    const Eigen::Matrix4f view = GlViewMatrix(camera), proj = GlProjectionMatrix(camera);
+    glUniformMatrix4fv(u_.view, 1, GL_FALSE, view.data());
+    glUniformMatrix4fv(u_.proj, 1, GL_FALSE, proj.data());
+    const Eigen::Vector3f eye = camera.eye.cast<float>();
+    glUniform3fv(u_.eye, 1, eye.data());
+    glUniform3fv(u_.ambient, 1, lights.ambient.data());
+    const int nl = static_cast<int>(lights.directional.size());
+    glUniform1i(u_.num_lights, nl);
+    std::array<Eigen::Vector3f, kMaxLights> dirs, colors;
+    for (int i = 0; i < nl; ++i) {
+      if (lights.directional[i].direction.norm() < 1e-9f)
+        throw InputError(Msg("directional light ", i, " has a zero direction"));
+      dirs[i] = lights.directional[i].direction;
+      colors[i] = lights.directional[i].color;
+    }
+    if (nl > 0) {
+      glUniform3fv(u_.light_dir, nl, dirs[0].data());
+      glUniform3fv(u_.light_color, nl, colors[0].data());
+    }
+    glUniform1i(u_.shadows, shadows ? 1 : 0);
+    if (shadows) glUniformMatrix4fv(u_.light_vp, nl, GL_FALSE, light_vp[0].data());
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, shadow_tex_);
+    glUniform1i(u_.shadow_map, 0);
+    glViewport(0, 0, camera.width, camera.height);
+
+    const float black[4] = {config_.background[0], config_.background[1], config_.background[2], 1};
+    const float zero_f[4] = {0, 0, 0, 0};
+    const GLint zero_i[4] = {0, 0, 0, 0};
+    const bool want_aux = request.depth || request.segmentation;
+    const bool msaa = config_.msaa_samples > 0 && request.rgb;
+    if (msaa) {
+      // Colour pass with multisampling, resolved into the main FBO; ids and depth are not
+      // averaged, so they come from a second, single-sampled pass.
+      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ms_);
+      const GLenum bufs[1] = {GL_COLOR_ATTACHMENT0};
+      glDrawBuffers(1, bufs);
+      glClearBufferfv(GL_COLOR, 0, black);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      DrawGeoms();
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_ms_);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_);
+      glDrawBuffers(1, bufs);
+      glBlitFramebuffer(0, 0, camera.width, camera.height, 0, 0, camera.width, camera.height,
+                        GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    }
+    if (!msaa || want_aux) {
+      glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+      const GLenum none = GL_NONE;
+      const GLenum bufs[3] = {request.rgb && !msaa ? GLenum{GL_COLOR_ATTACHMENT0} : none,
+                              request.depth ? GLenum{GL_COLOR_ATTACHMENT1} : none,
+                              request.segmentation ? GLenum{GL_COLOR_ATTACHMENT2} : none};
+      glDrawBuffers(3, bufs);
+      if (bufs[0] != GL_NONE) glClearBufferfv(GL_COLOR, 0, black);
+      if (bufs[1] != GL_NONE) glClearBufferfv(GL_COLOR, 1, zero_f);
+      if (bufs[2] != GL_NONE) glClearBufferiv(GL_COLOR, 2, zero_i);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      DrawGeoms();
+    }
+
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+    const int w = camera.width, h = camera.height;
+    if (request.rgb) {
+      PrepareMat(&out->rgb, h, w, CV_8UC3);
+      glReadBuffer(GL_COLOR_ATTACHMENT0);
+      glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, out->rgb.data);
+    } else {
+      out->rgb.release();
+    }
+    if (request.depth) {
+      PrepareMat(&out->depth, h, w, CV_32FC1);
+      glReadBuffer(GL_COLOR_ATTACHMENT1);
+      glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, out->depth.data);
+    } else {
+      out->depth.release();
+    }
+    if (request.segmentation) {
+      PrepareMat(&out->segmentation, h, w, CV_32SC1);
+      glReadBuffer(GL_COLOR_ATTACHMENT2);
+      glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_INT, out->segmentation.data);
+    } else {
+      out->segmentation.release();
+    }
+    const GLenum err = glGetError();
+    if (err != GL_NO_ERROR) throw SystemError(Msg("OpenGL error 0x", std::hex, err, " while rendering"));
+  }
+
+  std::string device_description() const override { return ctx_.description(); }
+
+ private:
+  void DrawGeoms() {
+    for (const GpuGeom& g : geoms_) {
+      const Eigen::Matrix4f model = body_mats_[g.body] * g.local;
+      const Eigen::Matrix3f nm = model.topLeftCorner<3, 3>();  // rigid: rotation = normal matrix
+      glUniformMatrix4fv(u_.model, 1, GL_FALSE, model.data());
+      glUniformMatrix3fv(u_.normal_mat, 1, GL_FALSE, nm.data());
+      glUniform3fv(u_.color, 1, g.color.data());
+      glUniform1i(u_.texture, g.texture);
+      glUniform1i(u_.seg, g.seg);
+      glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT,
+                     reinterpret_cast<void*>(g.first * sizeof(uint32_t)));
+    }
+  }
+
+  void AllocateShadowMap(int size) {
+    glBindTexture(GL_TEXTURE_2D_ARRAY, shadow_tex_);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_DEPTH_COMPONENT32F, size, size, kMaxLights, 0,
+                 GL_DEPTH_COMPONENT, GL_FLOAT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+    shadow_size_ = size;
+  }
+
+  // One orthographic depth map per directional light, covering a sphere of radius
+  // config_.shadow_extent around the world origin (the table centre).
+  void RenderShadowMaps(const Lights& lights, std::array<Eigen::Matrix4f, kMaxLights>* vp) {
+    if (shadow_size_ != config_.shadow_map_size) AllocateShadowMap(config_.shadow_map_size);
+    const float r = static_cast<float>(config_.shadow_extent);
+    glUseProgram(shadow_program_);
+    glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
+    glDrawBuffer(GL_NONE);
+    glViewport(0, 0, shadow_size_, shadow_size_);
+    for (size_t i = 0; i < lights.directional.size(); ++i) {
+      const Eigen::Vector3f d = lights.directional[i].direction.normalized();
+      Eigen::Vector3f up = std::abs(d.z()) > 0.99f ? Eigen::Vector3f::UnitX() : Eigen::Vector3f::UnitZ();
+      const Eigen::Vector3f s = d.cross(up).normalized(), u = s.cross(d);
+      const Eigen::Vector3f eye = -2.f * r * d;
+      Eigen::Matrix4f view = Eigen::Matrix4f::Identity();
+      view.block<1, 3>(0, 0) = s.transpose();
+      view.block<1, 3>(1, 0) = u.transpose();
+      view.block<1, 3>(2, 0) = -d.transpose();
+      view.block<3, 1>(0, 3) = -view.topLeftCorner<3, 3>() * eye;
+      Eigen::Matrix4f ortho = Eigen::Matrix4f::Identity();  // x, y in [-r, r], depth in [0, 4r]
+      ortho(0, 0) = 1.f / r;
+      ortho(1, 1) = 1.f / r;
+      ortho(2, 2) = -2.f / (4.f * r);
+      ortho(2, 3) = -1.f;
+      (*vp)[i] = ortho * view;
+      glFramebufferTextureLayer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, shadow_tex_, 0,
+                                static_cast<GLint>(i));
+      glClear(GL_DEPTH_BUFFER_BIT);
+      for (const GpuGeom& g : geoms_) {
+        const Eigen::Matrix4f mvp = (*vp)[i] * body_mats_[g.body] * g.local;
+        glUniformMatrix4fv(shadow_mvp_loc_, 1, GL_FALSE, mvp.data());
+        glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT,
+                       reinterpret_cast<void*>(g.first * sizeof(uint32_t)));
+      }
+    }
+  }
+
+  void EnsureFramebuffers(int w, int h) {
+    if (w == fb_w_ && h == fb_h_) return;
+    const GLenum formats[4] = {GL_RGBA8, GL_R32F, GL_R32I, GL_DEPTH_COMPONENT32F};
+    const GLenum attach[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                              GL_DEPTH_ATTACHMENT};
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+    for (int i = 0; i < 4; ++i) {
+      glBindRenderbuffer(GL_RENDERBUFFER, rb_[i]);
+      glRenderbufferStorage(GL_RENDERBUFFER, formats[i], w, h);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, attach[i], GL_RENDERBUFFER, rb_[i]);
+    }
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw SystemError(Msg("offscreen framebuffer ", w, "x", h, " is incomplete"));
+    if (config_.msaa_samples > 0) {
+      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ms_);
+      const GLenum ms_formats[2] = {GL_RGBA8, GL_DEPTH_COMPONENT32F};
+      const GLenum ms_attach[2] = {GL_COLOR_ATTACHMENT0, GL_DEPTH_ATTACHMENT};
+      for (int i = 0; i < 2; ++i) {
+        glBindRenderbuffer(GL_RENDERBUFFER, rb_ms_[i]);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, config_.msaa_samples, ms_formats[i], w, h);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, ms_attach[i], GL_RENDERBUFFER, rb_ms_[i]);
+      }
+      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw SystemError(Msg("multisampled framebuffer ", w, "x", h, "x", config_.msaa_samples,
+                              " is incomplete"));
+    }
+    fb_w_ = w;
+    fb_h_ = h;
+  }
+
+  struct Uniforms {
+    GLint model, normal_mat, view, proj, color, texture, seg, eye, ambient, num_lights, light_dir,
+        light_color, shadows, light_vp, shadow_map;
+  };
+
+  RendererConfig config_;
+  EglContext ctx_;
+  GLuint program_ = 0, shadow_program_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0;
+  GLuint fbo_ = 0, fbo_ms_ = 0, shadow_fbo_ = 0, rb_[4] = {}, rb_ms_[2] = {}, shadow_tex_ = 0;
+  GLint shadow_mvp_loc_ = -1;
+  Uniforms u_{};
+  int fb_w_ = 0, fb_h_ = 0, shadow_size_ = 0;
+  std::vector<GpuGeom> geoms_;
+  std::vector<Eigen::Matrix4f> body_mats_;
+  size_t num_bodies_ = 0;
+  bool has_scene_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> Renderer::Create(const RendererConfig& config) {
+  return std::make_unique<GlRenderer>(config);
+}
+
+}  // namespace mtp::sim
