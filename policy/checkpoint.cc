@@ -1,0 +1,188 @@
+#include "policy/checkpoint.h"
+
+#include <torch/optim/optimizer.h>
+#include <torch/serialize/input-archive.h>
+#include <torch/serialize/output-archive.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include "common/error.h"
+#include "policy/policy.h"
+#include "policy/registry.h"
+
+namespace mtp::policy {
+namespace {
+
+using torch::serialize::InputArchive;
+using torch::serialize::OutputArchive;
+
+void WriteNormalizer(OutputArchive& archive, const MinMaxNormalizer& n) {
+  archive.write("state_min", n.state_min.to(at::kCPU));
+  archive.write("state_max", n.state_max.to(at::kCPU));
+  archive.write("action_min", n.action_min.to(at::kCPU));
+  archive.write("action_max", n.action_max.to(at::kCPU));
+}
+
+MinMaxNormalizer ReadNormalizer(InputArchive& archive) {
+  MinMaxNormalizer n;
+  archive.read("state_min", n.state_min);
+  archive.read("state_max", n.state_max);
+  archive.read("action_min", n.action_min);
+  archive.read("action_max", n.action_max);
+  return n;
+}
+
+// Opens the archive and parses its metadata, turning every library error into one InputError.
+CheckpointMeta OpenArchive(const std::string& path, InputArchive* archive) {
+  if (!std::filesystem::exists(path)) {
+    throw InputError(Msg("checkpoint '", path, "' does not exist"));
+  }
+  CheckpointMeta meta;
+  std::string config_text;
+  try {
+    archive->load_from(path);
+    c10::IValue version, text, step, seed;
+    archive->read("format_version", version);
+    if (version.toInt() != kCheckpointFormatVersion) {
+      throw InputError(Msg("checkpoint '", path, "' has format version ", version.toInt(),
+                           ", this build reads version ", kCheckpointFormatVersion));
+    }
+    archive->read("config_yaml", text);
+    archive->read("step", step);
+    archive->read("data_seed", seed);
+    config_text = text.toStringRef();
+    meta.step = step.toInt();
+    meta.data_seed = static_cast<uint64_t>(seed.toInt());
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    what = what.substr(0, what.find('\n'));
+    throw InputError(Msg("checkpoint '", path, "' is corrupt or truncated (", what, ")"));
+  }
+  meta.config = ConfigFromYamlText(config_text, Msg("checkpoint '", path, "'"));
+  return meta;
+}
+
+void LoadModule(InputArchive& archive, const std::string& key, torch::nn::Module& module,
+                const std::string& path) {
+  try {
+    InputArchive sub;
+    archive.read(key, sub);
+    module.load(sub);
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    what = what.substr(0, what.find('\n'));
+    throw InputError(Msg("checkpoint '", path, "': cannot load '", key, "' (", what, ")"));
+  }
+}
+
+}  // namespace
+
+void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, Policy& policy,
+                    Policy* ema, torch::optim::Optimizer* optimizer, at::Generator* generator) {
+  OutputArchive archive;
+  archive.write("format_version", c10::IValue(kCheckpointFormatVersion));
+  archive.write("config_yaml", c10::IValue(ToYamlText(meta.config)));
+  archive.write("step", c10::IValue(meta.step));
+  archive.write("data_seed", c10::IValue(static_cast<int64_t>(meta.data_seed)));
+  OutputArchive model(archive.compilation_unit());
+  policy.network().save(model);
+  archive.write("model", model);
+  if (ema) {
+    OutputArchive ema_archive(archive.compilation_unit());
+    ema->network().save(ema_archive);
+    archive.write("ema", ema_archive);
+  }
+  if (optimizer) {
+    OutputArchive opt(archive.compilation_unit());
+    optimizer->save(opt);
+    archive.write("optimizer", opt);
+  }
+  OutputArchive norm(archive.compilation_unit());
+  WriteNormalizer(norm, policy.normalizer());
+  archive.write("normalizer", norm);
+  if (generator) archive.write("torch_generator_state", generator->get_state());
+  const std::string tmp = path + ".tmp";
+  try {
+    archive.save_to(tmp);
+  } catch (const std::exception& e) {
+    throw SystemError(Msg("cannot write checkpoint '", tmp, "': ", e.what()));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw SystemError(Msg("cannot rename '", tmp, "' to '", path, "': ", ec.message()));
+}
+
+CheckpointMeta ReadCheckpointMeta(const std::string& path) {
+  InputArchive archive;
+  return OpenArchive(path, &archive);
+}
+
+CheckpointMeta RestoreCheckpoint(const std::string& path, Policy& policy, Policy* ema,
+                                 torch::optim::Optimizer* optimizer, at::Generator* generator) {
+  InputArchive archive;
+  CheckpointMeta meta = OpenArchive(path, &archive);
+  CheckConfigCompatible(meta.config, policy.config(), path);
+  LoadModule(archive, "model", policy.network(), path);
+  if (ema) LoadModule(archive, "ema", ema->network(), path);
+  try {
+    InputArchive norm;
+    archive.read("normalizer", norm);
+    const auto n = ReadNormalizer(norm);
+    policy.set_normalizer(n);
+    if (ema) ema->set_normalizer(n);
+    if (optimizer) {
+      InputArchive opt;
+      archive.read("optimizer", opt);
+      optimizer->load(opt);
+    }
+    if (generator) {
+      at::Tensor state;
+      archive.read("torch_generator_state", state);
+      generator->set_state(state);
+    }
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    what = what.substr(0, what.find('\n'));
+    throw InputError(Msg("checkpoint '", path, "' is incomplete (", what, ")"));
+  }
+  return meta;
+}
+
+std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& device,
+                                   bool use_ema) {
+  InputArchive archive;
+  CheckpointMeta meta = OpenArchive(path, &archive);
+  auto policy = MakePolicy(meta.config, device);
+  LoadModule(archive, use_ema ? "ema" : "model", policy->network(), path);
+  try {
+    InputArchive norm;
+    archive.read("normalizer", norm);
+    policy->set_normalizer(ReadNormalizer(norm));
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    what = what.substr(0, what.find('\n'));
+    throw InputError(Msg("checkpoint '", path, "' has no normaliser (", what, ")"));
+  }
+  return policy;
+}
+
+void CheckConfigCompatible(const PolicyConfig& stored, const PolicyConfig& requested,
+                           const std::string& path) {
+  static const std::set<std::string> kIgnored = {"task", "train.checkpoint_every",
+                                                 "train.log_every", "train.num_threads"};
+  const auto a = FlattenConfig(stored), b = FlattenConfig(requested);
+  for (const auto& [key, value] : a) {
+    if (kIgnored.count(key)) continue;
+    const auto it = b.find(key);
+    if (it != b.end() && it->second != value) {
+      throw InputError(Msg("checkpoint '", path, "' was made with ", key, " = ", value,
+                           " but the config has ", key, " = ", it->second));
+    }
+  }
+}
+
+}  // namespace mtp::policy

@@ -1,0 +1,114 @@
+// Policy and training configuration (policies.md "Presets", design.md "Configuration"): plain
+// structs with default values, read from YAML (unknown keys rejected), checked by Validate(), and
+// written back fully expanded so that every run records exactly what it used. No torch here, so
+// the CLI and the config tests compile fast.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace YAML {
+class Node;
+}
+
+namespace mtp::policy {
+
+// Observation and action windows (policies.md "horizons", "image normalisation").
+struct ObsConfig {
+  int n_obs_steps = 2;         // observation history length fed to the network
+  int pred_horizon = 16;       // actions predicted per chunk
+  int act_horizon = 8;         // actions executed from pred[n_obs-1 : n_obs-1+act_horizon]
+  int image_size = 128;        // frames are resized (area filter) to image_size x image_size
+  double crop_fraction = 0.9;  // random crop (train) / centre crop (eval) to this fraction
+  // Side of the cropped square the encoder sees, in pixels.
+  int CropSize() const;
+};
+
+// Image encoder (policies.md "image encoder resnet18" / "small").
+struct EncoderConfig {
+  std::string type = "resnet18";          // "resnet18" | "small"
+  int in_channels = 3;                    // 3 for RGB, 2 for optical flow
+  int feature_dim = 64;                   // width of the linear head after the spatial softmax
+  int num_keypoints = 32;                 // spatial-softmax keypoints (2 coordinates each)
+  std::vector<int> channels = {32, 64, 128};  // "small" only: one stride-2 conv per entry
+};
+
+// Diffusion Policy's ConditionalUnet1D (policies.md "conditional 1-D U-Net").
+struct UnetConfig {
+  std::vector<int> down_dims = {256, 512, 1024};
+  int kernel_size = 5;
+  int n_groups = 8;
+  int time_embed_dim = 128;  // diffusion_step_embed_dim of Diffusion Policy
+};
+
+// DDPM/DDIM (DP).
+struct DiffusionConfig {
+  int train_steps = 100;
+  std::string sampler = "ddpm";  // "ddpm" (100 steps) | "ddim"
+  int ddim_steps = 10;
+  double ddim_eta = 0.0;
+  bool clip_sample = true;  // clip the predicted x0 to [-1, 1]
+};
+
+// Conditional flow matching (FP, MTP).
+struct FlowMatchingConfig {
+  int n_steps = 10;          // Euler steps from t=0 (noise) to t=1
+  double time_scale = 20.0;  // t is multiplied by this before the sinusoidal embedding
+};
+
+// Optimiser, schedule, EMA and the loop (policies.md "optimiser", "training seed").
+struct TrainConfig {
+  int iterations = 30000;
+  int batch_size = 128;
+  double lr = 1e-4;
+  double beta1 = 0.95;
+  double beta2 = 0.999;
+  double weight_decay = 1e-6;
+  int warmup_steps = 500;
+  double ema_power = 0.75;        // EMA decay = 1 - (1 + step)^-ema_power
+  double ema_max_decay = 0.9999;
+  double grad_clip_norm = 1.0;    // max global L2 norm of the gradient; 0 = off
+  int checkpoint_every = 1000;    // steps between checkpoints (the last step always saves)
+  int log_every = 10;             // steps between CSV log rows
+  std::uint64_t seed = 42;
+  int num_threads = 0;            // torch intra-op threads; 0 = all cores
+  bool channels_last = false;     // NHWC images and conv weights for the encoder
+};
+
+// Everything a policy and its training run depend on.
+struct PolicyConfig {
+  std::string policy = "dp";  // a name from PolicyNames() (policy/registry.h)
+  std::string task;           // recorded for the run; "" = any
+  int action_dim = 0;         // 0 = taken from the dataset at training time
+  int state_dim = 0;          // 0 = taken from the dataset at training time
+  ObsConfig obs;
+  EncoderConfig encoder;
+  UnetConfig unet;
+  DiffusionConfig diffusion;
+  FlowMatchingConfig flow;
+  TrainConfig train;
+
+  // Throws InputError naming the first bad field and its value. With `need_dims`, action_dim
+  // and state_dim must already be known (> 0).
+  void Validate(bool need_dims = false) const;
+};
+
+// Overlays the keys of `node` onto `*config` (unknown keys -> InputError naming the key path).
+void ApplyYaml(const YAML::Node& node, PolicyConfig* config);
+// Overlays a YAML file onto `*config`; errors name the file.
+void ApplyYamlFile(const std::string& path, PolicyConfig* config);
+// Parses YAML text (e.g. the copy stored in a checkpoint) over the defaults; `where` names the
+// source in errors.
+PolicyConfig ConfigFromYamlText(const std::string& text, const std::string& where);
+// The fully expanded config as YAML text (every field, defaults included).
+std::string ToYamlText(const PolicyConfig& config);
+// Every field as "section.key" -> value text, for comparing two configs.
+std::map<std::string, std::string> FlattenConfig(const PolicyConfig& config);
+// configs/presets/<name>.yaml under ProjectRoot(); InputError listing the presets if missing.
+std::string PresetPath(const std::string& name);
+// Names of the preset files in configs/presets (sorted).
+std::vector<std::string> PresetNames();
+
+}  // namespace mtp::policy

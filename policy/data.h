@@ -1,0 +1,117 @@
+// Training data and normalisation (policies.md "image normalisation", "state and action
+// normalisation", "padding"): per-dimension min-max statistics, the (observation window,
+// action chunk) samples of a demonstration dataset, and a background batch loader.
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "policy/config.h"
+#include "tasks/dataset.h"
+
+namespace mtp::policy {
+
+// Per-dimension min-max normalisation to [-1, 1]: y = (x - (max + min) / 2) * 2 / (max - min);
+// a constant dimension (max - min < 1e-4) is only centred (scale 1), so it maps to 0 and stays
+// finite. The statistics travel inside the checkpoint.
+struct MinMaxNormalizer {
+  at::Tensor state_min, state_max, action_min, action_max;  // [S], [S], [A], [A] float
+
+  // Statistics over the rows of states [N, S] and actions [M, A].
+  static MinMaxNormalizer Fit(const at::Tensor& states, const at::Tensor& actions);
+  at::Tensor NormalizeState(const at::Tensor& x) const;
+  at::Tensor NormalizeAction(const at::Tensor& x) const;
+  at::Tensor UnnormalizeAction(const at::Tensor& y) const;
+  // A copy with every tensor on `device`.
+  MinMaxNormalizer To(const at::Device& device) const;
+  bool defined() const { return state_min.defined(); }
+};
+
+// One training batch, raw (un-normalised) values. Images are already cropped.
+struct Batch {
+  at::Tensor rgb;     // [B, n_obs, 3, crop, crop] uint8
+  at::Tensor state;   // [B, n_obs, S] float
+  at::Tensor action;  // [B, pred_horizon, A] float
+};
+
+// Image helpers shared by training and evaluation so both see identical pixels.
+// uint8 [N, C, H, W] -> uint8 [N, C, size, size] with an area filter (exact for integer factors).
+at::Tensor ResizeFrames(const at::Tensor& frames, int size);
+// The centred crop x crop square of [..., H, W].
+at::Tensor CentreCrop(const at::Tensor& images, int crop);
+// uint8 -> float in [-1, 1] (rgb / 255 mapped linearly).
+at::Tensor ImagesToFloat(const at::Tensor& images);
+// An HWC uint8 frame [H, W, 3] (or [N, H, W, 3]) -> CHW [3, H, W] ([N, 3, H, W]).
+at::Tensor HwcToChw(const at::Tensor& frames);
+
+// Fills action_dim / state_dim of `config` from the dataset where they are 0, and throws
+// InputError naming the dataset when a configured size differs from the dataset's.
+void ResolveDims(const tasks::Dataset& dataset, PolicyConfig* config);
+
+// The dataset resized to obs.image_size and indexed as samples: one sample per (episode, t) with
+// t the current step, t in [0, T). The observation window is steps t-n_obs+1..t (steps before 0
+// repeat step 0); the action chunk is actions t-n_obs+1 .. t-n_obs+pred_horizon (indices before
+// 0 repeat action 0, as Diffusion Policy's sampler does; indices past the end are padded with a
+// zero arm delta and the episode's last gripper command).
+class TrainingData {
+ public:
+  // Validates sizes and finiteness (InputError naming the dataset, episode and step).
+  TrainingData(const tasks::Dataset& dataset, const PolicyConfig& config);
+
+  int64_t num_samples() const { return static_cast<int64_t>(samples_.size()); }
+  const PolicyConfig& config() const { return config_; }
+  // Min-max statistics over every state row and every action of the dataset.
+  MinMaxNormalizer FitNormalizer() const;
+  // The batch of the given samples, each cropped at its (y, x) offset.
+  Batch MakeBatch(const std::vector<int64_t>& samples,
+                  const std::vector<std::pair<int, int>>& crops) const;
+  // The training batch of `step`: samples and crop offsets drawn uniformly from a generator
+  // seeded by (seed, step) only, so any step's batch can be rebuilt exactly on resume.
+  Batch RandomBatch(uint64_t seed, int64_t step, int batch_size) const;
+  // Centre-cropped batch (evaluation view) of the given samples.
+  Batch CentreBatch(const std::vector<int64_t>& samples) const;
+
+ private:
+  PolicyConfig config_;
+  int size_ = 0, crop_ = 0;
+  at::Tensor frames_;   // [F, 3, size, size] uint8, all episodes back to back
+  at::Tensor states_;   // [F, S] float
+  at::Tensor actions_;  // [M, A] float
+  std::vector<int64_t> frame_begin_, action_begin_, length_;
+  std::vector<std::pair<int, int>> samples_;  // (episode, t)
+};
+
+// Prepares the batches of steps first_step, first_step+1, ... on a background thread (at most
+// `prefetch` ahead) while the caller trains on the current one.
+class BatchLoader {
+ public:
+  BatchLoader(const TrainingData& data, uint64_t seed, int batch_size, int64_t first_step,
+              int64_t end_step, int prefetch = 2);
+  ~BatchLoader();
+  BatchLoader(const BatchLoader&) = delete;
+  BatchLoader& operator=(const BatchLoader&) = delete;
+  // The next batch in step order (blocks until it is ready).
+  Batch Next();
+
+ private:
+  void Run();
+  const TrainingData& data_;
+  uint64_t seed_;
+  int batch_size_;
+  int64_t next_step_, end_step_;
+  size_t prefetch_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Batch> ready_;
+  bool stop_ = false;
+  std::exception_ptr error_;
+  std::thread thread_;
+};
+
+}  // namespace mtp::policy

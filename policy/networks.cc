@@ -1,0 +1,273 @@
+#include "policy/networks.h"
+
+#include <torch/nn/functional/activation.h>
+#include <torch/nn/functional/pooling.h>
+#include <torch/nn/modules/activation.h>
+#include <torch/nn/modules/pooling.h>
+
+#include <cmath>
+
+#include "common/error.h"
+
+namespace mtp::policy {
+namespace nn = torch::nn;
+
+torch::Tensor SinusoidalEmbedding(const torch::Tensor& t, int dim) {
+  const int half = dim / 2;
+  const double scale = std::log(10000.0) / (half - 1);
+  auto freqs = torch::exp(torch::arange(half, t.options().dtype(torch::kFloat)) * -scale);
+  auto args = t.to(torch::kFloat).unsqueeze(1) * freqs.unsqueeze(0);
+  return torch::cat({torch::sin(args), torch::cos(args)}, 1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Image encoders.
+
+SpatialSoftmaxImpl::SpatialSoftmaxImpl(int in_channels, int num_keypoints) {
+  keypoints_ = register_module("keypoints", nn::Conv2d(nn::Conv2dOptions(in_channels,
+                                                                          num_keypoints, 1)));
+}
+
+torch::Tensor SpatialSoftmaxImpl::forward(const torch::Tensor& features) {
+  auto maps = keypoints_->forward(features);  // [N, K, H, W]
+  const int64_t n = maps.size(0), k = maps.size(1), h = maps.size(2), w = maps.size(3);
+  auto attention = torch::softmax(maps.reshape({n, k, h * w}), -1).reshape({n, k, h, w});
+  auto opts = maps.options();
+  auto xs = torch::linspace(-1.0, 1.0, w, opts);  // column coordinate
+  auto ys = torch::linspace(-1.0, 1.0, h, opts);  // row coordinate
+  auto ex = (attention.sum(2) * xs).sum(-1);  // [N, K]: marginal over rows, then E[x]
+  auto ey = (attention.sum(3) * ys).sum(-1);  // [N, K]
+  return torch::stack({ex, ey}, -1).reshape({n, 2 * k});
+}
+
+namespace {
+
+nn::GroupNorm GroupNorm16(int channels) {
+  // policies.md: every BatchNorm becomes GroupNorm with channels/16 groups.
+  return nn::GroupNorm(nn::GroupNormOptions(std::max(1, channels / 16), channels));
+}
+
+nn::Conv2d Conv(int in, int out, int kernel, int stride, int padding) {
+  return nn::Conv2d(nn::Conv2dOptions(in, out, kernel).stride(stride).padding(padding).bias(false));
+}
+
+// torchvision's BasicBlock with GroupNorm.
+class BasicBlockImpl : public nn::Module {
+ public:
+  BasicBlockImpl(int in, int out, int stride) {
+    conv1_ = register_module("conv1", Conv(in, out, 3, stride, 1));
+    norm1_ = register_module("norm1", GroupNorm16(out));
+    conv2_ = register_module("conv2", Conv(out, out, 3, 1, 1));
+    norm2_ = register_module("norm2", GroupNorm16(out));
+    if (stride != 1 || in != out) {
+      down_conv_ = register_module("down_conv", Conv(in, out, 1, stride, 0));
+      down_norm_ = register_module("down_norm", GroupNorm16(out));
+    }
+  }
+  torch::Tensor forward(const torch::Tensor& x) {
+    auto y = torch::relu(norm1_->forward(conv1_->forward(x)));
+    y = norm2_->forward(conv2_->forward(y));
+    auto identity = down_conv_ ? down_norm_->forward(down_conv_->forward(x)) : x;
+    return torch::relu(y + identity);
+  }
+
+ private:
+  nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, down_conv_{nullptr};
+  nn::GroupNorm norm1_{nullptr}, norm2_{nullptr}, down_norm_{nullptr};
+};
+TORCH_MODULE(BasicBlock);
+
+}  // namespace
+
+ImageEncoderImpl::ImageEncoderImpl(const EncoderConfig& config) : feature_dim_(config.feature_dim) {
+  nn::Sequential trunk;
+  int channels = 0;
+  if (config.type == "resnet18") {
+    trunk->push_back(Conv(config.in_channels, 64, 7, 2, 3));
+    trunk->push_back(GroupNorm16(64));
+    trunk->push_back(nn::ReLU());
+    trunk->push_back(nn::MaxPool2d(nn::MaxPool2dOptions(3).stride(2).padding(1)));
+    int in = 64;
+    for (int width : {64, 128, 256, 512}) {
+      const int stride = width == 64 ? 1 : 2;
+      trunk->push_back(BasicBlock(in, width, stride));
+      trunk->push_back(BasicBlock(width, width, 1));
+      in = width;
+    }
+    channels = 512;
+  } else if (config.type == "small") {
+    // Per level: a stride-2 3x3 conv then a stride-1 3x3 conv, each GroupNorm -> ReLU.
+    int in = config.in_channels;
+    for (int width : config.channels) {
+      trunk->push_back(Conv(in, width, 3, 2, 1));
+      trunk->push_back(GroupNorm16(width));
+      trunk->push_back(nn::ReLU());
+      trunk->push_back(Conv(width, width, 3, 1, 1));
+      trunk->push_back(GroupNorm16(width));
+      trunk->push_back(nn::ReLU());
+      in = width;
+    }
+    channels = in;
+  } else {
+    throw InputError(Msg("config key 'encoder.type' must be 'resnet18' or 'small', got ",
+                         config.type));
+  }
+  trunk_ = register_module("trunk", trunk);
+  pool_ = register_module("pool", SpatialSoftmax(channels, config.num_keypoints));
+  head_ = register_module("head", nn::Linear(2 * config.num_keypoints, config.feature_dim));
+}
+
+torch::Tensor ImageEncoderImpl::forward(torch::Tensor images) {
+  if (channels_last_) images = images.contiguous(at::MemoryFormat::ChannelsLast);
+  auto features = trunk_->forward(images);
+  return head_->forward(pool_->forward(features));
+}
+
+void ImageEncoderImpl::SetChannelsLast(bool on) {
+  channels_last_ = on;
+  torch::NoGradGuard no_grad;
+  const auto format = on ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
+  for (auto& p : parameters()) {
+    if (p.dim() == 4) p.set_data(p.contiguous(format));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Conditional U-Net.
+
+namespace {
+torch::Tensor Mish(const torch::Tensor& x) { return torch::mish(x); }
+}  // namespace
+
+Conv1dBlockImpl::Conv1dBlockImpl(int in_channels, int out_channels, int kernel_size,
+                                 int n_groups) {
+  conv_ = register_module("conv", nn::Conv1d(nn::Conv1dOptions(in_channels, out_channels,
+                                                               kernel_size)
+                                                 .padding(kernel_size / 2)));
+  norm_ = register_module("norm", nn::GroupNorm(nn::GroupNormOptions(n_groups, out_channels)));
+}
+
+torch::Tensor Conv1dBlockImpl::forward(const torch::Tensor& x) {
+  return Mish(norm_->forward(conv_->forward(x)));
+}
+
+CondResBlockImpl::CondResBlockImpl(int in_channels, int out_channels, int cond_dim,
+                                   int kernel_size, int n_groups)
+    : out_channels_(out_channels) {
+  block0_ = register_module("block0", Conv1dBlock(in_channels, out_channels, kernel_size, n_groups));
+  block1_ = register_module("block1",
+                            Conv1dBlock(out_channels, out_channels, kernel_size, n_groups));
+  // FiLM: per-channel scale and bias (cond_predict_scale=True in Diffusion Policy).
+  film_ = register_module("film", nn::Linear(cond_dim, 2 * out_channels));
+  if (in_channels != out_channels) {
+    residual_ = register_module("residual",
+                                nn::Conv1d(nn::Conv1dOptions(in_channels, out_channels, 1)));
+  }
+}
+
+torch::Tensor CondResBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& cond) {
+  auto out = block0_->forward(x);
+  auto film = film_->forward(Mish(cond)).unsqueeze(-1);  // [B, 2 * out, 1]
+  auto scale = film.narrow(1, 0, out_channels_);
+  auto bias = film.narrow(1, out_channels_, out_channels_);
+  out = block1_->forward(scale * out + bias);
+  return out + (residual_ ? residual_->forward(x) : x);
+}
+
+ConditionalUnet1DImpl::ConditionalUnet1DImpl(int action_dim, int global_cond_dim,
+                                             const UnetConfig& config)
+    : time_embed_dim_(config.time_embed_dim) {
+  const int dsed = config.time_embed_dim;
+  time_fc0_ = register_module("time_fc0", nn::Linear(dsed, 4 * dsed));
+  time_fc1_ = register_module("time_fc1", nn::Linear(4 * dsed, dsed));
+  const int cond_dim = dsed + global_cond_dim;
+  const int k = config.kernel_size, g = config.n_groups;
+  std::vector<int> dims = {action_dim};
+  dims.insert(dims.end(), config.down_dims.begin(), config.down_dims.end());
+  const int levels = static_cast<int>(config.down_dims.size());
+  for (int i = 0; i < levels; ++i) {
+    const int in = dims[i], out = dims[i + 1];
+    const std::string name = "down" + std::to_string(i);
+    Level level;
+    level.res0 = register_module(name + "_res0", CondResBlock(in, out, cond_dim, k, g));
+    level.res1 = register_module(name + "_res1", CondResBlock(out, out, cond_dim, k, g));
+    if (i + 1 < levels) {
+      level.down = register_module(
+          name + "_down", nn::Conv1d(nn::Conv1dOptions(out, out, 3).stride(2).padding(1)));
+    }
+    down_.push_back(level);
+  }
+  const int mid = config.down_dims.back();
+  mid0_ = register_module("mid0", CondResBlock(mid, mid, cond_dim, k, g));
+  mid1_ = register_module("mid1", CondResBlock(mid, mid, cond_dim, k, g));
+  // Up path over reversed(in_out[1:]) as in Diffusion Policy: every up level upsamples, and the
+  // first level's skip tensor is never used (its output is at full resolution already).
+  for (int i = levels - 1, j = 0; i >= 1; --i, ++j) {
+    const int in = dims[i], out = dims[i + 1];  // in_out[i] = (dims[i], dims[i+1])
+    const std::string name = "up" + std::to_string(j);
+    Level level;
+    level.res0 = register_module(name + "_res0", CondResBlock(2 * out, in, cond_dim, k, g));
+    level.res1 = register_module(name + "_res1", CondResBlock(in, in, cond_dim, k, g));
+    level.up = register_module(
+        name + "_up", nn::ConvTranspose1d(nn::ConvTranspose1dOptions(in, in, 4).stride(2).padding(1)));
+    up_.push_back(level);
+  }
+  const int start = config.down_dims.front();
+  final_block_ = register_module("final_block", Conv1dBlock(start, start, k, g));
+  final_conv_ = register_module("final_conv", nn::Conv1d(nn::Conv1dOptions(start, action_dim, 1)));
+}
+
+torch::Tensor ConditionalUnet1DImpl::forward(const torch::Tensor& sample, const torch::Tensor& time,
+                                             const torch::Tensor& global_cond) {
+  auto t = time;
+  if (t.dim() == 0) t = t.expand({sample.size(0)});
+  auto temb = SinusoidalEmbedding(t.to(sample.device()), time_embed_dim_);
+  temb = time_fc1_->forward(Mish(time_fc0_->forward(temb)));
+  auto cond = torch::cat({temb, global_cond}, 1);
+  auto x = sample.transpose(1, 2);  // [B, A, T]
+  std::vector<torch::Tensor> skips;
+  for (auto& level : down_) {
+    x = level.res0->forward(x, cond);
+    x = level.res1->forward(x, cond);
+    skips.push_back(x);
+    if (level.down) x = level.down->forward(x);
+  }
+  x = mid0_->forward(x, cond);
+  x = mid1_->forward(x, cond);
+  for (auto& level : up_) {
+    x = torch::cat({x, skips.back()}, 1);
+    skips.pop_back();
+    x = level.res0->forward(x, cond);
+    x = level.res1->forward(x, cond);
+    x = level.up->forward(x);
+  }
+  x = final_conv_->forward(final_block_->forward(x));
+  return x.transpose(1, 2);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+ObsUnetNetImpl::ObsUnetNetImpl(const PolicyConfig& config) {
+  encoder_ = register_module("encoder", ImageEncoder(config.encoder));
+  const int global_cond = config.obs.n_obs_steps * (config.encoder.feature_dim + config.state_dim);
+  unet_ = register_module("unet", ConditionalUnet1D(config.action_dim, global_cond, config.unet));
+}
+
+torch::Tensor ObsUnetNetImpl::EncodeObs(const torch::Tensor& images, const torch::Tensor& state) {
+  const int64_t b = images.size(0), n = images.size(1);
+  auto feats = encoder_->forward(images.flatten(0, 1)).reshape({b, n, -1});
+  return torch::cat({feats, state}, -1).reshape({b, -1});
+}
+
+torch::Tensor ObsUnetNetImpl::forward(const torch::Tensor& sample, const torch::Tensor& time,
+                                      const torch::Tensor& obs_feature) {
+  return unet_->forward(sample, time, obs_feature);
+}
+
+int64_t CountParameters(const torch::nn::Module& module) {
+  int64_t n = 0;
+  for (const auto& p : module.parameters(true)) n += p.numel();
+  return n;
+}
+
+}  // namespace mtp::policy

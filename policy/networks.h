@@ -1,0 +1,131 @@
+// Network modules (policies.md "Shared pieces"): the image encoders ("resnet18", "small") ending
+// in a spatial softmax, and Diffusion Policy's ConditionalUnet1D with FiLM conditioning.
+// Every module is device-agnostic: it lives wherever Module::to() puts it.
+#pragma once
+
+#include <torch/nn/module.h>
+#include <torch/nn/modules/container/sequential.h>
+#include <torch/nn/modules/conv.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/modules/normalization.h>
+
+#include <vector>
+
+#include "policy/config.h"
+
+namespace mtp::policy {
+
+// Sinusoidal embedding of a [B] tensor of (possibly fractional) time values -> [B, dim]:
+// [sin(t w_0..w_{h-1}), cos(t w_0..w_{h-1})], w_i = exp(-ln(10000) i / (h - 1)), h = dim / 2.
+torch::Tensor SinusoidalEmbedding(const torch::Tensor& t, int dim);
+
+// Spatial softmax (robomimic / Diffusion Policy): a 1x1 conv to K keypoint maps, a softmax over
+// the H x W positions of each map, and the expected (x, y) in [-1, 1]: [N, C, H, W] -> [N, 2K],
+// laid out (x_0, y_0, x_1, y_1, ...).
+class SpatialSoftmaxImpl : public torch::nn::Module {
+ public:
+  SpatialSoftmaxImpl(int in_channels, int num_keypoints);
+  torch::Tensor forward(const torch::Tensor& features);
+
+ private:
+  torch::nn::Conv2d keypoints_{nullptr};
+};
+TORCH_MODULE(SpatialSoftmax);
+
+// Image encoder: trunk (ResNet18 layout or the small conv net, GroupNorm everywhere) ->
+// spatial softmax -> Linear to feature_dim. Input [N, in_channels, H, W] float in [-1, 1]
+// (any H, W >= 16), output [N, feature_dim].
+class ImageEncoderImpl : public torch::nn::Module {
+ public:
+  explicit ImageEncoderImpl(const EncoderConfig& config);
+  torch::Tensor forward(torch::Tensor images);
+  // Keep activations in NHWC (channels-last) memory format; converts the conv weights too.
+  void SetChannelsLast(bool on);
+  int feature_dim() const { return feature_dim_; }
+
+ private:
+  torch::nn::Sequential trunk_{nullptr};
+  SpatialSoftmax pool_{nullptr};
+  torch::nn::Linear head_{nullptr};
+  int feature_dim_ = 0;
+  bool channels_last_ = false;
+};
+TORCH_MODULE(ImageEncoder);
+
+// Conv1d(k, padding k/2) -> GroupNorm(n_groups) -> Mish.
+class Conv1dBlockImpl : public torch::nn::Module {
+ public:
+  Conv1dBlockImpl(int in_channels, int out_channels, int kernel_size, int n_groups);
+  torch::Tensor forward(const torch::Tensor& x);
+
+ private:
+  torch::nn::Conv1d conv_{nullptr};
+  torch::nn::GroupNorm norm_{nullptr};
+};
+TORCH_MODULE(Conv1dBlock);
+
+// ConditionalResidualBlock1D: block0 -> FiLM (scale, bias from Mish -> Linear(cond)) -> block1,
+// plus a 1x1-conv residual when the channel count changes.
+class CondResBlockImpl : public torch::nn::Module {
+ public:
+  CondResBlockImpl(int in_channels, int out_channels, int cond_dim, int kernel_size, int n_groups);
+  // x [B, in, T], cond [B, cond_dim] -> [B, out, T].
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& cond);
+
+ private:
+  Conv1dBlock block0_{nullptr}, block1_{nullptr};
+  torch::nn::Linear film_{nullptr};
+  torch::nn::Conv1d residual_{nullptr};  // null when in == out (identity)
+  int out_channels_ = 0;
+};
+TORCH_MODULE(CondResBlock);
+
+// Diffusion Policy's ConditionalUnet1D. The condition is [time embedding, global_cond], the
+// time embedding sinusoidal(time_embed_dim) -> Linear(x4) -> Mish -> Linear.
+class ConditionalUnet1DImpl : public torch::nn::Module {
+ public:
+  ConditionalUnet1DImpl(int action_dim, int global_cond_dim, const UnetConfig& config);
+  // sample [B, T, action_dim], time [B] (step index or scaled flow time), global_cond [B, G]
+  // -> [B, T, action_dim].
+  torch::Tensor forward(const torch::Tensor& sample, const torch::Tensor& time,
+                        const torch::Tensor& global_cond);
+
+ private:
+  struct Level {
+    CondResBlock res0{nullptr}, res1{nullptr};
+    torch::nn::Conv1d down{nullptr};             // null on the last down level
+    torch::nn::ConvTranspose1d up{nullptr};      // up levels only
+  };
+  int time_embed_dim_ = 0;
+  torch::nn::Linear time_fc0_{nullptr}, time_fc1_{nullptr};
+  std::vector<Level> down_, up_;
+  CondResBlock mid0_{nullptr}, mid1_{nullptr};
+  Conv1dBlock final_block_{nullptr};
+  torch::nn::Conv1d final_conv_{nullptr};
+};
+TORCH_MODULE(ConditionalUnet1D);
+
+// The DP/FP network: one shared image encoder per observation step, the observation feature
+// concat_i [image feature_i, state_i], and the U-Net conditioned on it.
+class ObsUnetNetImpl : public torch::nn::Module {
+ public:
+  ObsUnetNetImpl(const PolicyConfig& config);
+  // images [B, n_obs, C, h, w] float in [-1, 1], state [B, n_obs, S] normalised
+  // -> [B, n_obs * (feature_dim + S)].
+  torch::Tensor EncodeObs(const torch::Tensor& images, const torch::Tensor& state);
+  // The denoiser / velocity field on [B, T, A] given time [B] and the observation feature.
+  torch::Tensor forward(const torch::Tensor& sample, const torch::Tensor& time,
+                        const torch::Tensor& obs_feature);
+  ImageEncoder& encoder() { return encoder_; }
+  ConditionalUnet1D& unet() { return unet_; }
+
+ private:
+  ImageEncoder encoder_{nullptr};
+  ConditionalUnet1D unet_{nullptr};
+};
+TORCH_MODULE(ObsUnetNet);
+
+// Number of scalar parameters of a module (all registered parameters, recursively).
+int64_t CountParameters(const torch::nn::Module& module);
+
+}  // namespace mtp::policy
