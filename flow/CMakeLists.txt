@@ -5,3 +5,11 @@ mtp_add_library(mtp_flow GLOB ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
 if(OpenMP_CXX_FOUND)
   target_link_libraries(mtp_flow PUBLIC OpenMP::OpenMP_CXX)
 endif()
+# The flow kernels are float loops meant to vectorise: -O3 for this library only, and for our
+# TV-L1 the float-math relaxations that let GCC vectorise sqrt and the error reduction (no
+# -ffinite-math-only: NaN tests stay meaningful). The hot kernels are additionally compiled for
+# x86-64-v3 (AVX2/FMA) by function multiversioning, picked at load time, so the binary stays
+# portable to any x86-64 machine.
+target_compile_options(mtp_flow PRIVATE $<$<CONFIG:Release>:-O3>)
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tvl1_fast.cc PROPERTIES COMPILE_OPTIONS
+  "-fno-math-errno;-fno-trapping-math;-fassociative-math;-fno-signed-zeros;-ffp-contract=fast")

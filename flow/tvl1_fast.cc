@@ -1,0 +1,579 @@
+#include "flow/tvl1_fast.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <utility>
+
+#include "common/config.h"
+#include "common/error.h"
+
+namespace mtp::flow {
+namespace {
+
+constexpr int kPad = 16;       // floats of padding left of column 0 (keeps rows 64-byte aligned)
+constexpr int kGuardRows = 2;  // rows above row 0 and below row h-1
+constexpr float kMinGrad = 1.1920929e-07f;  // FLT_EPSILON, OpenCV's "no gradient" threshold
+
+int RoundUp(int v, int m) { return (v + m - 1) / m * m; }
+
+// ---- Sorting-network median -------------------------------------------------------------
+// Batcher's odd-even merge sort on 32 inputs with every comparator touching an index >= n
+// dropped (valid: padding with +inf never moves, since comparators put the minimum at the
+// lower index), then pruned to the comparators the middle output depends on. Built at compile
+// time so the median kernel is straight-line min/max code over vector registers.
+struct Comparator {
+  int a, b;
+};
+template <int N>
+struct MedianNetwork {
+  Comparator c[256];
+  int size;
+};
+
+template <int N>
+constexpr MedianNetwork<N> MakeMedianNetwork() {
+  Comparator all[256] = {};
+  int n_all = 0;
+  constexpr int kP2 = 32;
+  for (int p = 1; p < kP2; p *= 2)
+    for (int k = p; k >= 1; k /= 2)
+      for (int j = k % p; j <= kP2 - 1 - k; j += 2 * k)
+        for (int i = 0; i <= std::min(k - 1, kP2 - j - k - 1); ++i)
+          if ((i + j) / (p * 2) == (i + j + k) / (p * 2) && i + j + k < N)
+            all[n_all++] = {i + j, i + j + k};
+  bool needed[32] = {};
+  needed[N / 2] = true;
+  bool keep[256] = {};
+  for (int i = n_all - 1; i >= 0; --i) {
+    if (needed[all[i].a] || needed[all[i].b]) {
+      keep[i] = true;
+      needed[all[i].a] = needed[all[i].b] = true;
+    }
+  }
+  MedianNetwork<N> net{};
+  net.size = 0;
+  for (int i = 0; i < n_all; ++i)
+    if (keep[i]) net.c[net.size++] = all[i];
+  return net;
+}
+
+constexpr MedianNetwork<25> kMedian25 = MakeMedianNetwork<25>();
+constexpr MedianNetwork<9> kMedian9 = MakeMedianNetwork<9>();
+
+typedef float V8 __attribute__((vector_size(32)));
+
+#define MTP_INLINE inline __attribute__((always_inline))
+// Hot kernels get an AVX2/FMA clone picked at load time (portable binary, fast where possible).
+#define MTP_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+
+MTP_INLINE V8 Load8(const float* p) {
+  V8 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+MTP_INLINE void Store8(float* p, V8 v) { std::memcpy(p, &v, sizeof v); }
+
+template <int N>
+MTP_INLINE void CompareSwap(V8* v, int a, int b) {
+  const V8 x = v[a], y = v[b];
+  v[a] = x < y ? x : y;
+  v[b] = x < y ? y : x;
+}
+
+template <int N, const MedianNetwork<N>& kNet, std::size_t... K>
+MTP_INLINE void ApplyNetwork(V8* v, std::index_sequence<K...>) {
+  (CompareSwap<N>(v, kNet.c[K].a, kNet.c[K].b), ...);
+}
+
+// Median of a k x k window (k = 3 or 5) for 8 consecutive pixels: rows[] are the k source rows
+// (already clamped), each readable from x - k/2 to x + 7 + k/2.
+template <int K>
+MTP_INLINE V8 Median8(const float* const* rows, int x) {
+  constexpr int kN = K * K;
+  V8 v[kN];
+  for (int r = 0; r < K; ++r)
+    for (int c = 0; c < K; ++c) v[r * K + c] = Load8(rows[r] + x + c - K / 2);
+  if constexpr (K == 5) {
+    ApplyNetwork<25, kMedian25>(v, std::make_index_sequence<kMedian25.size>());
+  } else {
+    ApplyNetwork<9, kMedian9>(v, std::make_index_sequence<kMedian9.size>());
+  }
+  return v[kN / 2];
+}
+
+// Median of plane rows with replicated borders; src must have K/2 replicated columns on both
+// sides and 8 readable columns past w (the arena's padding).
+template <int K>
+MTP_INLINE void MedianPlane(const float* src, int w, int h, int stride, float* dst) {
+  for (int y = 0; y < h; ++y) {
+    const float* rows[K];
+    for (int r = 0; r < K; ++r) {
+      const int yy = std::clamp(y + r - K / 2, 0, h - 1);
+      rows[r] = src + static_cast<std::ptrdiff_t>(yy) * stride;
+    }
+    float* out = dst + static_cast<std::ptrdiff_t>(y) * stride;
+    for (int x = 0; x < w; x += 8) Store8(out + x, Median8<K>(rows, x));
+  }
+}
+
+MTP_CLONES void MedianPlane5(const float* src, int w, int h, int stride, float* dst) {
+  MedianPlane<5>(src, w, h, stride, dst);
+}
+MTP_CLONES void MedianPlane3(const float* src, int w, int h, int stride, float* dst) {
+  MedianPlane<3>(src, w, h, stride, dst);
+}
+
+// Keys cubic convolution weights (a = -0.5, Catmull-Rom, as in the IPOL TV-L1) for offset t.
+inline void CubicWeights(float t, float* w) {
+  const float t2 = t * t, t3 = t2 * t;
+  w[0] = -0.5f * t3 + t2 - 0.5f * t;
+  w[1] = 1.5f * t3 - 2.5f * t2 + 1.0f;
+  w[2] = -1.5f * t3 + 2.0f * t2 + 0.5f * t;
+  w[3] = 0.5f * t3 - 0.5f * t2;
+}
+
+// Everything one dual/primal iteration reads and writes (planes share one stride).
+struct IterateArgs {
+  int w, h, stride;
+  float lt, theta, taut;  // lambda * theta, theta, tau / theta
+  float *u1, *u2;
+  const float *ix, *iy, *inv_grad, *rho_c;
+  float *p11, *p12, *p21, *p22;
+};
+
+// One dual/primal iteration in one sweep; the dual update of row y-1 runs right after the
+// primal update of row y (it needs u at rows y-1 and y; the primal update of row y needs p at
+// rows y-1 and y from the previous iteration, which is why the dual lags one row).
+template <bool kError>
+MTP_INLINE float IterateImpl(const IterateArgs& a) {
+  const int w = a.w, h = a.h, s = a.stride;
+  const float lt = a.lt, theta = a.theta, taut = a.taut;
+  float* __restrict U1 = a.u1;
+  float* __restrict U2 = a.u2;
+  const float* __restrict IX = a.ix;
+  const float* __restrict IY = a.iy;
+  const float* __restrict IG = a.inv_grad;
+  const float* __restrict RC = a.rho_c;
+  float* __restrict P11 = a.p11;
+  float* __restrict P12 = a.p12;
+  float* __restrict P21 = a.p21;
+  float* __restrict P22 = a.p22;
+  float err = 0;
+  for (int y = 0; y <= h; ++y) {
+    if (y < h) {
+      const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * s;
+      float* __restrict u1 = U1 + o;
+      float* __restrict u2 = U2 + o;
+      const float* __restrict ix = IX + o;
+      const float* __restrict iy = IY + o;
+      const float* __restrict ig = IG + o;
+      const float* __restrict rc = RC + o;
+      const float* __restrict p11 = P11 + o;
+      const float* __restrict p12 = P12 + o;
+      const float* __restrict p12u = P12 + o - s;
+      const float* __restrict p21 = P21 + o;
+      const float* __restrict p22 = P22 + o;
+      const float* __restrict p22u = P22 + o - s;
+      float e = 0;
+      // The row pointers never overlap (distinct planes): no run-time alias checks.
+#pragma GCC ivdep
+      for (int x = 0; x < w; ++x) {
+        const float a1 = u1[x], a2 = u2[x];
+        const float gx = ix[x], gy = iy[x];
+        const float rho = rc[x] + gx * a1 + gy * a2;
+        // Thresholding step TH: v = u + clamp(-rho / |grad|^2, -lt, lt) grad I1.
+        const float fi = std::min(std::max(-rho * ig[x], -lt), lt);
+        const float d1 = p11[x] - p11[x - 1] + p12[x] - p12u[x];
+        const float d2 = p21[x] - p21[x - 1] + p22[x] - p22u[x];
+        const float n1 = a1 + fi * gx + theta * d1;
+        const float n2 = a2 + fi * gy + theta * d2;
+        if (kError) e += (n1 - a1) * (n1 - a1) + (n2 - a2) * (n2 - a2);
+        u1[x] = n1;
+        u2[x] = n2;
+      }
+      u1[w] = u1[w - 1];
+      u2[w] = u2[w - 1];
+      err += e;
+    } else {
+      std::memcpy(U1 + static_cast<std::ptrdiff_t>(h) * s, U1 + static_cast<std::ptrdiff_t>(h - 1) * s,
+                  sizeof(float) * (w + 1));
+      std::memcpy(U2 + static_cast<std::ptrdiff_t>(h) * s, U2 + static_cast<std::ptrdiff_t>(h - 1) * s,
+                  sizeof(float) * (w + 1));
+    }
+    if (y >= 1) {
+      const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y - 1) * s;
+      const float* __restrict u1 = U1 + o;
+      const float* __restrict u2 = U2 + o;
+      const float* __restrict u1n = U1 + o + s;
+      const float* __restrict u2n = U2 + o + s;
+      float* __restrict p11 = P11 + o;
+      float* __restrict p12 = P12 + o;
+      float* __restrict p21 = P21 + o;
+      float* __restrict p22 = P22 + o;
+      // The row pointers never overlap (distinct planes): no run-time alias checks.
+#pragma GCC ivdep
+      for (int x = 0; x < w; ++x) {
+        const float u1x = u1[x + 1] - u1[x], u1y = u1n[x] - u1[x];
+        const float u2x = u2[x + 1] - u2[x], u2y = u2n[x] - u2[x];
+        const float g1 = 1.0f / (1.0f + taut * std::sqrt(u1x * u1x + u1y * u1y));
+        const float g2 = 1.0f / (1.0f + taut * std::sqrt(u2x * u2x + u2y * u2y));
+        p11[x] = (p11[x] + taut * u1x) * g1;
+        p12[x] = (p12[x] + taut * u1y) * g1;
+        p21[x] = (p21[x] + taut * u2x) * g2;
+        p22[x] = (p22[x] + taut * u2y) * g2;
+      }
+    }
+  }
+  return err;
+}
+
+MTP_CLONES float IterateWithError(const IterateArgs& a) { return IterateImpl<true>(a); }
+MTP_CLONES void IterateNoError(const IterateArgs& a) { IterateImpl<false>(a); }
+
+}  // namespace
+
+void ValidateFastConfig(const FastConfig& f, const std::string& where) {
+  const std::string w = where + ".";
+  Require(f.tau > 0 && f.tau <= 0.25, w + "tau", "in (0, 0.25]", f.tau);
+  Require(f.lambda > 0, w + "lambda", "> 0", f.lambda);
+  Require(f.theta > 0, w + "theta", "> 0", f.theta);
+  Require(f.scales >= 1 && f.scales <= 16, w + "scales", "in [1, 16]", f.scales);
+  Require(f.scale_step > 0.1 && f.scale_step < 1, w + "scale_step", "in (0.1, 1)", f.scale_step);
+  Require(f.min_size >= 8, w + "min_size", ">= 8", f.min_size);
+  Require(f.warps >= 1, w + "warps", ">= 1", f.warps);
+  Require(f.iterations >= 1, w + "iterations", ">= 1", f.iterations);
+  Require(f.epsilon >= 0, w + "epsilon", ">= 0", f.epsilon);
+  Require(f.check_every >= 1, w + "check_every", ">= 1", f.check_every);
+  Require(f.median_filtering == 1 || f.median_filtering == 3 || f.median_filtering == 5,
+          w + "median_filtering", "1, 3 or 5", f.median_filtering);
+}
+
+FastTvl1::FastTvl1(const FastConfig& config) : config_(config) {
+  ValidateFastConfig(config, "flow.fast");
+}
+
+void FastTvl1::Allocate(int width, int height) {
+  if (width == width_ && height == height_) return;
+  width_ = width;
+  height_ = height;
+  stride_ = RoundUp(width, 16) + 2 * kPad;
+  // Level sizes: shrink by scale_step until the smaller side would drop below min_size.
+  std::vector<std::pair<int, int>> sizes{{width, height}};
+  for (int s = 1; s < config_.scales; ++s) {
+    const double f = std::pow(config_.scale_step, s);
+    const int w = static_cast<int>(std::lround(width * f));
+    const int h = static_cast<int>(std::lround(height * f));
+    if (std::min(w, h) < config_.min_size) break;
+    sizes.emplace_back(w, h);
+  }
+  const int n_planes = 6 * static_cast<int>(sizes.size()) + 11;
+  const std::size_t plane_floats = static_cast<std::size_t>(stride_) * (height + 2 * kGuardRows);
+  arena_.assign(plane_floats * n_planes + 16, 0.0f);
+  // Align the first plane to 64 bytes; every plane size is a multiple of 16 floats.
+  float* base = arena_.data();
+  base += (16 - (reinterpret_cast<std::uintptr_t>(base) / sizeof(float)) % 16) % 16;
+  int next = 0;
+  auto plane = [&](int w, int h) {
+    Plane p;
+    p.data = base + plane_floats * next++ + kGuardRows * stride_ + kPad;
+    p.w = w;
+    p.h = h;
+    return p;
+  };
+  levels_.assign(sizes.size(), Level{});
+  for (std::size_t l = 0; l < sizes.size(); ++l) {
+    Level& L = levels_[l];
+    L.w = sizes[l].first;
+    L.h = sizes[l].second;
+    L.i0 = plane(L.w, L.h);
+    L.i1 = plane(L.w, L.h);
+    L.i1x = plane(L.w, L.h);
+    L.i1y = plane(L.w, L.h);
+    L.u1 = plane(L.w, L.h);
+    L.u2 = plane(L.w, L.h);
+  }
+  for (Plane* p : {&ix_, &iy_, &inv_grad_, &rho_c_, &p11_, &p12_, &p21_, &p22_, &m1_, &m2_, &tmp_})
+    *p = plane(width, height);
+}
+
+// Separable Gaussian blur (sigma from the IPOL paper: 0.6 sqrt(1/step^2 - 1)) followed by
+// bilinear resampling at pixel centres.
+void FastTvl1::Downsample(const Plane& src, Plane* dst) {
+  const float ratio_x = static_cast<float>(src.w) / dst->w;
+  const float ratio_y = static_cast<float>(src.h) / dst->h;
+  const float step = 1.0f / std::max(ratio_x, ratio_y);
+  const float sigma = 0.6f * std::sqrt(std::max(1.0f / (step * step) - 1.0f, 1e-4f));
+  const int radius = std::clamp(static_cast<int>(std::ceil(3 * sigma)), 1, 15);
+  float k[32];
+  float sum = 0;
+  for (int i = -radius; i <= radius; ++i) sum += k[i + radius] = std::exp(-0.5f * i * i / (sigma * sigma));
+  for (int i = 0; i <= 2 * radius; ++i) k[i] /= sum;
+  const int s = stride_;
+  // Horizontal pass src -> m1_, vertical pass m1_ -> tmp_.
+  for (int y = 0; y < src.h; ++y) {
+    const float* in = src.data + y * s;
+    float* out = m1_.data + y * s;
+    for (int x = 0; x < src.w; ++x) {
+      float acc = 0;
+      for (int i = -radius; i <= radius; ++i) acc += k[i + radius] * in[std::clamp(x + i, 0, src.w - 1)];
+      out[x] = acc;
+    }
+  }
+  for (int y = 0; y < src.h; ++y) {
+    float* out = tmp_.data + y * s;
+    for (int x = 0; x < src.w; ++x) out[x] = 0;
+    for (int i = -radius; i <= radius; ++i) {
+      const float* in = m1_.data + std::clamp(y + i, 0, src.h - 1) * s;
+      const float kv = k[i + radius];
+      for (int x = 0; x < src.w; ++x) out[x] += kv * in[x];
+    }
+  }
+  for (int y = 0; y < dst->h; ++y) {
+    const float sy = std::clamp((y + 0.5f) * ratio_y - 0.5f, 0.0f, src.h - 1.0f);
+    const int y0 = std::min(static_cast<int>(sy), src.h - 2);
+    const float fy = sy - y0;
+    const float* r0 = tmp_.data + y0 * s;
+    const float* r1 = r0 + s;
+    float* out = dst->data + y * s;
+    for (int x = 0; x < dst->w; ++x) {
+      const float sx = std::clamp((x + 0.5f) * ratio_x - 0.5f, 0.0f, src.w - 1.0f);
+      const int x0 = std::min(static_cast<int>(sx), src.w - 2);
+      const float fx = sx - x0;
+      const float a = r0[x0] + fx * (r0[x0 + 1] - r0[x0]);
+      const float b = r1[x0] + fx * (r1[x0 + 1] - r1[x0]);
+      out[x] = a + fy * (b - a);
+    }
+  }
+}
+
+// Centred differences, one-sided halves at the border (OpenCV's centeredGradient).
+void FastTvl1::Gradient(const Plane& src, Plane* dx, Plane* dy) {
+  const int w = src.w, h = src.h, s = stride_;
+  for (int y = 0; y < h; ++y) {
+    const float* c = src.data + y * s;
+    const float* up = src.data + std::max(y - 1, 0) * s;
+    const float* dn = src.data + std::min(y + 1, h - 1) * s;
+    float* gx = dx->data + y * s;
+    float* gy = dy->data + y * s;
+    for (int x = 1; x < w - 1; ++x) gx[x] = 0.5f * (c[x + 1] - c[x - 1]);
+    gx[0] = 0.5f * (c[1] - c[0]);
+    gx[w - 1] = 0.5f * (c[w - 1] - c[w - 2]);
+    for (int x = 0; x < w; ++x) gy[x] = 0.5f * (dn[x] - up[x]);
+  }
+}
+
+void FastTvl1::BuildPyramid() {
+  for (std::size_t l = 1; l < levels_.size(); ++l) {
+    Downsample(levels_[l - 1].i0, &levels_[l].i0);
+    Downsample(levels_[l - 1].i1, &levels_[l].i1);
+  }
+  for (Level& L : levels_) Gradient(L.i1, &L.i1x, &L.i1y);
+}
+
+// Bilinear zoom of the coarse flow to the fine level, scaled by the size ratio.
+void FastTvl1::Upsample(const Level& coarse, Level* fine) {
+  const int s = stride_;
+  const float rx = static_cast<float>(coarse.w) / fine->w;
+  const float ry = static_cast<float>(coarse.h) / fine->h;
+  const float gx = 1.0f / rx, gy = 1.0f / ry;
+  for (int y = 0; y < fine->h; ++y) {
+    const float sy = std::clamp((y + 0.5f) * ry - 0.5f, 0.0f, coarse.h - 1.0f);
+    const int y0 = std::min(static_cast<int>(sy), coarse.h - 2);
+    const float fy = sy - y0;
+    const float* a1 = coarse.u1.data + y0 * s;
+    const float* a2 = coarse.u2.data + y0 * s;
+    float* o1 = fine->u1.data + y * s;
+    float* o2 = fine->u2.data + y * s;
+    for (int x = 0; x < fine->w; ++x) {
+      const float sx = std::clamp((x + 0.5f) * rx - 0.5f, 0.0f, coarse.w - 1.0f);
+      const int x0 = std::min(static_cast<int>(sx), coarse.w - 2);
+      const float fx = sx - x0;
+      auto bil = [&](const float* r) {
+        const float t = r[x0] + fx * (r[x0 + 1] - r[x0]);
+        const float b = r[x0 + s] + fx * (r[x0 + s + 1] - r[x0 + s]);
+        return t + fy * (b - t);
+      };
+      o1[x] = gx * bil(a1);
+      o2[x] = gy * bil(a2);
+    }
+  }
+}
+
+// Warps I1 and its gradient by the current flow and linearises the data term around it:
+// rho(u) = rho_c + I1x u1 + I1y u2, with inv_grad = 1 / |grad I1|^2 (0 where there is no
+// gradient or the warped point leaves the image).
+void FastTvl1::Warp(const Level& L) {
+  const int w = L.w, h = L.h, s = stride_;
+  const float xmax = w - 1.0f, ymax = h - 1.0f;
+  const bool cubic = config_.bicubic;
+  for (int y = 0; y < h; ++y) {
+    const float* u1 = L.u1.data + y * s;
+    const float* u2 = L.u2.data + y * s;
+    const float* i0 = L.i0.data + y * s;
+    float* ix = ix_.data + y * s;
+    float* iy = iy_.data + y * s;
+    float* ig = inv_grad_.data + y * s;
+    float* rc = rho_c_.data + y * s;
+    for (int x = 0; x < w; ++x) {
+      const float xw = x + u1[x], yw = y + u2[x];
+      if (!(xw >= 0 && xw <= xmax && yw >= 0 && yw <= ymax)) {
+        ix[x] = iy[x] = ig[x] = rc[x] = 0;
+        continue;
+      }
+      const int x0 = std::min(static_cast<int>(xw), w - 2);
+      const int y0 = std::min(static_cast<int>(yw), h - 2);
+      const float fx = xw - x0, fy = yw - y0;
+      float v = 0, gx = 0, gy = 0;
+      if (cubic) {
+        float wx[4], wy[4];
+        CubicWeights(fx, wx);
+        CubicWeights(fy, wy);
+        int xs[4];
+        for (int i = 0; i < 4; ++i) xs[i] = std::clamp(x0 - 1 + i, 0, w - 1);
+        for (int j = 0; j < 4; ++j) {
+          const int off = std::clamp(y0 - 1 + j, 0, h - 1) * s;
+          const float* a = L.i1.data + off;
+          const float* b = L.i1x.data + off;
+          const float* c = L.i1y.data + off;
+          float ra = 0, rb = 0, rcv = 0;
+          for (int i = 0; i < 4; ++i) {
+            ra += wx[i] * a[xs[i]];
+            rb += wx[i] * b[xs[i]];
+            rcv += wx[i] * c[xs[i]];
+          }
+          v += wy[j] * ra;
+          gx += wy[j] * rb;
+          gy += wy[j] * rcv;
+        }
+      } else {
+        const int off = y0 * s + x0;
+        auto bil = [&](const float* p) {
+          const float t = p[off] + fx * (p[off + 1] - p[off]);
+          const float b = p[off + s] + fx * (p[off + s + 1] - p[off + s]);
+          return t + fy * (b - t);
+        };
+        v = bil(L.i1.data);
+        gx = bil(L.i1x.data);
+        gy = bil(L.i1y.data);
+      }
+      const float g = gx * gx + gy * gy;
+      ix[x] = gx;
+      iy[x] = gy;
+      ig[x] = g > kMinGrad ? 1.0f / g : 0.0f;
+      rc[x] = v - gx * u1[x] - gy * u2[x] - i0[x];
+    }
+  }
+}
+
+void FastTvl1::Median(Level* L) {
+  const int w = L->w, h = L->h, s = stride_, k = config_.median_filtering;
+  for (Plane* u : {&L->u1, &L->u2}) {
+    // Replicated borders for the window.
+    for (int y = 0; y < h; ++y) {
+      float* r = u->data + y * s;
+      r[-1] = r[-2] = r[0];
+      r[w] = r[w + 1] = r[w - 1];
+    }
+    Plane* out = (u == &L->u1) ? &m1_ : &m2_;
+    if (k == 5) {
+      MedianPlane5(u->data, w, h, s, out->data);
+    } else {
+      MedianPlane3(u->data, w, h, s, out->data);
+    }
+    std::swap(u->data, out->data);
+  }
+}
+
+void FastTvl1::ResetDual(const Level& L) {
+  const int s = stride_;
+  // Rows -1 .. h-1 and columns -1 .. stride-kPad-1: the guard row/column stay zero.
+  for (Plane* p : {&p11_, &p12_, &p21_, &p22_})
+    std::fill(p->data - s - 1, p->data + (L.h) * s, 0.0f);
+}
+
+void FastTvl1::Compute(const cv::Mat& prev, const cv::Mat& next, cv::Mat* flow) {
+  Allocate(prev.cols, prev.rows);
+  const int s = stride_;
+  for (int k = 0; k < 2; ++k) {
+    ToGray32(k == 0 ? prev : next, &gray_);
+    Plane& dst = k == 0 ? levels_[0].i0 : levels_[0].i1;
+    for (int y = 0; y < height_; ++y)
+      std::memcpy(dst.data + y * s, gray_.ptr<float>(y), sizeof(float) * width_);
+  }
+  BuildPyramid();
+  last_iterations_ = 0;
+  last_full_res_iterations_ = 0;
+  const int n = static_cast<int>(levels_.size());
+  const double full = static_cast<double>(width_) * height_;
+  const float lt = static_cast<float>(config_.lambda * config_.theta);
+  const float theta = static_cast<float>(config_.theta);
+  const float taut = static_cast<float>(config_.tau / config_.theta);
+  for (int l = n - 1; l >= 0; --l) {
+    Level& L = levels_[l];
+    if (l == n - 1) {
+      for (int y = 0; y < L.h; ++y) {
+        std::fill(L.u1.data + y * s, L.u1.data + y * s + L.w, 0.0f);
+        std::fill(L.u2.data + y * s, L.u2.data + y * s + L.w, 0.0f);
+      }
+    } else {
+      Upsample(levels_[l + 1], &L);
+    }
+    ResetDual(L);
+    // Early stop when the mean squared update per pixel drops below epsilon^2 (OpenCV's test).
+    const float stop = static_cast<float>(config_.epsilon * config_.epsilon * L.w * L.h);
+    int iters = 0;
+    for (int warp = 0; warp < config_.warps; ++warp) {
+      Warp(L);
+      if (config_.median_filtering > 1 && !(l == n - 1 && warp == 0)) Median(&L);
+      // Guards for the first sweep's dual update (it reads u at column w and row h).
+      for (Plane* u : {&L.u1, &L.u2}) {
+        for (int y = 0; y < L.h; ++y) u->data[y * s + L.w] = u->data[y * s + L.w - 1];
+        std::memcpy(u->data + L.h * s, u->data + (L.h - 1) * s, sizeof(float) * (L.w + 1));
+      }
+      const IterateArgs args{L.w, L.h, s, lt, theta, taut, L.u1.data, L.u2.data, ix_.data,
+                             iy_.data, inv_grad_.data, rho_c_.data, p11_.data, p12_.data,
+                             p21_.data, p22_.data};
+      for (int it = 1; it <= config_.iterations; ++it) {
+        ++iters;
+        if (it % config_.check_every == 0) {
+          if (IterateWithError(args) < stop) break;
+        } else {
+          IterateNoError(args);
+        }
+      }
+    }
+    last_iterations_ += iters;
+    last_full_res_iterations_ += iters * (static_cast<double>(L.w) * L.h) / full;
+  }
+  flow->create(height_, width_, CV_32FC2);
+  const Level& L0 = levels_[0];
+  for (int y = 0; y < height_; ++y) {
+    cv::Vec2f* out = flow->ptr<cv::Vec2f>(y);
+    const float* a = L0.u1.data + y * s;
+    const float* b = L0.u2.data + y * s;
+    for (int x = 0; x < width_; ++x) out[x] = {a[x], b[x]};
+  }
+}
+
+void FastTvl1::MedianFilter(const cv::Mat& src, int ksize, cv::Mat* dst) {
+  MTP_CHECK(src.type() == CV_32FC1 && (ksize == 3 || ksize == 5));
+  const int w = src.cols, h = src.rows, s = RoundUp(w, 8) + 16;
+  std::vector<float> in(static_cast<std::size_t>(s) * h + 16, 0.0f), out(in.size(), 0.0f);
+  for (int y = 0; y < h; ++y) {
+    float* r = in.data() + 8 + y * s;
+    std::memcpy(r, src.ptr<float>(y), sizeof(float) * w);
+    r[-1] = r[-2] = r[0];
+    r[w] = r[w + 1] = r[w - 1];
+  }
+  if (ksize == 5) {
+    MedianPlane5(in.data() + 8, w, h, s, out.data() + 8);
+  } else {
+    MedianPlane3(in.data() + 8, w, h, s, out.data() + 8);
+  }
+  dst->create(h, w, CV_32FC1);
+  for (int y = 0; y < h; ++y) std::memcpy(dst->ptr<float>(y), out.data() + 8 + y * s, sizeof(float) * w);
+}
+
+}  // namespace mtp::flow

@@ -1,0 +1,74 @@
+// Our own TV-L1 optical flow for small images ("fast" in the registry).
+//
+// The energy and scheme are those of OpenCV's DualTVL1OpticalFlow (Zach, Pock and Bischof 2007,
+// as written up by Sanchez, Meinhardt-Llopis and Facciolo, IPOL 2013): a coarse-to-fine image
+// pyramid; at each level a few warpings of the second image (bicubic or bilinear), each followed
+// by a 5x5 median filter of the flow and the thresholding step + dual/primal iterations.
+// What differs is the engineering, not the mathematics:
+//   - every buffer (pyramid, flow, dual variables, warped gradients) lives in one arena that is
+//     allocated when the image size changes and reused afterwards: no allocation per call;
+//   - one iteration (thresholding, divergence, primal update, forward gradient, dual update) is
+//     ONE sweep over the image, the dual update lagging one row behind the primal one, so the
+//     13 arrays it touches stay in L1/L2 and no intermediate (v, div p, grad u) is stored;
+//   - the loops are contiguous, branch-free float loops the compiler vectorises;
+//   - a tuned schedule for 64-256 px: pyramid step 0.5, 3 warpings, at most 30 iterations each,
+//     an early stop on the RMS update, and a vectorised sorting-network median;
+//   - no threads (a 128 px flow is too small to amortise a thread pool's wake-up).
+// Pixels whose warped position leaves the image contribute no data term (as OpenCV's zero
+// border does); the TV term fills them in.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "flow/estimator.h"
+
+namespace mtp::flow {
+
+// Throws InputError naming `where`.key for an out-of-range FastConfig value.
+void ValidateFastConfig(const FastConfig& config, const std::string& where);
+
+class FastTvl1 {
+ public:
+  explicit FastTvl1(const FastConfig& config);
+  // Flow prev -> next into *flow (CV_32FC2, px). Inputs must already pass CheckFlowInputs.
+  void Compute(const cv::Mat& prev, const cv::Mat& next, cv::Mat* flow);
+  // Dual/primal iterations the last Compute ran, summed over levels and warpings, and the
+  // same weighted by the level's pixel count relative to full resolution (cost proxy).
+  int last_iterations() const { return last_iterations_; }
+  double last_full_res_iterations() const { return last_full_res_iterations_; }
+  // 5x5 / 3x3 median of `src` (CV_32FC1) with replicated borders; exposed for tests.
+  static void MedianFilter(const cv::Mat& src, int ksize, cv::Mat* dst);
+
+ private:
+  struct Plane {
+    float* data = nullptr;  // pixel (0, 0); rows at data + y * stride, guard row/col around
+    int w = 0, h = 0;
+  };
+  struct Level {
+    int w = 0, h = 0;
+    Plane i0, i1, i1x, i1y, u1, u2;
+  };
+
+  void Allocate(int width, int height);
+  void BuildPyramid();
+  void Downsample(const Plane& src, Plane* dst);
+  void Gradient(const Plane& src, Plane* dx, Plane* dy);
+  void Upsample(const Level& coarse, Level* fine);
+  void Warp(const Level& level);
+  void Median(Level* level);
+  void ResetDual(const Level& level);
+
+  FastConfig config_;
+  int width_ = 0, height_ = 0, stride_ = 0;
+  std::vector<float> arena_;
+  std::vector<Level> levels_;
+  // Full-resolution work planes reused by every level.
+  Plane ix_, iy_, inv_grad_, rho_c_, p11_, p12_, p21_, p22_, m1_, m2_, tmp_;
+  cv::Mat gray_;  // float grey conversion buffer
+  int last_iterations_ = 0;
+  double last_full_res_iterations_ = 0;
+};
+
+}  // namespace mtp::flow
