@@ -21,6 +21,9 @@ struct EpisodeData {
   std::vector<std::uint8_t> rgb;     // [T + 1, height, width, 3]
   std::vector<float> state;          // [T + 1, state_dim]: qpos 9, qvel 9, tcp_pose 7 (+ goal 3)
   std::vector<bool> success_flags;   // [T]
+  // Only with ReadOptions::load_env_states: [T + 1, env_state_dim] float64 world states, each
+  // row the actors in DatasetInfo::actor_names order (13 values each) then the Panda (31).
+  std::vector<double> env_states;
 
   const float* action(int t, int action_dim) const { return actions.data() + t * action_dim; }
   const std::uint8_t* frame(int t, int height, int width) const {
@@ -37,6 +40,9 @@ struct DatasetInfo {
   int height = 128;
   int width = 128;
   int max_episode_steps = 0;
+  std::string env_id;                    // "PushCube-v1"
+  std::vector<std::string> actor_names;  // env_states/actors/<name>, in world actor order
+  int env_state_dim = 0;                 // 13 * actors + 31
 };
 
 struct Dataset {
@@ -50,6 +56,7 @@ struct ReadOptions {
   std::string expect_control_mode;  // "" = any
   int max_episodes = -1;            // -1 = all
   bool load_rgb = true;
+  bool load_env_states = false;
 };
 
 // Reads an .h5 dataset (and the JSON beside it). Throws InputError naming the file and the

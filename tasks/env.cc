@@ -1,0 +1,133 @@
+#include "tasks/env.h"
+
+#include <cmath>
+
+#include "common/error.h"
+#include "tasks/registry.h"
+
+namespace mtp::tasks {
+
+std::vector<std::string> ConditionNames() {
+  return {"clean", "red_light", "green_light", "blue_light", "saturation_jitter",
+          "static_distractors"};
+}
+
+void EnvConfig::Validate() const {
+  MakeTask(task);  // throws InputError listing known tasks
+  if (!control_mode.empty()) {
+    const auto modes = sim::ControllerModes();
+    if (std::find(modes.begin(), modes.end(), control_mode) == modes.end()) {
+      std::string known;
+      for (const auto& m : modes) known += (known.empty() ? "" : ", ") + m;
+      throw InputError(Msg("env.control_mode: unknown control mode '", control_mode,
+                           "' (known: ", known, ")"));
+    }
+  }
+  const auto conds = ConditionNames();
+  if (std::find(conds.begin(), conds.end(), condition) == conds.end()) {
+    std::string known;
+    for (const auto& c : conds) known += (known.empty() ? "" : ", ") + c;
+    throw InputError(
+        Msg("env.condition: unknown condition '", condition, "' (known: ", known, ")"));
+  }
+  world.Validate();
+}
+
+Eigen::VectorXd Observation::AgentState() const {
+  Eigen::VectorXd s(qpos.size() + qvel.size() + tcp_pose.size() + goal_pos.size());
+  s << qpos, qvel, tcp_pose, goal_pos;
+  return s;
+}
+
+Env::Env(const EnvConfig& config, sim::Renderer* renderer)
+    : config_(config), renderer_(renderer) {
+  config_.Validate();
+  task_ = MakeTask(config_.task);
+  control_mode_ = config_.control_mode.empty() ? task_->default_control_mode() : config_.control_mode;
+  world_ = std::make_unique<sim::World>(config_.world);
+  task_->Load(*world_);
+  controller_ = sim::MakeController(control_mode_);
+  if (renderer_ != nullptr) {
+    renderer_->SetScene(world_->scene());
+  }
+}
+
+Env::~Env() = default;
+
+int Env::action_dim() const { return controller_->action_dim(); }
+
+Observation Env::Reset(std::uint64_t seed) {
+  seed_ = seed;
+  std::mt19937_64 rng(seed);
+  task_->Initialize(*world_, rng);
+  // Canonicalise: a state restored by SetState() must continue bit-identically to this one, so
+  // the episode starts from exactly such a restored state (contact caches cleared).
+  world_->SetState(world_->GetState());
+  controller_->Reset(world_->robot());
+  elapsed_steps_ = 0;
+  return Observe();
+}
+
+StepResult Env::Step(const Eigen::VectorXd& action) {
+  if (action.size() != controller_->action_dim())
+    throw InputError(Msg("action has ", action.size(), " values, control mode '", control_mode_,
+                         "' expects ", controller_->action_dim()));
+  for (int i = 0; i < action.size(); ++i)
+    if (!std::isfinite(action[i]))
+      throw InputError(Msg("action[", i, "] is not finite (", action[i], ")"));
+  controller_->SetAction(action, world_->robot());
+  world_->StepControl();
+  ++elapsed_steps_;
+  StepResult r;
+  r.flags = task_->Evaluate(*world_);
+  task_->Update(*world_, r.flags);
+  r.reward = task_->DenseReward(*world_, r.flags);
+  r.normalized_reward = r.reward / task_->max_reward();
+  r.success = r.flags.success();
+  r.truncated = elapsed_steps_ >= task_->max_episode_steps();
+  r.elapsed_steps = elapsed_steps_;
+  r.obs = Observe();
+  return r;
+}
+
+Flags Env::Evaluate() const { return task_->Evaluate(*world_); }
+
+Observation Env::Observe(bool render) {
+  Observation o;
+  const sim::Robot& robot = world_->robot();
+  o.qpos = robot.qpos();
+  o.qvel = robot.qvel();
+  o.tcp_pose = PoseVector(robot.tcp_pose());
+  if (task_->goal_in_observation()) o.goal_pos = task_->Goal(*world_).value();
+  if (render && renderer_ != nullptr) o.rgb = RenderCamera(task_->policy_camera());
+  return o;
+}
+
+cv::Mat Env::RenderCamera(const sim::Camera& camera) {
+  MTP_CHECK(renderer_ != nullptr, "RenderCamera needs a renderer");
+  world_->ScenePosesInto(&poses_);
+  sim::RenderRequest req;
+  sim::RenderOutput out;
+  renderer_->Render(poses_, camera, lights_, req, &out);
+  return out.rgb;
+}
+
+EnvState Env::GetState() const {
+  EnvState s;
+  s.world = world_->GetState();
+  s.task = task_->EpisodeState();
+  s.elapsed_steps = elapsed_steps_;
+  return s;
+}
+
+void Env::SetState(const EnvState& state) {
+  if (static_cast<int>(state.world.actors.size()) != world_->num_actors())
+    throw InputError(Msg("env state has ", state.world.actors.size(), " actors, task '",
+                         task_->name(), "' has ", world_->num_actors()));
+  world_->SetState(state.world);
+  task_->SetEpisodeState(state.task);
+  controller_->Reset(world_->robot());
+  elapsed_steps_ = state.elapsed_steps;
+}
+
+}  // namespace mtp::tasks

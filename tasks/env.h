@@ -1,0 +1,113 @@
+// Env = Task + World + Controller + (optional) Renderer + visual perturbation condition: the
+// unit the experts, the dataset writer, the evaluation runner and the CLI step (design.md
+// "The main path a datum walks"). Without a renderer the observation's rgb is empty, so code
+// that needs no pixels (tests, experts, replay) runs without a GL context.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "sim/controller.h"
+#include "sim/render/renderer.h"
+#include "sim/world.h"
+#include "tasks/task.h"
+
+namespace mtp::tasks {
+
+// The visual conditions of protocol.md; "clean" is the unperturbed scene.
+std::vector<std::string> ConditionNames();
+
+struct EnvConfig {
+  std::string task = "PushCube";
+  std::string control_mode;        // "" = the task's default control mode
+  std::string condition = "clean"; // visual perturbation (see ConditionNames())
+  sim::WorldConfig world;
+  // Throws InputError naming the bad field (unknown task, control mode or condition).
+  void Validate() const;
+};
+
+// What a policy sees (tasks.md "Observations"), plus nothing privileged.
+struct Observation {
+  cv::Mat rgb;                 // 128 x 128 CV_8UC3 RGB from the policy camera; empty w/o renderer
+  Eigen::VectorXd qpos;        // 9
+  Eigen::VectorXd qvel;        // 9
+  Eigen::VectorXd tcp_pose;    // 7: x, y, z, qw, qx, qy, qz (world frame)
+  Eigen::VectorXd goal_pos;    // 3 for tasks whose agent state includes the goal, else empty
+  // qpos, qvel, tcp_pose (, goal_pos) concatenated: 25 or 28 values.
+  Eigen::VectorXd AgentState() const;
+};
+
+struct StepResult {
+  Observation obs;
+  double reward = 0.0;             // dense reward
+  double normalized_reward = 0.0;  // reward / task max reward
+  Flags flags;
+  bool success = false;
+  bool truncated = false;          // elapsed steps reached max_episode_steps
+  int elapsed_steps = 0;
+};
+
+// Everything needed to continue an episode exactly: world state, task episode state (latches)
+// and the step counter.
+struct EnvState {
+  sim::WorldState world;
+  std::vector<double> task;
+  int elapsed_steps = 0;
+  bool operator==(const EnvState& o) const {
+    return world == o.world && task == o.task && elapsed_steps == o.elapsed_steps;
+  }
+};
+
+class Env {
+ public:
+  // `renderer` is borrowed (may be null: no pixels) and must outlive the Env; the Env uploads
+  // its scene to it once.
+  explicit Env(const EnvConfig& config, sim::Renderer* renderer = nullptr);
+  ~Env();
+
+  // Starts an episode from `seed` (the task's randomisation draws from mt19937_64(seed)).
+  Observation Reset(std::uint64_t seed);
+  // One control step (1 / 20 s). Throws InputError for a wrong-length or non-finite action.
+  StepResult Step(const Eigen::VectorXd& action);
+  // Observation of the current state (renders if a renderer is attached and `render`).
+  Observation Observe(bool render = true);
+  Flags Evaluate() const;
+
+  EnvState GetState() const;
+  // Restores a state saved by GetState() (same task); the controller is re-initialised.
+  void SetState(const EnvState& state);
+
+  const EnvConfig& config() const { return config_; }
+  const std::string& control_mode() const { return control_mode_; }
+  int action_dim() const;
+  int elapsed_steps() const { return elapsed_steps_; }
+  int max_episode_steps() const { return task_->max_episode_steps(); }
+  std::uint64_t seed() const { return seed_; }
+  Task& task() { return *task_; }
+  const Task& task() const { return *task_; }
+  sim::World& world() { return *world_; }
+  const sim::World& world() const { return *world_; }
+  bool has_renderer() const { return renderer_ != nullptr; }
+  // Renders the given camera (e.g. the task's human camera) under the env's condition.
+  cv::Mat RenderCamera(const sim::Camera& camera);
+
+ private:
+  EnvConfig config_;
+  std::string control_mode_;
+  std::unique_ptr<Task> task_;
+  std::unique_ptr<sim::World> world_;
+  std::unique_ptr<sim::Controller> controller_;
+  sim::Renderer* renderer_ = nullptr;
+  sim::Lights lights_;
+  sim::ScenePoses poses_;
+  int elapsed_steps_ = 0;
+  std::uint64_t seed_ = 0;
+};
+
+}  // namespace mtp::tasks

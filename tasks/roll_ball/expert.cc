@@ -1,0 +1,88 @@
+#include "tasks/roll_ball/expert.h"
+
+#include "tasks/expert_util.h"
+
+namespace mtp::tasks {
+
+namespace {
+// Closed Panda fingers (assets/robots/panda/panda.urdf): together 0.03 wide along hand y,
+// 0.02 thick along hand x.
+constexpr double kFingerHalfWidth = 0.015;
+constexpr double kFingerHalfThickness = 0.01;
+// Below this angle between face normal and strike direction the face centre is used.
+constexpr double kMinEdgeAngle = 0.02;
+}  // namespace
+
+void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
+  phase_ = Phase::kAbove;
+  phase_steps_ = 0;
+  run_up_ = Uniform(rng, 0.07, 0.09);
+  approach_height_ = Uniform(rng, 0.08, 0.1);
+  strike_z_ = Uniform(rng, 0.038, 0.045);
+  strike_speed_ = Uniform(rng, 0.09, 0.1);
+}
+
+void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* contact_tcp,
+                                    Eigen::Vector2d* dir) const {
+  const Eigen::Vector2d ball = world.ActorPose(task_.ball()).p.head<2>();
+  const Eigen::Vector2d goal = world.ActorPose(task_.goal()).p.head<2>();
+  const Eigen::Vector2d d = (goal - ball).normalized();
+  // Front-face normal: the hand x axis in the table plane, the side facing the strike.
+  const Eigen::Vector3d hx = world.robot().tcp_pose().q * Eigen::Vector3d::UnitX();
+  Eigen::Vector2d n = hx.head<2>().normalized();
+  if (n.dot(d) < 0) n = -n;
+  const Eigen::Vector2d t(-n.y(), n.x());
+  const double theta = std::atan2(n.x() * d.y() - n.y() * d.x(), n.dot(d));
+  const double r = RollBall::kRadius;
+  if (std::abs(theta) < kMinEdgeAngle) {
+    *contact_tcp = ball - n * (r + kFingerHalfThickness);
+  } else {
+    const Eigen::Vector2d edge = ball - d * r;
+    const double side = theta > 0 ? 1.0 : -1.0;
+    *contact_tcp = edge - n * kFingerHalfThickness - side * kFingerHalfWidth * t;
+  }
+  *dir = d;
+}
+
+Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
+  const Eigen::Vector3d tcp = world.robot().tcp_pose().p;
+  ++phase_steps_;
+  auto next = [&](Phase p) {
+    phase_ = p;
+    phase_steps_ = 0;
+  };
+  Eigen::Vector3d arm = Eigen::Vector3d::Zero();
+  if (phase_ != Phase::kStrike && phase_ != Phase::kStop)
+    StrikeGeometry(world, &contact_tcp_, &strike_dir_);
+  const Eigen::Vector2d start = contact_tcp_ - strike_dir_ * run_up_;
+  switch (phase_) {
+    case Phase::kAbove: {
+      const Eigen::Vector3d target(start.x(), start.y(), approach_height_);
+      arm = MoveToward(world, target, 0.05);
+      if ((tcp - target).head<2>().norm() < 0.01) next(Phase::kDescend);
+      break;
+    }
+    case Phase::kDescend: {
+      const Eigen::Vector3d target(start.x(), start.y(), strike_z_);
+      arm = MoveToward(world, target, 0.04);
+      if ((tcp - target).norm() < 0.004) next(Phase::kStrike);
+      break;
+    }
+    case Phase::kStrike: {
+      // Along the line: commanded advance; across it: correct the lateral error.
+      const Eigen::Vector2d rel = tcp.head<2>() - contact_tcp_;
+      const double along = rel.dot(strike_dir_);
+      const Eigen::Vector2d lateral = rel - along * strike_dir_;
+      const Eigen::Vector2d step = strike_dir_ * strike_speed_ - lateral;
+      arm = DeltaPosAction(world, Eigen::Vector3d(step.x(), step.y(), strike_z_ - tcp.z()), 0.1);
+      if (along > 0.03) next(Phase::kStop);
+      break;
+    }
+    case Phase::kStop:
+      arm = MoveToward(world, Eigen::Vector3d(tcp.x(), tcp.y(), approach_height_), 0.02);
+      break;
+  }
+  return MakeAction(arm, kGripperClosed);
+}
+
+}  // namespace mtp::tasks

@@ -1,0 +1,38 @@
+// RollBall's scripted expert (pd_ee_delta_pos, gripper closed): lift, go above a run-up point
+// behind the ball on the goal-ball line, lower to ball height, then strike through the ball
+// towards the goal and stop.
+//
+// The closed fingers present a flat front face whose normal is fixed (the orientation is
+// held), and a sphere leaves a flat face along the face normal. To send the ball along any
+// goal direction the expert therefore hits it with the vertical edge of that face, placed on
+// the goal-ball line: the contact normal then runs from the edge through the ball centre,
+// i.e. along the strike direction.
+#pragma once
+
+#include "tasks/roll_ball/roll_ball.h"
+
+namespace mtp::tasks {
+
+class RollBallExpert : public Expert {
+ public:
+  explicit RollBallExpert(const RollBall& task) : task_(task) {}
+  void Reset(const sim::World& world, std::mt19937_64& rng) override;
+  Eigen::VectorXd Act(const sim::World& world) override;
+
+ private:
+  enum class Phase { kAbove, kDescend, kStrike, kStop };
+  // TCP xy at the moment of contact and the strike direction (unit, world xy).
+  void StrikeGeometry(const sim::World& world, Eigen::Vector2d* contact_tcp,
+                      Eigen::Vector2d* dir) const;
+  const RollBall& task_;
+  Phase phase_ = Phase::kAbove;
+  int phase_steps_ = 0;
+  double run_up_ = 0.08;       // m of run-up before the contact point
+  double approach_height_ = 0.09;
+  double strike_z_ = 0.04;     // TCP height during the strike
+  double strike_speed_ = 0.1;  // m per control step commanded during the strike
+  Eigen::Vector2d strike_dir_ = Eigen::Vector2d::UnitX();
+  Eigen::Vector2d contact_tcp_ = Eigen::Vector2d::Zero();
+};
+
+}  // namespace mtp::tasks
