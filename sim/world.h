@@ -30,6 +30,12 @@ struct WorldConfig {
   double default_friction = 0.3;
   double default_restitution = 0.0;
   std::string robot_urdf;          // "" = assets/robots/panda/panda.urdf
+  // Added by sim/ (see docs/physics.md): robot drive and contact details.
+  double drive_stiffness = 1000.0;   // N m/rad (N/m for the fingers), ManiSkill's Panda
+  double drive_damping = 100.0;      // N m s/rad
+  double drive_force_limit = 100.0;  // N m (N)
+  double finger_friction = 2.0;      // friction of the finger links (ManiSkill's finger pads)
+  bool robot_self_collision = false; // non-adjacent robot links collide (adjacent never do)
   void Validate() const;           // throws InputError naming the bad field
 };
 

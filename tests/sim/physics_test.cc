@@ -1,0 +1,246 @@
+// Contact behaviour of 2 cm cubes, robot stability under random actions, determinism and exact
+// save/restore, bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "common/error.h"
+#include "sim/controller.h"
+#include "sim/world.h"
+
+namespace mtp::sim {
+namespace {
+
+ActorSpec Cube(const std::string& name, const Eigen::Vector3d& p) {
+  ActorSpec s;
+  s.name = name;
+  s.shape.type = ShapeType::kBox;
+  s.shape.size = Eigen::Vector3d::Constant(0.01);
+  s.color = Color{0, 0, 1, 1};
+  s.pose.p = p;
+  return s;
+}
+
+TEST(Physics, CubeMassFromDensity) {
+  World world;
+  ActorId c = world.AddActor(Cube("cube", {0.1, 0, 0.01}));
+  EXPECT_NEAR(world.actor_mass(c), 0.008, 1e-12);  // 1000 kg/m^3 * (0.02 m)^3
+}
+
+TEST(Physics, DroppedCubeRestsWithoutDrift) {
+  World world;
+  ActorId c = world.AddActor(Cube("cube", {0.1, 0.05, 0.07}));  // bottom 5 cm above the table
+  for (int i = 0; i < 200; ++i) world.StepPhysics();              // 2 s to settle
+  const Pose settled = world.ActorPose(c);
+  EXPECT_NEAR(settled.p.z(), 0.02 / 2, 0.0005);
+  for (int i = 0; i < 1000; ++i) world.StepPhysics();  // 10 s more
+  const Pose later = world.ActorPose(c);
+  EXPECT_NEAR(later.p.z(), 0.01, 0.0005);
+  EXPECT_LT((later.p - settled.p).norm(), 1e-4) << "drift";
+  EXPECT_LT(later.q.angularDistance(settled.q), 1e-3);
+  EXPECT_LT(world.ActorLinearVelocity(c).norm(), 1e-3);
+}
+
+TEST(Physics, SlidingCubeStopsAfterCoulombDistance) {
+  World world;
+  ActorId c = world.AddActor(Cube("cube", {-0.3, 0.3, 0.01}));
+  for (int i = 0; i < 50; ++i) world.StepPhysics();
+  const Eigen::Vector3d start = world.ActorPose(c).p;
+  const double v0 = 0.5, mu = 0.3, g = 9.81;
+  world.SetActorVelocity(c, Eigen::Vector3d(v0, 0, 0), Eigen::Vector3d::Zero());
+  for (int i = 0; i < 100; ++i) world.StepPhysics();  // stops after v/(mu g) = 0.17 s
+  const Eigen::Vector3d end = world.ActorPose(c).p;
+  const double expected = v0 * v0 / (2 * mu * g);
+  EXPECT_NEAR(end.x() - start.x(), expected, 0.15 * expected);
+  EXPECT_LT(std::abs(end.y() - start.y()), 1e-3);
+  EXPECT_LT(world.ActorLinearVelocity(c).norm(), 1e-3);
+  EXPECT_NEAR(end.z(), 0.01, 0.0005);
+}
+
+TEST(Physics, FastCubeDoesNotTunnelThroughTable) {
+  World world;
+  ActorId c = world.AddActor(Cube("cube", {0.0, -0.3, 0.3}));
+  world.SetActorVelocity(c, Eigen::Vector3d(0, 0, -5.0), Eigen::Vector3d::Zero());
+  for (int i = 0; i < 200; ++i) world.StepPhysics();
+  EXPECT_NEAR(world.ActorPose(c).p.z(), 0.01, 0.001);
+}
+
+TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
+  World world;
+  ActorId c = world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const std::vector<std::string> modes = ControllerModes();
+  Robot& robot = world.robot();
+  const Eigen::VectorXd lo = robot.lower_limits(), hi = robot.upper_limits();
+  const int steps = 10000;
+  for (int step = 0; step < steps; ++step) {
+    // Change mode every 500 steps so every controller is exercised.
+    static std::unique_ptr<Controller> ctrl;
+    if (step % 500 == 0) ctrl = MakeController(modes[(step / 500) % modes.size()]);
+    Eigen::VectorXd a(ctrl->action_dim());
+    for (int i = 0; i < a.size(); ++i) a[i] = u(rng);
+    if (ctrl->name() == "pd_joint_pos")
+      for (int i = 0; i < 7; ++i) a[i] = lo[i] + (a[i] + 1) * 0.5 * (hi[i] - lo[i]);
+    ctrl->SetAction(a, robot);
+    world.StepControl();
+    const Eigen::VectorXd q = robot.qpos(), v = robot.qvel();
+    ASSERT_TRUE(q.allFinite() && v.allFinite()) << "step " << step;
+    for (int i = 0; i < 9; ++i) {
+      ASSERT_GE(q[i], lo[i] - 0.02) << "joint " << i << " step " << step;
+      ASSERT_LE(q[i], hi[i] + 0.02) << "joint " << i << " step " << step;
+    }
+    const Pose p = world.ActorPose(c);
+    ASSERT_TRUE(p.p.allFinite());
+    ASSERT_GT(p.p.z(), 0.01 - 0.003) << "cube below the table at step " << step;
+    for (int l = 0; l < robot.num_links(); ++l)
+      ASSERT_GT(robot.LinkPose(l).p.z(), -0.02) << robot.link_name(l) << " step " << step;
+    if (std::abs(p.p.x()) > 0.4 || std::abs(p.p.y()) > 0.5 || p.p.z() > 0.3)
+      world.SetActorPose(c, Pose{Eigen::Vector3d(0, 0, 0.01), {}});
+  }
+}
+
+// Runs `steps` control steps of seeded random pd_ee_delta_pos actions, recording every state.
+std::vector<WorldState> RunRandom(World& world, uint64_t seed, int steps) {
+  auto ctrl = MakeController("pd_ee_delta_pos");
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<WorldState> out;
+  for (int s = 0; s < steps; ++s) {
+    Eigen::VectorXd a(4);
+    for (int i = 0; i < 4; ++i) a[i] = u(rng);
+    a[2] = -std::abs(a[2]) * 0.5;  // push towards the table and the cube
+    ctrl->SetAction(a, world.robot());
+    world.StepControl();
+    out.push_back(world.GetState());
+  }
+  return out;
+}
+
+TEST(Physics, SameSeedSameActionsBitIdentical) {
+  World a, b;
+  a.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  b.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  const auto sa = RunRandom(a, 11, 60), sb = RunRandom(b, 11, 60);
+  ASSERT_EQ(sa.size(), sb.size());
+  for (size_t i = 0; i < sa.size(); ++i) ASSERT_TRUE(sa[i] == sb[i]) << "step " << i;
+}
+
+TEST(Physics, SaveRestoreReplaysBitIdentically) {
+  World world;
+  world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  RunRandom(world, 5, 20);  // history: contacts, velocities
+  const WorldState saved = world.GetState();
+  const auto first = RunRandom(world, 9, 40);
+  world.SetState(saved);
+  EXPECT_TRUE(world.GetState() == saved);
+  const auto second = RunRandom(world, 9, 40);
+  for (size_t i = 0; i < first.size(); ++i) ASSERT_TRUE(first[i] == second[i]) << "step " << i;
+  // A fresh world put in the saved state behaves the same.
+  World fresh;
+  fresh.AddActor(Cube("cube", {0.3, 0.3, 0.01}));
+  fresh.SetState(saved);
+  const auto third = RunRandom(fresh, 9, 40);
+  for (size_t i = 0; i < first.size(); ++i) ASSERT_TRUE(first[i] == third[i]) << "step " << i;
+}
+
+TEST(Physics, StateLayoutIsManiSkills) {
+  World world;
+  world.AddActor(Cube("cube", {0.05, -0.02, 0.01}));
+  const WorldState s = world.GetState();
+  ASSERT_EQ(s.actors.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.actors[0][0], 0.05);
+  EXPECT_DOUBLE_EQ(s.actors[0][3], 1.0);  // qw
+  EXPECT_DOUBLE_EQ(s.robot[0], -0.615);   // root x
+  EXPECT_DOUBLE_EQ(s.robot[3], 1.0);      // root qw
+  EXPECT_NEAR(s.robot[13 + 3], -5 * M_PI / 8, 1e-12);
+  EXPECT_DOUBLE_EQ(s.robot[13 + 7], 0.04);
+}
+
+TEST(Physics, VisualOnlyActorHasNoPhysics) {
+  World world;
+  ActorSpec goal;
+  goal.name = "goal";
+  goal.type = BodyType::kVisualOnly;
+  goal.shape.type = ShapeType::kTarget;
+  goal.shape.size = Eigen::Vector3d(0.05, 0, 0);
+  goal.pose.p = Eigen::Vector3d(0.05, 0, 0.001);
+  ActorId g = world.AddActor(goal);
+  ActorId c = world.AddActor(Cube("cube", {0.05, 0.0, 0.03}));
+  for (int i = 0; i < 100; ++i) world.StepPhysics();
+  EXPECT_NEAR(world.ActorPose(c).p.z(), 0.01, 0.0005);  // fell through the disc
+  EXPECT_DOUBLE_EQ(world.ActorPose(g).p.z(), 0.001);
+  bool found = false;
+  for (const auto& b : world.scene().bodies) found |= b.name == "goal";
+  EXPECT_TRUE(found);
+}
+
+TEST(Physics, SceneHasTableGroundRobotAndActors) {
+  World world;
+  world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  const SceneDescription& scene = world.scene();
+  ScenePoses poses;
+  world.ScenePosesInto(&poses);
+  ASSERT_EQ(poses.size(), scene.bodies.size());
+  EXPECT_EQ(scene.bodies[0].name, "table");
+  EXPECT_EQ(scene.bodies[0].geoms[0].texture, "wood");
+  EXPECT_EQ(scene.bodies[1].name, "ground");
+  EXPECT_EQ(scene.bodies[1].geoms[0].texture, "ground");
+  int robot_bodies = 0;
+  for (size_t i = 0; i < scene.bodies.size(); ++i) {
+    EXPECT_EQ(scene.bodies[i].segmentation_id, static_cast<int>(i) + 1);
+    if (scene.bodies[i].name.rfind("panda/", 0) == 0) ++robot_bodies;
+  }
+  EXPECT_GE(robot_bodies, 10);
+  EXPECT_EQ(scene.bodies.back().name, "cube");
+  EXPECT_NEAR(poses.back().p.z(), 0.01, 1e-12);
+}
+
+TEST(Physics, BadInputIsRejected) {
+  World world;
+  auto ctrl = MakeController("pd_ee_delta_pos");
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(4);
+  a[1] = std::nan("");
+  try {
+    ctrl->SetAction(a, world.robot());
+    FAIL() << "NaN accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("action[1]"), std::string::npos) << e.what();
+  }
+  a[1] = INFINITY;
+  EXPECT_THROW(ctrl->SetAction(a, world.robot()), InputError);
+  EXPECT_THROW(ctrl->SetAction(Eigen::VectorXd::Zero(7), world.robot()), InputError);
+  EXPECT_THROW(MakeController("pd_banana"), InputError);
+  EXPECT_THROW(world.AddActor(Cube("", {0, 0, 0})), InputError);
+  world.AddActor(Cube("cube", {0, 0, 0.01}));
+  EXPECT_THROW(world.AddActor(Cube("cube", {0, 0, 0.01})), InputError);
+  ActorSpec bad = Cube("bad", {0, 0, 0.01});
+  bad.shape.size.x() = -1;
+  EXPECT_THROW(world.AddActor(bad), InputError);
+  WorldConfig cfg;
+  cfg.sim_freq = 0;
+  EXPECT_THROW(World w(cfg), InputError);
+}
+
+TEST(Physics, MalformedUrdfNamesTheFile) {
+  const std::string path = ::testing::TempDir() + "/broken.urdf";
+  {
+    FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs("<robot name=\"x\"><link name=\"a\"/><joint name=\"j\" type=\"revolute\">", f);
+    std::fclose(f);
+  }
+  WorldConfig cfg;
+  cfg.robot_urdf = path;
+  try {
+    World w(cfg);
+    FAIL() << "malformed URDF accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  cfg.robot_urdf = "/nonexistent/robot.urdf";
+  EXPECT_THROW(World w(cfg), InputError);
+}
+
+}  // namespace
+}  // namespace mtp::sim
