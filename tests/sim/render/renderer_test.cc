@@ -237,6 +237,31 @@ TEST(Renderer, NoEglDeviceGivesAOneLineSystemError) {
   EXPECT_THROW(Renderer::Create(cfg), InputError);
 }
 
+TEST(Renderer, PandaMeshesRenderWithTheirOwnIds) {
+  const ExampleScene ex = MakeExampleScene({0.05, 0.05}, {0.25, 0.05}, /*with_robot=*/true);
+  // The spec's rest pose puts the TCP (hand + 0.1034 along hand z) near (0, 0, 0.17), pointing down.
+  const Pose& hand = ex.poses[ex.poses.size() - 3];
+  const Eigen::Vector3d tcp = hand.ToIsometry() * Eigen::Vector3d(0, 0, 0.1034);
+  EXPECT_NEAR((tcp - Eigen::Vector3d(0, 0, 0.17)).norm(), 0, 0.03) << tcp.transpose();
+  EXPECT_LT((hand.q * Eigen::Vector3d::UnitZ()).z(), -0.99);
+  Camera human;
+  human.eye = Eigen::Vector3d(0.6, 0.7, 0.6);
+  human.target = Eigen::Vector3d(0, 0, 0.35);
+  human.width = human.height = 512;
+  human.fovy = 1.0;
+  const RenderOutput out = RenderAll(ex, human);
+  MaybeDump("robot_human", out.rgb);
+  int links_seen = 0;
+  for (int id = 10; id <= 20; ++id) links_seen += cv::countNonZero(out.segmentation == id) > 0;
+  EXPECT_GE(links_seen, 10);
+  // Links are white (neutral grey in shade: the (1, 1, -1) light points away from this camera).
+  const cv::Scalar m = cv::mean(out.rgb, out.segmentation == 11);
+  EXPECT_GT(m[0], 50);
+  EXPECT_NEAR(m[0], m[2], 10);
+  const RenderOutput policy = RenderAll(ex, Camera{});
+  MaybeDump("robot_policy", policy.rgb);
+}
+
 TEST(Camera, ProjectionRoundTrips) {
   Camera cam;
   cam.width = 160;
