@@ -1,0 +1,67 @@
+// Demonstration generation with the scripted experts, and replay of a written dataset
+// (the logic behind `mtpbench demos` and `mtpbench replay`; the CLI only parses flags).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sim/render/renderer.h"
+#include "tasks/dataset_writer.h"
+#include "tasks/env.h"
+
+namespace mtp::tasks {
+
+// Demonstration seeds stay below this; evaluation seeds start here (protocol.md).
+inline constexpr std::uint64_t kFirstEvalSeed = 10000;
+
+// One expert episode on `seed`, optionally recorded. The expert draws its own variation from a
+// generator derived from the seed. The episode ends `extra_steps` after the first success or
+// at max_episode_steps.
+struct ExpertEpisode {
+  bool success = false;
+  int steps = 0;
+  int first_success_step = -1;  // 1-based step of the first success, -1 if none
+};
+ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
+                               EpisodeRecord* record = nullptr);
+
+struct DemoConfig {
+  std::string task = "PushCube";
+  int episodes = 50;                 // successful episodes to keep
+  std::uint64_t seed_start = 0;
+  std::string out_dir;
+  bool force = false;                // overwrite an existing output folder
+  int extra_steps = 2;               // steps recorded after the first success
+  void Validate() const;             // InputError naming the bad field
+};
+
+struct DemoStats {
+  int kept = 0;
+  int tried = 0;
+  std::vector<std::uint64_t> failed_seeds;
+  double mean_steps = 0.0;           // over kept episodes
+  double seconds = 0.0;
+  std::string h5_path;
+};
+
+// Checks the output folder: InputError if it exists and is not empty, unless `force`.
+void CheckOutputFolder(const std::string& dir, bool force);
+
+// Generates config.episodes successful expert episodes from consecutive seeds starting at
+// seed_start (all < kFirstEvalSeed) and writes the dataset. `renderer` may be null (no rgb
+// stored). `progress(kept, tried)` is called after every episode.
+DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
+                        const std::function<void(int kept, int tried)>& progress = {});
+
+// Replay of one episode: re-simulated from its first env_state with its actions.
+struct ReplayEpisode {
+  int episode_id = 0;
+  double max_state_deviation = 0.0;  // max |replayed - stored| over all env_state entries
+  bool stored_success = false;
+  bool replayed_success = false;
+};
+std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path);
+
+}  // namespace mtp::tasks
