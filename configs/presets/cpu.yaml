@@ -1,0 +1,33 @@
+# Results on a 2-core CPU (policies.md "Presets"): the small encoder at 64 x 64 (crop 58),
+# a narrower U-Net and fewer iterations, so that a whole table finishes in hours.
+obs:
+  n_obs_steps: 2
+  pred_horizon: 16
+  act_horizon: 8
+  image_size: 64
+  crop_fraction: 0.9
+encoder:
+  type: small
+  feature_dim: 64
+  num_keypoints: 32
+  channels: [32, 64, 128]
+unet:
+  down_dims: [64, 128, 256]
+  kernel_size: 5
+  n_groups: 8
+  time_embed_dim: 64
+diffusion:
+  train_steps: 100
+  sampler: ddpm
+  ddim_steps: 10
+flow:
+  n_steps: 10
+  time_scale: 20
+train:
+  iterations: 4000
+  batch_size: 64
+  lr: 3.0e-4
+  warmup_steps: 200
+  checkpoint_every: 500
+  log_every: 20
+  seed: 42

@@ -1,0 +1,33 @@
+# The paper's scale (policies.md "Presets"), for a GPU: ResNet18 encoders at 128 x 128,
+# U-Net down_dims 256/512/1024, 30k iterations at batch 128.
+obs:
+  n_obs_steps: 2
+  pred_horizon: 16
+  act_horizon: 8
+  image_size: 128
+  crop_fraction: 0.9
+encoder:
+  type: resnet18
+  feature_dim: 64
+  num_keypoints: 32
+unet:
+  down_dims: [256, 512, 1024]
+  kernel_size: 5
+  n_groups: 8
+  time_embed_dim: 128
+diffusion:
+  train_steps: 100
+  sampler: ddpm
+  ddim_steps: 10
+flow:
+  n_steps: 10
+  time_scale: 20
+train:
+  iterations: 30000
+  batch_size: 128
+  lr: 1.0e-4
+  weight_decay: 1.0e-6
+  warmup_steps: 500
+  checkpoint_every: 2000
+  log_every: 50
+  seed: 42

@@ -1,0 +1,33 @@
+# The main job and CI smoke runs (policies.md "Presets"): the smallest settings that still show
+# learning, minutes per policy on 2 cores.
+obs:
+  n_obs_steps: 2
+  pred_horizon: 16
+  act_horizon: 8
+  image_size: 48
+  crop_fraction: 0.9
+encoder:
+  type: small
+  feature_dim: 32
+  num_keypoints: 16
+  channels: [16, 32, 32]
+unet:
+  down_dims: [32, 64, 128]
+  kernel_size: 5
+  n_groups: 8
+  time_embed_dim: 32
+diffusion:
+  train_steps: 100
+  sampler: ddpm
+  ddim_steps: 10
+flow:
+  n_steps: 10
+  time_scale: 20
+train:
+  iterations: 600
+  batch_size: 32
+  lr: 1.0e-3
+  warmup_steps: 50
+  checkpoint_every: 200
+  log_every: 10
+  seed: 42

@@ -1,0 +1,103 @@
+#include "policy/config.h"
+
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include "common/error.h"
+#include "policy/registry.h"
+
+namespace mtp::policy {
+namespace {
+
+PolicyConfig Preset(const std::string& name) {
+  PolicyConfig c;
+  ApplyYamlFile(PresetPath(name), &c);
+  return c;
+}
+
+TEST(ConfigTest, EveryPresetLoadsAndValidates) {
+  const auto names = PresetNames();
+  ASSERT_EQ(names, (std::vector<std::string>{"cpu", "paper", "quick"}));
+  for (const auto& name : names) {
+    SCOPED_TRACE(name);
+    EXPECT_NO_THROW(Preset(name).Validate());
+  }
+  EXPECT_EQ(Preset("paper").encoder.type, "resnet18");
+  EXPECT_EQ(Preset("paper").obs.image_size, 128);
+  EXPECT_EQ(Preset("paper").unet.down_dims, (std::vector<int>{256, 512, 1024}));
+  EXPECT_EQ(Preset("cpu").encoder.type, "small");
+}
+
+TEST(ConfigTest, UnknownKeysAreRejectedWithTheirPath) {
+  PolicyConfig c;
+  try {
+    ApplyYaml(YAML::Load("unet: {down_dim: [1, 2]}"), &c);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unet.down_dim"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ApplyYaml(YAML::Load("trian: {lr: 1}"), &c), InputError);
+  EXPECT_THROW(ApplyYaml(YAML::Load("train: {lr: fast}"), &c), InputError);
+}
+
+TEST(ConfigTest, ValidateNamesTheBadField) {
+  PolicyConfig c;
+  c.unet.down_dims = {64, 100};
+  try {
+    c.Validate();
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unet.down_dims"), std::string::npos) << e.what();
+  }
+  c = PolicyConfig();
+  c.obs.pred_horizon = 6;  // < n_obs - 1 + act_horizon
+  EXPECT_THROW(c.Validate(), InputError);
+  c = PolicyConfig();
+  c.encoder.type = "vit";
+  EXPECT_THROW(c.Validate(), InputError);
+  c = PolicyConfig();
+  EXPECT_THROW(c.Validate(/*need_dims=*/true), InputError);  // action_dim 0
+}
+
+TEST(ConfigTest, ExpandedYamlRoundTripsEveryField) {
+  PolicyConfig c = Preset("cpu");
+  c.action_dim = 7;
+  c.train.lr = 3.3e-4;
+  c.train.seed = 1234567890123ULL;
+  c.diffusion.sampler = "ddim";
+  const std::string text = ToYamlText(c);
+  const PolicyConfig back = ConfigFromYamlText(text, "test");
+  EXPECT_EQ(FlattenConfig(back), FlattenConfig(c));
+  EXPECT_EQ(back.train.lr, 3.3e-4);
+  EXPECT_EQ(back.train.seed, 1234567890123ULL);
+  // Every field is written, defaults included.
+  EXPECT_NE(text.find("ema_max_decay"), std::string::npos);
+}
+
+TEST(ConfigTest, RegistryListsVariantsAndAppliesThem) {
+  const auto names = PolicyNames();
+  for (const char* n : {"dp", "fp", "dp_single_obs", "fp_single_obs", "dp_multi_obs",
+                        "fp_multi_obs"}) {
+    EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  }
+  PolicyConfig c;
+  ApplyPolicyVariant("fp_single_obs", &c);
+  EXPECT_EQ(c.policy, "fp_single_obs");
+  EXPECT_EQ(c.obs.n_obs_steps, 1);
+  ApplyPolicyVariant("dp_multi_obs", &c);
+  EXPECT_EQ(c.obs.n_obs_steps, 9);
+  EXPECT_NO_THROW(c.Validate());
+  EXPECT_THROW(ApplyPolicyVariant("mtp_typo", &c), InputError);
+}
+
+TEST(ConfigTest, UnknownPresetListsTheKnownOnes) {
+  try {
+    PresetPath("fast");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("quick"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace mtp::policy
