@@ -50,7 +50,9 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
   ExpertEpisode ep;
   const int max_steps = env.max_episode_steps();
   for (int t = 0; t < max_steps; ++t) {
-    const Eigen::VectorXd action = expert->Act(env.world());
+    // Actions are stored as float32: step with exactly the stored values so that replay from
+    // the file reproduces the episode bit for bit.
+    const Eigen::VectorXd action = expert->Act(env.world()).cast<float>().cast<double>();
     StepResult r = env.Step(action);
     ep.steps = t + 1;
     if (r.success && ep.first_success_step < 0) ep.first_success_step = t + 1;

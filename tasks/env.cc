@@ -7,10 +7,7 @@
 
 namespace mtp::tasks {
 
-std::vector<std::string> ConditionNames() {
-  return {"clean", "red_light", "green_light", "blue_light", "saturation_jitter",
-          "static_distractors"};
-}
+std::vector<std::string> ConditionNames() { return sim::KnownConditions(); }
 
 void EnvConfig::Validate() const {
   MakeTask(task);  // throws InputError listing known tasks
@@ -56,10 +53,11 @@ Env::~Env() = default;
 
 int Env::action_dim() const { return controller_->action_dim(); }
 
-Observation Env::Reset(std::uint64_t seed) {
+Observation Env::Reset(std::uint64_t seed, int episode) {
   seed_ = seed;
   std::mt19937_64 rng(seed);
   task_->Initialize(*world_, rng);
+  if (renderer_ != nullptr) PreparePerturbation(episode);
   // Canonicalise: a state restored by SetState() must continue bit-identically to this one, so
   // the episode starts from exactly such a restored state (contact caches cleared).
   world_->SetState(world_->GetState());
@@ -103,12 +101,35 @@ Observation Env::Observe(bool render) {
   return o;
 }
 
+void Env::PreparePerturbation(int episode) {
+  if (config_.condition == "clean") {
+    perturbation_ = sim::VisualPerturbation();
+    perturbation_.condition = "clean";
+    return;
+  }
+  // Distractors keep away from every task object, the goal and the robot base.
+  std::vector<Eigen::Vector3d> keep_out;
+  for (int a = 0; a < world_->num_actors(); ++a) keep_out.push_back(world_->ActorPose(a).p);
+  keep_out.push_back(world_->robot().base_pose().p);
+  perturbation_ = sim::MakePerturbation(config_.condition, episode, seed_, world_->scene(),
+                                        keep_out, task_->policy_camera());
+  // The distractors are render-only bodies: the scene is re-uploaded when they change.
+  if (!perturbation_.extra_bodies.empty() || scene_has_extras_) {
+    sim::SceneDescription scene = world_->scene();
+    perturbation_.AddBodiesTo(&scene);
+    renderer_->SetScene(scene);
+    scene_has_extras_ = !perturbation_.extra_bodies.empty();
+  }
+}
+
 cv::Mat Env::RenderCamera(const sim::Camera& camera) {
   MTP_CHECK(renderer_ != nullptr, "RenderCamera needs a renderer");
   world_->ScenePosesInto(&poses_);
+  perturbation_.AddPosesTo(&poses_);
   sim::RenderRequest req;
   sim::RenderOutput out;
-  renderer_->Render(poses_, camera, lights_, req, &out);
+  renderer_->Render(poses_, camera, perturbation_.lights, req, &out);
+  perturbation_.PostProcess(&out.rgb);
   return out.rgb;
 }
 

@@ -14,13 +14,14 @@
 #include <vector>
 
 #include "sim/controller.h"
+#include "sim/render/perturbation.h"
 #include "sim/render/renderer.h"
 #include "sim/world.h"
 #include "tasks/task.h"
 
 namespace mtp::tasks {
 
-// The visual conditions of protocol.md; "clean" is the unperturbed scene.
+// The visual conditions of protocol.md (sim::KnownConditions()); "clean" is unperturbed.
 std::vector<std::string> ConditionNames();
 
 struct EnvConfig {
@@ -72,7 +73,9 @@ class Env {
   ~Env();
 
   // Starts an episode from `seed` (the task's randomisation draws from mt19937_64(seed)).
-  Observation Reset(std::uint64_t seed);
+  // `episode` is the episode's index within its evaluation cell: perturbations that vary per
+  // episode (saturation_jitter's factor) use it; distractor placement uses the seed.
+  Observation Reset(std::uint64_t seed, int episode = 0);
   // One control step (1 / 20 s). Throws InputError for a wrong-length or non-finite action.
   StepResult Step(const Eigen::VectorXd& action);
   // Observation of the current state (renders if a renderer is attached and `render`).
@@ -98,13 +101,16 @@ class Env {
   cv::Mat RenderCamera(const sim::Camera& camera);
 
  private:
+  // Builds this episode's perturbation (after the task placed its objects).
+  void PreparePerturbation(int episode);
   EnvConfig config_;
   std::string control_mode_;
   std::unique_ptr<Task> task_;
   std::unique_ptr<sim::World> world_;
   std::unique_ptr<sim::Controller> controller_;
   sim::Renderer* renderer_ = nullptr;
-  sim::Lights lights_;
+  sim::VisualPerturbation perturbation_;  // of the current episode (lights, extras, post-process)
+  bool scene_has_extras_ = false;          // the renderer's scene includes distractor bodies
   sim::ScenePoses poses_;
   int elapsed_steps_ = 0;
   std::uint64_t seed_ = 0;

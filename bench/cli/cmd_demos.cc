@@ -1,10 +1,117 @@
-// PLACEHOLDER until its owner lands it: registers the subcommand so the tool links.
+// `mtpbench demos`: scripted-expert demonstration datasets (tasks.md "Demonstrations").
+//   mtpbench demos --task PushCube --episodes 50 --out demos/PushCube [--seed-start 0] [--force]
+//   mtpbench demos --task RollBall --measure 200      # expert success rate, nothing written
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <memory>
+
 #include "bench/cli/commands.h"
 #include "common/error.h"
+#include "common/progress.h"
+#include "sim/render/renderer.h"
+#include "tasks/demos.h"
+#include "tasks/registry.h"
 
 namespace mtp::cli {
-void AddDemosCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("demos", "(not built yet)");
-  cmd->callback([] { throw InputError("subcommand 'demos' is not built yet"); });
+
+namespace {
+
+struct DemosArgs {
+  tasks::DemoConfig demo;
+  int measure = 0;
+  bool no_rgb = false;
+  std::string device = "auto";
+};
+
+std::string KnownTasks() {
+  std::string s;
+  for (const auto& n : tasks::TaskNames()) s += (s.empty() ? "" : ", ") + n;
+  return s;
 }
+
+// The 200-seed style measurement: success rate and mean episode length, no rendering.
+void Measure(const DemosArgs& a) {
+  tasks::EnvConfig cfg;
+  cfg.task = a.demo.task;
+  tasks::Env env(cfg, nullptr);
+  ProgressBar bar("expert " + env.task().name(), a.measure);
+  int ok = 0;
+  double steps = 0;
+  std::vector<std::uint64_t> failed;
+  for (int i = 0; i < a.measure; ++i) {
+    const std::uint64_t seed = a.demo.seed_start + i;
+    const tasks::ExpertEpisode ep = tasks::RunExpertEpisode(env, seed, 0);
+    if (ep.success) {
+      ++ok;
+      steps += ep.first_success_step;
+    } else {
+      failed.push_back(seed);
+    }
+    bar.Update(i + 1, Msg("success ", ok, "/", i + 1));
+  }
+  bar.Finish(Msg("success ", ok, "/", a.measure));
+  nlohmann::json j = {{"task", env.task().name()},
+                      {"control_mode", env.control_mode()},
+                      {"seed_start", a.demo.seed_start},
+                      {"episodes", a.measure},
+                      {"success_rate", static_cast<double>(ok) / a.measure},
+                      {"mean_steps_to_success", ok ? steps / ok : 0.0},
+                      {"max_episode_steps", env.max_episode_steps()},
+                      {"failed_seeds", failed}};
+  std::printf("%s\n", j.dump().c_str());
+}
+
+void Run(const DemosArgs& a) {
+  tasks::MakeTask(a.demo.task);  // unknown task: one-line error before anything else
+  if (a.measure > 0) {
+    Measure(a);
+    return;
+  }
+  a.demo.Validate();
+  tasks::CheckOutputFolder(a.demo.out_dir, a.demo.force);
+  std::unique_ptr<sim::Renderer> renderer;
+  if (!a.no_rgb) {
+    sim::RendererConfig rc;
+    rc.device = a.device;
+    renderer = sim::Renderer::Create(rc);
+  }
+  ProgressBar bar("demos " + a.demo.task, a.demo.episodes);
+  const tasks::DemoStats st = tasks::GenerateDemos(a.demo, renderer.get(), [&](int kept, int tried) {
+    bar.Update(kept, Msg("success ", kept, "/", tried, " tried"));
+  });
+  bar.Finish(Msg("success ", st.kept, "/", st.tried, " tried"));
+  nlohmann::json j = {{"file", st.h5_path},
+                      {"episodes", st.kept},
+                      {"seeds_tried", st.tried},
+                      {"expert_success_rate", static_cast<double>(st.kept) / st.tried},
+                      {"mean_steps", st.mean_steps},
+                      {"seconds", st.seconds},
+                      {"episodes_per_minute", st.kept / st.seconds * 60.0},
+                      {"rgb", renderer != nullptr}};
+  std::printf("%s\n", j.dump().c_str());
+}
+
+}  // namespace
+
+void AddDemosCommand(CLI::App& app) {
+  auto args = std::make_shared<DemosArgs>();
+  auto* cmd = app.add_subcommand("demos", "generate scripted-expert demonstrations (HDF5 + JSON)");
+  cmd->add_option("--task", args->demo.task, "task name: " + KnownTasks())->required();
+  cmd->add_option("--episodes", args->demo.episodes, "successful episodes to keep (default 50)");
+  cmd->add_option("--out", args->demo.out_dir, "output folder");
+  cmd->add_option("--seed-start", args->demo.seed_start,
+                  "first episode seed (demonstration seeds stay < 10000)");
+  cmd->add_flag("--force", args->demo.force, "overwrite an existing output folder");
+  cmd->add_flag("--no-rgb", args->no_rgb, "store no images (no EGL needed)");
+  cmd->add_option("--device", args->device, "render device: auto, software or an EGL index");
+  cmd->add_option("--measure", args->measure,
+                  "run the expert on this many seeds and print its success rate; writes nothing");
+  cmd->callback([args] {
+    if (args->measure <= 0 && args->demo.out_dir.empty())
+      throw InputError("demos: --out is required (or --measure N)");
+    Run(*args);
+  });
+}
+
 }  // namespace mtp::cli
