@@ -4,8 +4,10 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/error.h"
@@ -132,9 +134,10 @@ void ImplicitPdDrive::finalizeMultiDof() {
 }
 
 int ImplicitPdDrive::getIslandIdA() const {
-  if (btMultiBodyLinkCollider* col = m_bodyA->getBaseCollider()) return col->getIslandTag();
+  // Links first: a fixed base's collider may be static (island -1).
   for (int i = 0; i < m_bodyA->getNumLinks(); ++i)
     if (m_bodyA->getLink(i).m_collider) return m_bodyA->getLink(i).m_collider->getIslandTag();
+  if (btMultiBodyLinkCollider* col = m_bodyA->getBaseCollider()) return col->getIslandTag();
   return -1;
 }
 
@@ -166,11 +169,124 @@ void ImplicitPdDrive::createConstraintRows(btMultiBodyConstraintArray& rows,
   last_force_ = getAppliedImpulse(0) / h;  // of the previous solve (written back by the solver)
 }
 
+SpeculativeJointLimit::SpeculativeJointLimit(btMultiBody* body, int link, double lower, double upper,
+                                             double erp)
+    : btMultiBodyConstraint(body, body, link, link, 2, true, MULTIBODY_CONSTRAINT_LIMIT),
+      lower_(lower),
+      upper_(upper),
+      erp_(erp) {}
+
+void SpeculativeJointLimit::finalizeMultiDof() {
+  allocateJacobiansMultiDof();
+  const int offset = 6 + m_bodyA->getLink(m_linkA).m_dofOffset;
+  jacobianA(0)[offset] = 1;   // lower: q - lower >= 0
+  jacobianA(1)[offset] = -1;  // upper: upper - q >= 0
+  m_numDofsFinalized = m_jacSizeBoth;
+}
+
+int SpeculativeJointLimit::getIslandIdA() const {
+  if (m_bodyA->getLink(m_linkA).m_collider) return m_bodyA->getLink(m_linkA).m_collider->getIslandTag();
+  for (int i = 0; i < m_bodyA->getNumLinks(); ++i)
+    if (m_bodyA->getLink(i).m_collider) return m_bodyA->getLink(i).m_collider->getIslandTag();
+  return -1;
+}
+
+int SpeculativeJointLimit::getIslandIdB() const { return getIslandIdA(); }
+
+void SpeculativeJointLimit::createConstraintRows(btMultiBodyConstraintArray& rows,
+                                                 btMultiBodyJacobianData& data,
+                                                 const btContactSolverInfo& info) {
+  if (m_numDofsFinalized != m_jacSizeBoth) finalizeMultiDof();
+  const double h = info.m_timeStep;
+  const double q = m_bodyA->getJointPos(m_linkA);
+  const btVector3 zero(0, 0, 0);
+  for (int r = 0; r < 2; ++r) {
+    const double gap = r == 0 ? q - lower_ : upper_ - q;
+    // Allowed velocity towards the limit along this row's direction (negative = approaching).
+    const double v_min = gap >= 0 ? -gap / h : -erp_ * gap / h;
+    btMultiBodySolverConstraint& row = rows.expandNonInitializing();
+    fillMultiBodyConstraint(row, data, jacobianA(r), jacobianB(r), zero, zero, zero, zero, 0, info,
+                            0, m_maxAppliedImpulse, false, 1, false, v_min);
+    // Only push when the row would be violated: rhs from the current row velocity.
+    const double v = r == 0 ? m_bodyA->getJointVel(m_linkA) : -m_bodyA->getJointVel(m_linkA);
+    row.m_rhs = (v_min - v) * row.m_jacDiagABInv;
+    row.m_rhsPenetration = 0;
+    row.m_cfm = 0;
+    row.m_orgConstraint = this;
+    row.m_orgDofIndex = r;
+  }
+}
+
+namespace {
+
+// Strict order on manifolds: object indices, then point count and point coordinates.
+bool ManifoldLess(const btPersistentManifold* a, const btPersistentManifold* b) {
+  const int a0 = a->getBody0()->getWorldArrayIndex(), a1 = a->getBody1()->getWorldArrayIndex();
+  const int b0 = b->getBody0()->getWorldArrayIndex(), b1 = b->getBody1()->getWorldArrayIndex();
+  if (a0 != b0) return a0 < b0;
+  if (a1 != b1) return a1 < b1;
+  if (a->getNumContacts() != b->getNumContacts()) return a->getNumContacts() < b->getNumContacts();
+  for (int i = 0; i < a->getNumContacts(); ++i) {
+    const btManifoldPoint& pa = a->getContactPoint(i);
+    const btManifoldPoint& pb = b->getContactPoint(i);
+    for (int k = 0; k < 3; ++k) {
+      if (pa.m_localPointA[k] != pb.m_localPointA[k]) return pa.m_localPointA[k] < pb.m_localPointA[k];
+      if (pa.m_localPointB[k] != pb.m_localPointB[k]) return pa.m_localPointB[k] < pb.m_localPointB[k];
+    }
+  }
+  return false;  // identical content: either order gives the same solver arithmetic
+}
+
+}  // namespace
+
+void CanonicalDispatcher::ClearNow(btOverlappingPairCache* pairs) {
+  // Removing and re-adding every pair releases its collision algorithm and manifolds.
+  pairs->sortOverlappingPairs(this);
+  clear_ = false;
+}
+
 void CanonicalDispatcher::dispatchAllCollisionPairs(btOverlappingPairCache* pairs,
                                                     const btDispatcherInfo& info,
                                                     btDispatcher* dispatcher) {
-  pairs->sortOverlappingPairs(this);
+  if (clear_) ClearNow(pairs);
   btCollisionDispatcher::dispatchAllCollisionPairs(pairs, info, dispatcher);
+  std::vector<btPersistentManifold*> sorted(m_manifoldsPtr.size());
+  for (int i = 0; i < m_manifoldsPtr.size(); ++i) sorted[i] = m_manifoldsPtr[i];
+  std::sort(sorted.begin(), sorted.end(), ManifoldLess);
+  for (int i = 0; i < m_manifoldsPtr.size(); ++i) {
+    m_manifoldsPtr[i] = sorted[i];
+    sorted[i]->m_index1a = i;  // the dispatcher's back index, used when a manifold is released
+  }
+}
+
+void CanonicalSolver::SetConstraintOrder(btMultiBodyDynamicsWorld* world) {
+  order_.clear();
+  for (int i = 0; i < world->getNumMultiBodyConstraints(); ++i) order_[world->getMultiBodyConstraint(i)] = i;
+}
+
+void CanonicalSolver::solveMultiBodyGroup(btCollisionObject** bodies, int num_bodies,
+                                          btPersistentManifold** manifolds, int num_manifolds,
+                                          btTypedConstraint** constraints, int num_constraints,
+                                          btMultiBodyConstraint** mb_constraints,
+                                          int num_mb_constraints, const btContactSolverInfo& info,
+                                          btIDebugDraw* debug, btDispatcher* dispatcher) {
+  bodies_.assign(bodies, bodies + num_bodies);
+  std::sort(bodies_.begin(), bodies_.end(), [](const btCollisionObject* a, const btCollisionObject* b) {
+    return a->getWorldArrayIndex() < b->getWorldArrayIndex();
+  });
+  manifolds_.assign(manifolds, manifolds + num_manifolds);
+  std::sort(manifolds_.begin(), manifolds_.end(), ManifoldLess);
+  mb_constraints_.assign(mb_constraints, mb_constraints + num_mb_constraints);
+  std::sort(mb_constraints_.begin(), mb_constraints_.end(),
+            [this](const btMultiBodyConstraint* a, const btMultiBodyConstraint* b) {
+              auto ia = order_.find(a), ib = order_.find(b);
+              MTP_CHECK(ia != order_.end() && ib != order_.end(), "multibody constraint without order");
+              return ia->second < ib->second;
+            });
+  MTP_CHECK(num_constraints == 0, "typed constraints are not used by mtp::sim::World");
+  btMultiBodyConstraintSolver::solveMultiBodyGroup(
+      bodies_.data(), num_bodies, manifolds_.data(), num_manifolds, constraints, num_constraints,
+      mb_constraints_.data(), num_mb_constraints, info, debug, dispatcher);
 }
 
 }  // namespace mtp::sim::internal

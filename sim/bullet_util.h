@@ -5,6 +5,9 @@
 #include <btBulletDynamicsCommon.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+
+#include <unordered_map>
 
 #include <Eigen/Geometry>
 #include <memory>
@@ -12,6 +15,8 @@
 #include <vector>
 
 #include "sim/types.h"
+
+class btMultiBodyDynamicsWorld;
 
 namespace mtp::sim::internal {
 
@@ -69,15 +74,65 @@ class ImplicitPdDrive : public btMultiBodyConstraint {
   double last_force_ = 0;
 };
 
-// A dispatcher that makes every physics step a function of the current state only: before the
-// narrow phase it sorts the broadphase pairs by proxy id, which also releases all contact
-// manifolds, so contacts are regenerated in a canonical order with no warm-start history. This
-// is what makes SetState + the same actions replay bit-identically.
+// Joint limits of one 1-dof joint as two always-present unilateral rows (lower, upper). Unlike
+// btMultiBodyJointLimitConstraint, which only adds a row once the limit is already crossed, the
+// rows are speculative: the joint may approach the limit by at most the remaining gap in one
+// step, so a fast joint (a light finger flung by the arm) cannot overshoot. A crossed limit is
+// pushed back at erp * gap / h.
+class SpeculativeJointLimit : public btMultiBodyConstraint {
+ public:
+  SpeculativeJointLimit(btMultiBody* body, int link, double lower, double upper, double erp = 0.2);
+  void finalizeMultiDof() override;
+  int getIslandIdA() const override;
+  int getIslandIdB() const override;
+  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
+                            const btContactSolverInfo& info) override;
+  void debugDraw(btIDebugDraw*) override {}
+
+ private:
+  double lower_, upper_, erp_;
+};
+
+// A dispatcher that makes the contact solve independent of the broadphase's history: after the
+// narrow phase it sorts the contact manifolds into a canonical order (by the two objects' world
+// indices, then by content), so the solver sees the same rows in the same order whenever the
+// bodies and the persistent contact points are the same. RequestClear() drops every manifold
+// (and collision algorithm) before the next narrow phase: World does that on SetState and on
+// teleports, so a restored world steps exactly like a freshly built world in that state.
 class CanonicalDispatcher : public btCollisionDispatcher {
  public:
   using btCollisionDispatcher::btCollisionDispatcher;
+  void RequestClear() { clear_ = true; }
+  // Drops all manifolds now (used by SetState so contact queries see no stale points).
+  void ClearNow(btOverlappingPairCache* pairs);
   void dispatchAllCollisionPairs(btOverlappingPairCache* pairs, const btDispatcherInfo& info,
                                  btDispatcher* dispatcher) override;
+
+ private:
+  bool clear_ = false;
+};
+
+// The multibody solver with a canonical row order. Bullet hands the solver the bodies, manifolds
+// and constraints grouped by simulation island, and island ids and membership depend on the
+// broadphase's pair history; sorting everything here (with all islands batched into one call)
+// makes the solve a function of the bodies and contact points only. (Bullet's non-split-island
+// path is not usable: btMultiBodyDynamicsWorld passes the typed-constraint count as the
+// multibody-constraint count there and silently drops every joint drive and limit.)
+class CanonicalSolver : public btMultiBodyConstraintSolver {
+ public:
+  // Records the current multibody-constraint order of `world` as the canonical one.
+  void SetConstraintOrder(btMultiBodyDynamicsWorld* world);
+  void solveMultiBodyGroup(btCollisionObject** bodies, int num_bodies, btPersistentManifold** manifolds,
+                           int num_manifolds, btTypedConstraint** constraints, int num_constraints,
+                           btMultiBodyConstraint** mb_constraints, int num_mb_constraints,
+                           const btContactSolverInfo& info, btIDebugDraw* debug,
+                           btDispatcher* dispatcher) override;
+
+ private:
+  std::unordered_map<const btMultiBodyConstraint*, int> order_;
+  std::vector<btCollisionObject*> bodies_;
+  std::vector<btPersistentManifold*> manifolds_;
+  std::vector<btMultiBodyConstraint*> mb_constraints_;
 };
 
 }  // namespace mtp::sim::internal

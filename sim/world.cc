@@ -71,8 +71,9 @@ void WorldConfig::Validate() const {
 // its principal inertia frame; every URDF link keeps an offset into its body for poses.
 class PandaRobot : public Robot {
  public:
-  PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world, RobotModel model)
-      : world_(world), model_(std::move(model)) {
+  PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
+             internal::CanonicalDispatcher* dispatcher, RobotModel model)
+      : world_(world), dispatcher_(dispatcher), model_(std::move(model)) {
     kin_ = std::make_unique<Kinematics>(model_);
     for (const auto& w : model_.warnings) spdlog::warn("robot URDF '{}': {}", model_.source, w);
     const int n = static_cast<int>(model_.links.size());
@@ -196,7 +197,6 @@ class PandaRobot : public Robot {
       int mask = b == 0 ? kGroupActor : (kGroupActor | kGroupStatic);
       if (cfg.robot_self_collision) mask |= kGroupRobot | (b == 0 ? 0 : kGroupRobotBase);
       if (b == 0) {
-        col->setCollisionFlags(col->getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT);
         mb_->setBaseCollider(col.get());
       } else {
         mb_->getLink(b - 1).m_collider = col.get();
@@ -216,7 +216,8 @@ class PandaRobot : public Robot {
       world_->addMultiBodyConstraint(drive.get());
       drives_[d] = std::move(drive);
       if (lk.lower > -1e8) {
-        auto limit = std::make_unique<btMultiBodyJointLimitConstraint>(mb_.get(), link, lk.lower, lk.upper);
+        auto limit = std::make_unique<internal::SpeculativeJointLimit>(mb_.get(), link, lk.lower, lk.upper);
+        limit->setMaxAppliedImpulse(1e4);
         world_->addMultiBodyConstraint(limit.get());
         limits_.push_back(std::move(limit));
       }
@@ -239,6 +240,7 @@ class PandaRobot : public Robot {
     mb_->setBaseVel(btVector3(0, 0, 0));
     mb_->setBaseOmega(btVector3(0, 0, 0));
     UpdateKinematics();
+    dispatcher_->RequestClear();  // a teleport invalidates persistent contacts
   }
   Pose base_pose() const override { return base_; }
 
@@ -250,6 +252,7 @@ class PandaRobot : public Robot {
       drives_[d]->SetTarget(q[d]);
     }
     UpdateKinematics();
+    dispatcher_->RequestClear();
   }
   // Exact restore of positions, velocities and targets (WorldState).
   void SetJointState(const double* q, const double* v, const double* targets) {
@@ -314,7 +317,22 @@ class PandaRobot : public Robot {
     mb_->forwardKinematics(scratch_q_, scratch_v_);
     mb_->updateCollisionObjectWorldTransforms(scratch_q_, scratch_v_);
   }
-  const std::array<double, kDof>& force_limits() const { return force_limit_; }
+  // Projects joints that the iterative solver let cross a limit (a light finger flung by the
+  // flailing arm) back onto it, removing the velocity into the limit. Deterministic, and a no-op
+  // in normal operation.
+  void ProjectJointLimits() {
+    for (int d = 0; d < kDof; ++d) {
+      const int l = dof_mb_link_[d];
+      const double q = mb_->getJointPos(l), v = mb_->getJointVel(l);
+      if (q < lower_[d]) {
+        mb_->setJointPos(l, lower_[d]);
+        if (v < 0) mb_->setJointVel(l, 0);
+      } else if (q > upper_[d]) {
+        mb_->setJointPos(l, upper_[d]);
+        if (v > 0) mb_->setJointVel(l, 0);
+      }
+    }
+  }
 
  private:
   Eigen::Isometry3d LinkIso(int l) const {
@@ -330,6 +348,7 @@ class PandaRobot : public Robot {
   }
 
   btMultiBodyDynamicsWorld* world_;
+  internal::CanonicalDispatcher* dispatcher_;
   RobotModel model_;
   std::unique_ptr<Kinematics> kin_;
   std::unique_ptr<btMultiBody> mb_;
@@ -339,7 +358,7 @@ class PandaRobot : public Robot {
   std::vector<Eigen::Isometry3d> link_offset_;   // URDF link in its body frame
   std::array<int, kDof> dof_mb_link_{};
   std::array<std::unique_ptr<internal::ImplicitPdDrive>, kDof> drives_;
-  std::vector<std::unique_ptr<btMultiBodyJointLimitConstraint>> limits_;
+  std::vector<std::unique_ptr<internal::SpeculativeJointLimit>> limits_;
   std::vector<std::unique_ptr<btCollisionShape>> child_shapes_;
   std::vector<std::unique_ptr<btCompoundShape>> compounds_;
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders_;
@@ -369,7 +388,7 @@ struct World::Impl {
   btDefaultCollisionConfiguration collision_config;
   std::unique_ptr<internal::CanonicalDispatcher> dispatcher;
   std::unique_ptr<btDbvtBroadphase> broadphase;
-  std::unique_ptr<btMultiBodyConstraintSolver> solver;
+  std::unique_ptr<internal::CanonicalSolver> solver;
   std::unique_ptr<btMultiBodyDynamicsWorld> world;
   std::unique_ptr<btCollisionShape> table_shape, ground_shape;
   std::unique_ptr<btRigidBody> table, ground;
@@ -397,17 +416,18 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   gCalculateCombinedFrictionCallback = &AverageFriction;
   w.dispatcher = std::make_unique<internal::CanonicalDispatcher>(&w.collision_config);
   w.broadphase = std::make_unique<btDbvtBroadphase>();
-  w.solver = std::make_unique<btMultiBodyConstraintSolver>();
+  w.solver = std::make_unique<internal::CanonicalSolver>();
   w.world = std::make_unique<btMultiBodyDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(),
                                                         w.solver.get(), &w.collision_config);
   // World gravity stays zero so the robot links feel none (ManiSkill disables it on the robot);
   // each actor gets its own gravity instead.
   w.world->setGravity(btVector3(0, 0, 0));
-  w.world->getSimulationIslandManager()->setSplitIslands(false);
   btContactSolverInfo& si = w.world->getSolverInfo();
   si.m_numIterations = config.solver_iterations;
-  si.m_solverMode = SOLVER_SIMD | SOLVER_USE_2_FRICTION_DIRECTIONS;
+  si.m_solverMode = SOLVER_SIMD | SOLVER_USE_2_FRICTION_DIRECTIONS | SOLVER_USE_WARMSTARTING;
   si.m_splitImpulse = true;
+  // Batch all islands into one solver call (CanonicalSolver orders it).
+  si.m_minimumSolverBatchSize = 1 << 30;
   w.substep = 1.0 / (config.sim_freq * config.internal_substeps);
 
   // Table: static box with its top face at z = 0.
@@ -432,10 +452,11 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
     w.world->addRigidBody(w.ground.get(), kGroupGround, kGroupActor);
   }
   const std::string urdf = config.robot_urdf.empty() ? AssetPath("robots/panda/panda.urdf") : config.robot_urdf;
-  w.robot = std::make_unique<PandaRobot>(config, w.world.get(), LoadRobotModel(urdf));
+  w.robot = std::make_unique<PandaRobot>(config, w.world.get(), w.dispatcher.get(), LoadRobotModel(urdf));
   Eigen::VectorXd rest(9);
   rest << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
   w.robot->SetQpos(rest);
+  w.solver->SetConstraintOrder(w.world.get());
 }
 
 World::~World() {
@@ -539,6 +560,7 @@ void World::SetActorPose(ActorId id, const Pose& pose) {
     a.body->setAngularVelocity(btVector3(0, 0, 0));
   }
   a.body->activate(true);
+  impl_->dispatcher->RequestClear();
 }
 
 void World::SetActorVelocity(ActorId id, const Eigen::Vector3d& linear, const Eigen::Vector3d& angular) {
@@ -549,6 +571,7 @@ void World::SetActorVelocity(ActorId id, const Eigen::Vector3d& linear, const Ei
   a.body->setLinearVelocity(ToBt(linear));
   a.body->setAngularVelocity(ToBt(angular));
   a.body->activate(true);
+  impl_->dispatcher->RequestClear();
 }
 
 Robot& World::robot() { return *impl_->robot; }
@@ -557,6 +580,7 @@ const Robot& World::robot() const { return *impl_->robot; }
 void World::StepPhysics() {
   Impl& w = *impl_;
   for (int i = 0; i < w.cfg.internal_substeps; ++i) {
+    if (i > 0) w.robot->ProjectJointLimits();
     w.world->stepSimulation(w.substep, 0, w.substep);
     for (auto& a : w.actors) {
       if (!a.body || a.spec.type != BodyType::kDynamic) continue;
@@ -564,6 +588,7 @@ void World::StepPhysics() {
       w.SetBodyPose(a, t.getOrigin(), t.getRotation());
     }
   }
+  w.robot->ProjectJointLimits();
   w.robot->UpdateKinematics();
   w.time += 1.0 / w.cfg.sim_freq;
 }
@@ -630,11 +655,9 @@ void World::SetState(const WorldState& s) {
                   Eigen::Quaterniond(s.robot[3], s.robot[4], s.robot[5], s.robot[6])};
   w.robot->SetBasePose(base);
   w.robot->SetJointState(&s.robot[13], &s.robot[22], s.drive_targets.data());
-  // Contact caches: the canonical dispatcher regenerates every manifold at the next step, so
-  // nothing from before the restore can leak in. Drop the current ones too so that contact
-  // queries right after a restore do not report stale points.
-  auto* pairs = w.world->getBroadphase()->getOverlappingPairCache();
-  pairs->sortOverlappingPairs(w.dispatcher.get());
+  // Contact caches (persistent points, warm-start impulses) are dropped, so the restored world
+  // steps exactly like a freshly built world in this state.
+  w.dispatcher->ClearNow(w.world->getBroadphase()->getOverlappingPairCache());
   w.time = 0;
 }
 

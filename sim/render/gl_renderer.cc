@@ -3,6 +3,7 @@
 // attachments (RGBA8 colour, R32F camera-axis depth, R32I segmentation id) and a depth buffer.
 #include <epoxy/gl.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -17,8 +18,9 @@ namespace mtp::sim {
 namespace {
 
 constexpr int kMaxLights = 4;
+constexpr int kNumTextures = 3;  // none, "wood", "ground"
 
-const char* kVertexShader = R"(#version 330 core
+const char* kVertexShader = R"(
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_color;
@@ -43,49 +45,49 @@ void main() {
 }
 )";
 
-const char* kFragmentShader = R"(#version 330 core
+// The fragment shader's variants are compiled from one source with TEXTURE (0 none, 1 wood,
+// 2 ground), SHADOWS and NUM_LIGHTS defined: llvmpipe executes both sides of a branch under a mask, so a
+// runtime switch would make every fragment pay for every texture and for the shadow lookups.
+const char* kFragmentShader = R"(
 in vec3 v_world;
 in vec3 v_normal;
 in vec3 v_color;
 in vec3 v_local;
 in float v_depth;
 uniform vec3 u_color;
-uniform int u_texture;
 uniform int u_seg;
 uniform vec3 u_eye;
 uniform vec3 u_ambient;
-uniform int u_num_lights;
-uniform vec3 u_light_dir[4];
-uniform vec3 u_light_color[4];
-uniform int u_shadows;
+#if NUM_LIGHTS > 0
+uniform vec3 u_light_dir[NUM_LIGHTS];  // unit vectors towards the lights
+uniform vec3 u_light_color[NUM_LIGHTS];
+#endif
+#if SHADOWS
 uniform mat4 u_light_vp[4];
 uniform sampler2DArrayShadow u_shadow_map;
+#endif
 layout(location = 0) out vec4 o_color;
 layout(location = 1) out float o_depth;
 layout(location = 2) out int o_seg;
 
-float Hash(vec2 p) { return fract(sin(dot(p, vec2(127.1, 311.7))) * 43758.5453); }
-float Noise(vec2 p) {
-  vec2 i = floor(p), f = fract(p);
-  vec2 u = f * f * (3.0 - 2.0 * f);
-  return mix(mix(Hash(i), Hash(i + vec2(1, 0)), u.x), mix(Hash(i + vec2(0, 1)), Hash(i + vec2(1, 1)), u.x), u.y);
-}
 vec3 Albedo() {
   vec3 base = u_color * v_color;
-  if (u_texture == 1) {  // wood: grain along local x, warped by low-frequency noise
-    vec2 p = v_local.xy;
-    float g = p.y * 30.0 + 3.0 * Noise(p * vec2(2.0, 5.0)) + 0.8 * Noise(p * vec2(1.5, 40.0));
-    float t = 0.5 + 0.5 * sin(g * 6.2831853);
-    t = t * t * t;
-    vec3 wood = mix(vec3(0.60, 0.43, 0.27), vec3(0.42, 0.28, 0.16), t);
-    return base * wood * (0.92 + 0.16 * Noise(p * vec2(80.0, 6.0)));
-  }
-  if (u_texture == 2) {  // ground: 0.5 m grey tiles
-    vec2 c = floor(v_local.xy * 2.0);
-    return base * mix(vec3(0.33), vec3(0.40), mod(c.x + c.y, 2.0));
-  }
+#if TEXTURE == 1
+  // Wood: grain stripes along local x, warped by a slow wave (two sines: llvmpipe evaluates
+  // every fragment in software, and this covers most of the image).
+  vec2 p = v_local.xy;
+  float t = 0.5 + 0.5 * sin(p.y * 188.5 + 2.2 * sin(p.x * 4.0 + p.y * 9.0));
+  t = t * t * t;
+  return base * mix(vec3(0.60, 0.43, 0.27), vec3(0.42, 0.28, 0.16), t);
+#elif TEXTURE == 2
+  // Ground: 0.5 m grey tiles.
+  vec2 c = floor(v_local.xy * 2.0);
+  return base * mix(vec3(0.33), vec3(0.40), mod(c.x + c.y, 2.0));
+#else
   return base;
+#endif
 }
+#if SHADOWS
 float ShadowVisibility(int i, vec3 n) {
   vec4 p = u_light_vp[i] * vec4(v_world + 0.003 * n, 1.0);
   vec3 q = p.xyz / p.w * 0.5 + 0.5;
@@ -97,38 +99,49 @@ float ShadowVisibility(int i, vec3 n) {
       s += texture(u_shadow_map, vec4(q.xy + vec2(dx, dy) * texel, float(i), q.z - 0.002));
   return s / 9.0;
 }
+#endif
 void main() {
   vec3 n = normalize(v_normal);
   vec3 v = normalize(u_eye - v_world);
   if (dot(n, v) < 0.0) n = -n;  // two-sided: thin or inside-out meshes still light correctly
   vec3 a = Albedo();
   vec3 c = u_ambient * a;
-  for (int i = 0; i < u_num_lights; ++i) {
-    vec3 l = -normalize(u_light_dir[i]);
-    float d = dot(n, l);
-    if (d <= 0.0) continue;
-    float vis = u_shadows != 0 ? ShadowVisibility(i, n) : 1.0;
-    vec3 h = normalize(l + v);
-    c += vis * u_light_color[i] * (a * d + 0.15 * pow(max(dot(n, h), 0.0), 32.0));
+#if NUM_LIGHTS > 0
+  for (int i = 0; i < NUM_LIGHTS; ++i) {
+    vec3 l = u_light_dir[i];
+    float d = max(dot(n, l), 0.0);
+    // Blinn-Phong highlight, exponent 32 by repeated squaring (pow is exp2(log2) in software).
+    float s = max(dot(n, normalize(l + v)), 0.0);
+    s *= s; s *= s; s *= s; s *= s; s *= s;
+    float spec = d > 0.0 ? 0.15 * s : 0.0;
+#if SHADOWS
+    float vis = ShadowVisibility(i, n);
+#else
+    float vis = 1.0;
+#endif
+    c += vis * u_light_color[i] * (a * d + spec);
   }
+#endif
   o_color = vec4(clamp(c, 0.0, 1.0), 1.0);
   o_depth = v_depth;
   o_seg = u_seg;
 }
 )";
 
-const char* kShadowVertexShader = R"(#version 330 core
+const char* kShadowVertexShader = R"(
 layout(location = 0) in vec3 a_pos;
 uniform mat4 u_mvp;
 void main() { gl_Position = u_mvp * vec4(a_pos, 1.0); }
 )";
-const char* kShadowFragmentShader = R"(#version 330 core
+const char* kShadowFragmentShader = R"(
 void main() {}
 )";
 
-GLuint Compile(GLenum type, const char* src) {
+GLuint Compile(GLenum type, const std::string& defines, const char* src) {
   GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &src, nullptr);
+  const std::string header = "#version 330 core\n" + defines;
+  const char* parts[2] = {header.c_str(), src};
+  glShaderSource(s, 2, parts, nullptr);
   glCompileShader(s);
   GLint ok = 0;
   glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
@@ -140,9 +153,9 @@ GLuint Compile(GLenum type, const char* src) {
   return s;
 }
 
-GLuint Link(const char* vs, const char* fs) {
+GLuint Link(const char* vs, const char* fs, const std::string& defines = "") {
   GLuint p = glCreateProgram();
-  GLuint v = Compile(GL_VERTEX_SHADER, vs), f = Compile(GL_FRAGMENT_SHADER, fs);
+  GLuint v = Compile(GL_VERTEX_SHADER, defines, vs), f = Compile(GL_FRAGMENT_SHADER, defines, fs);
   glAttachShader(p, v);
   glAttachShader(p, f);
   glLinkProgram(p);
@@ -181,6 +194,7 @@ struct GpuGeom {
   Eigen::Vector3f color;
   int texture = 0;
   int seg = 0;
+  bool cull = false;  // closed, consistently wound: back faces can be skipped
   GLsizei count = 0;
   size_t first = 0;  // index offset
 };
@@ -193,13 +207,7 @@ class GlRenderer final : public Renderer {
     if (config.shadow_map_size < 16 || config.shadow_map_size > 8192)
       throw InputError(Msg("renderer shadow_map_size must be in [16, 8192], got ",
                            config.shadow_map_size));
-    program_ = Link(kVertexShader, kFragmentShader);
     shadow_program_ = Link(kShadowVertexShader, kShadowFragmentShader);
-    auto loc = [&](const char* n) { return glGetUniformLocation(program_, n); };
-    u_ = {loc("u_model"), loc("u_normal_mat"), loc("u_view"), loc("u_proj"), loc("u_color"),
-          loc("u_texture"), loc("u_seg"), loc("u_eye"), loc("u_ambient"), loc("u_num_lights"),
-          loc("u_light_dir"), loc("u_light_color"), loc("u_shadows"), loc("u_light_vp"),
-          loc("u_shadow_map")};
     shadow_mvp_loc_ = glGetUniformLocation(shadow_program_, "u_mvp");
     glGenVertexArrays(1, &vao_);
     glGenBuffers(1, &vbo_);
@@ -213,12 +221,15 @@ class GlRenderer final : public Renderer {
     AllocateShadowMap(1);  // a valid (tiny) texture is always bound to the shadow sampler
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
     glEnable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);  // lighting is two-sided; meshes of unknown winding stay visible
+    // The projection flips y, which turns counter-clockwise triangles clockwise on screen.
+    glFrontFace(GL_CW);
+    glCullFace(GL_BACK);
   }
 
   ~GlRenderer() override {
     ctx_.MakeCurrent();
-    glDeleteProgram(program_);
+    for (const Program& p : programs_)
+      if (p.id) glDeleteProgram(p.id);
     glDeleteProgram(shadow_program_);
     glDeleteVertexArrays(1, &vao_);
     glDeleteBuffers(1, &vbo_);
@@ -254,6 +265,7 @@ class GlRenderer final : public Renderer {
         } catch (const InputError& e) {
           throw InputError(Msg("body '", body.name, "': ", e.what()));
         }
+        gg.cull = m.cullable;
         gg.first = all.indices.size();
         gg.count = static_cast<GLsizei>(m.indices.size());
         all.Append(m);
@@ -276,6 +288,16 @@ class GlRenderer final : public Renderer {
       glEnableVertexAttribArray(a);
       glVertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float),
                             reinterpret_cast<void*>(a * 3 * sizeof(float)));
+    }
+    // Group by texture (stable: scene order within a group), see DrawGeoms().
+    std::stable_sort(geoms.begin(), geoms.end(),
+                     [](const GpuGeom& a, const GpuGeom& b) { return a.texture < b.texture; });
+    for (int t = 0; t < kNumTextures; ++t) {
+      auto lo = std::lower_bound(geoms.begin(), geoms.end(), t,
+                                 [](const GpuGeom& g, int v) { return g.texture < v; });
+      auto hi = std::upper_bound(geoms.begin(), geoms.end(), t,
+                                 [](int v, const GpuGeom& g) { return v < g.texture; });
+      texture_ranges_[t] = {static_cast<size_t>(lo - geoms.begin()), static_cast<size_t>(hi - geoms.begin())};
     }
     geoms_ = std::move(geoms);
     num_bodies_ = scene.bodies.size();
@@ -305,31 +327,22 @@ class GlRenderer final : public Renderer {
     const bool shadows = lights.shadows && !lights.directional.empty() && request.rgb;
     if (shadows) RenderShadowMaps(lights, &light_vp);
 
-    glUseProgram(program_);
-    const Eigen::Matrix4f view = GlViewMatrix(camera), proj = GlProjectionMatrix(camera);
-    glUniformMatrix4fv(u_.view, 1, GL_FALSE, view.data());
-    glUniformMatrix4fv(u_.proj, 1, GL_FALSE, proj.data());
-    const Eigen::Vector3f eye = camera.eye.cast<float>();
-    glUniform3fv(u_.eye, 1, eye.data());
-    glUniform3fv(u_.ambient, 1, lights.ambient.data());
     const int nl = static_cast<int>(lights.directional.size());
-    glUniform1i(u_.num_lights, nl);
-    std::array<Eigen::Vector3f, kMaxLights> dirs, colors;
     for (int i = 0; i < nl; ++i) {
       if (lights.directional[i].direction.norm() < 1e-9f)
         throw InputError(Msg("directional light ", i, " has a zero direction"));
-      dirs[i] = lights.directional[i].direction;
-      colors[i] = lights.directional[i].color;
+      frame_.dirs[i] = -lights.directional[i].direction.normalized();  // towards the light
+      frame_.colors[i] = lights.directional[i].color;
     }
-    if (nl > 0) {
-      glUniform3fv(u_.light_dir, nl, dirs[0].data());
-      glUniform3fv(u_.light_color, nl, colors[0].data());
-    }
-    glUniform1i(u_.shadows, shadows ? 1 : 0);
-    if (shadows) glUniformMatrix4fv(u_.light_vp, nl, GL_FALSE, light_vp[0].data());
+    frame_.num_lights = nl;
+    frame_.view = GlViewMatrix(camera);
+    frame_.proj = GlProjectionMatrix(camera);
+    frame_.eye = camera.eye.cast<float>();
+    frame_.ambient = lights.ambient;
+    frame_.light_vp = light_vp;
+    frame_.shadows = shadows;
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D_ARRAY, shadow_tex_);
-    glUniform1i(u_.shadow_map, 0);
     glViewport(0, 0, camera.width, camera.height);
 
     const float black[4] = {config_.background[0], config_.background[1], config_.background[2], 1};
@@ -396,17 +409,81 @@ class GlRenderer final : public Renderer {
   std::string device_description() const override { return ctx_.description(); }
 
  private:
+  struct Uniforms {
+    GLint model, normal_mat, view, proj, color, seg, eye, ambient, light_dir,
+        light_color, light_vp, shadow_map;
+  };
+  struct Program {
+    GLuint id = 0;
+    Uniforms u{};
+  };
+  // Per-frame values every program gets.
+  struct FrameUniforms {
+    Eigen::Matrix4f view, proj;
+    Eigen::Vector3f eye, ambient;
+    int num_lights = 0;
+    std::array<Eigen::Vector3f, kMaxLights> dirs, colors;
+    std::array<Eigen::Matrix4f, kMaxLights> light_vp;
+    bool shadows = false;
+  };
+
+  // Back-face culling halves the triangles llvmpipe sets up and bins; only for closed meshes.
+  void SetCulling(bool on) {
+    if (on == culling_) return;
+    if (on)
+      glEnable(GL_CULL_FACE);
+    else
+      glDisable(GL_CULL_FACE);
+    culling_ = on;
+  }
+
+  // The program for a texture / shadow variant, compiled on first use.
+  Program& GetProgram(int texture, bool shadows, int num_lights) {
+    Program& p = programs_[(texture * 2 + (shadows ? 1 : 0)) * (kMaxLights + 1) + num_lights];
+    if (p.id) return p;
+    p.id = Link(kVertexShader, kFragmentShader,
+                Msg("#define TEXTURE ", texture, "\n#define SHADOWS ", shadows ? 1 : 0,
+                    "\n#define NUM_LIGHTS ", num_lights, "\n"));
+    auto loc = [&](const char* n) { return glGetUniformLocation(p.id, n); };
+    p.u = {loc("u_model"), loc("u_normal_mat"), loc("u_view"), loc("u_proj"), loc("u_color"),
+           loc("u_seg"), loc("u_eye"), loc("u_ambient"), loc("u_light_dir"),
+           loc("u_light_color"), loc("u_light_vp"), loc("u_shadow_map")};
+    return p;
+  }
+
+  // Draws every geom, grouped by program (untextured, wood, ground: near objects first, so the
+  // early depth test spares most of the table and ground fragments they cover).
   void DrawGeoms() {
-    for (const GpuGeom& g : geoms_) {
-      const Eigen::Matrix4f model = body_mats_[g.body] * g.local;
-      const Eigen::Matrix3f nm = model.topLeftCorner<3, 3>();  // rigid: rotation = normal matrix
-      glUniformMatrix4fv(u_.model, 1, GL_FALSE, model.data());
-      glUniformMatrix3fv(u_.normal_mat, 1, GL_FALSE, nm.data());
-      glUniform3fv(u_.color, 1, g.color.data());
-      glUniform1i(u_.texture, g.texture);
-      glUniform1i(u_.seg, g.seg);
-      glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT,
-                     reinterpret_cast<void*>(g.first * sizeof(uint32_t)));
+    const FrameUniforms& f = frame_;
+    for (int texture = 0; texture < kNumTextures; ++texture) {
+      const auto [begin, end] = texture_ranges_[texture];
+      if (begin == end) continue;
+      Program& p = GetProgram(texture, f.shadows, f.num_lights);
+      glUseProgram(p.id);
+      glUniformMatrix4fv(p.u.view, 1, GL_FALSE, f.view.data());
+      glUniformMatrix4fv(p.u.proj, 1, GL_FALSE, f.proj.data());
+      glUniform3fv(p.u.eye, 1, f.eye.data());
+      glUniform3fv(p.u.ambient, 1, f.ambient.data());
+      if (f.num_lights > 0) {
+        glUniform3fv(p.u.light_dir, f.num_lights, f.dirs[0].data());
+        glUniform3fv(p.u.light_color, f.num_lights, f.colors[0].data());
+      }
+      if (f.shadows) {
+        glUniformMatrix4fv(p.u.light_vp, f.num_lights, GL_FALSE, f.light_vp[0].data());
+        glUniform1i(p.u.shadow_map, 0);
+      }
+      for (size_t i = begin; i < end; ++i) {
+        const GpuGeom& g = geoms_[i];
+        const Eigen::Matrix4f model = body_mats_[g.body] * g.local;
+        const Eigen::Matrix3f nm = model.topLeftCorner<3, 3>();  // rigid: rotation = normal matrix
+        glUniformMatrix4fv(p.u.model, 1, GL_FALSE, model.data());
+        glUniformMatrix3fv(p.u.normal_mat, 1, GL_FALSE, nm.data());
+        glUniform3fv(p.u.color, 1, g.color.data());
+        glUniform1i(p.u.seg, g.seg);
+        SetCulling(g.cull);
+        glDrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT,
+                       reinterpret_cast<void*>(g.first * sizeof(uint32_t)));
+      }
     }
   }
 
@@ -429,6 +506,7 @@ class GlRenderer final : public Renderer {
     if (shadow_size_ != config_.shadow_map_size) AllocateShadowMap(config_.shadow_map_size);
     const float r = static_cast<float>(config_.shadow_extent);
     glUseProgram(shadow_program_);
+    SetCulling(false);  // the light's view is not y-flipped: keep every face
     glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
     glDrawBuffer(GL_NONE);
     glViewport(0, 0, shadow_size_, shadow_size_);
@@ -490,22 +568,20 @@ class GlRenderer final : public Renderer {
     fb_h_ = h;
   }
 
-  struct Uniforms {
-    GLint model, normal_mat, view, proj, color, texture, seg, eye, ambient, num_lights, light_dir,
-        light_color, shadows, light_vp, shadow_map;
-  };
-
   RendererConfig config_;
   EglContext ctx_;
-  GLuint program_ = 0, shadow_program_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0;
+  std::array<Program, 2 * kNumTextures * (kMaxLights + 1)> programs_{};
+  FrameUniforms frame_;
+  std::array<std::pair<size_t, size_t>, kNumTextures> texture_ranges_{};  // geoms_ index ranges
+  GLuint shadow_program_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0;
   GLuint fbo_ = 0, fbo_ms_ = 0, shadow_fbo_ = 0, rb_[4] = {}, rb_ms_[2] = {}, shadow_tex_ = 0;
   GLint shadow_mvp_loc_ = -1;
-  Uniforms u_{};
   int fb_w_ = 0, fb_h_ = 0, shadow_size_ = 0;
   std::vector<GpuGeom> geoms_;
   std::vector<Eigen::Matrix4f> body_mats_;
   size_t num_bodies_ = 0;
   bool has_scene_ = false;
+  bool culling_ = false;
 };
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <assimp/scene.h>
 
 #include <assimp/Importer.hpp>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -39,8 +40,10 @@ MeshData Box(const V3& h) {
       n[axis] = static_cast<float>(sign);
       const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
       const uint32_t base = static_cast<uint32_t>(m.positions.size());
-      const float corners[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
-      for (const auto& c : corners) {
+      // Counter-clockwise seen from outside: reversed on the negative faces.
+      const float pos[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+      const float neg[4][2] = {{-1, -1}, {-1, 1}, {1, 1}, {1, -1}};
+      for (const auto& c : sign > 0 ? pos : neg) {
         V3 p;
         p[axis] = sign * h[axis];
         p[a1] = c[0] * h[a1];
@@ -188,6 +191,12 @@ MeshData LoadWithAssimp(const std::string& resolved) {
   MeshData m;
   AddNode(scene, scene->mRootNode, aiMatrix4x4(), &m);
   if (m.indices.empty()) throw SystemError(Msg("mesh file '", resolved, "' has no triangles"));
+  m.CheckClosedAndOrient();
+  return m;
+}
+
+MeshData Cullable(MeshData m) {
+  m.cullable = true;
   return m;
 }
 
@@ -199,6 +208,32 @@ void MeshData::Append(const MeshData& o) {
   normals.insert(normals.end(), o.normals.begin(), o.normals.end());
   colors.insert(colors.end(), o.colors.begin(), o.colors.end());
   for (uint32_t i : o.indices) indices.push_back(base + i);
+}
+
+void MeshData::CheckClosedAndOrient() {
+  cullable = false;
+  if (indices.empty()) return;
+  auto key = [&](uint32_t i) {
+    const Eigen::Vector3f& p = positions[i];
+    // + 0.0f turns -0 into +0 so that both compare equal.
+    return std::array<float, 3>{p.x() + 0.0f, p.y() + 0.0f, p.z() + 0.0f};
+  };
+  std::map<std::pair<std::array<float, 3>, std::array<float, 3>>, int> edges;
+  for (size_t t = 0; t + 2 < indices.size(); t += 3) {
+    const std::array<float, 3> k[3] = {key(indices[t]), key(indices[t + 1]), key(indices[t + 2])};
+    if (k[0] == k[1] || k[1] == k[2] || k[2] == k[0]) continue;  // degenerate (e.g. at a pole)
+    for (int e = 0; e < 3; ++e)
+      if (++edges[{k[e], k[(e + 1) % 3]}] > 1) return;  // same directed edge twice: inconsistent
+  }
+  for (const auto& [e, n] : edges)
+    if (edges.find({e.second, e.first}) == edges.end()) return;  // open boundary
+  double volume = 0;  // divergence theorem: sum of signed tetrahedra against the origin
+  for (size_t t = 0; t + 2 < indices.size(); t += 3)
+    volume += positions[indices[t]].cast<double>().dot(
+        positions[indices[t + 1]].cast<double>().cross(positions[indices[t + 2]].cast<double>()));
+  if (volume < 0)
+    for (size_t t = 0; t + 2 < indices.size(); t += 3) std::swap(indices[t + 1], indices[t + 2]);
+  cullable = true;
 }
 
 void MeshData::Bounds(Eigen::Vector3f* lo, Eigen::Vector3f* hi) const {
@@ -238,25 +273,30 @@ MeshData BuildShapeMesh(const Shape& shape) {
   switch (shape.type) {
     case ShapeType::kBox:
       require_positive(3);
-      return Box(s);
+      return Cullable(Box(s));
     case ShapeType::kSphere:
       require_positive(1);
-      return Capsule(s.x(), 0);
+      return Cullable(Capsule(s.x(), 0));
     case ShapeType::kCapsule:
       require_positive(2);
-      return Capsule(s.x(), s.y());
+      return Cullable(Capsule(s.x(), s.y()));
     case ShapeType::kCylinder:
       require_positive(2);
-      return Cylinder(s.x(), s.y());
+      return Cullable(Cylinder(s.x(), s.y()));
     case ShapeType::kPlane:
       return Plane();
     case ShapeType::kTarget:
       require_positive(1);
       return Target(s.x());
     case ShapeType::kMesh: {
-      require_positive(3);
+      for (int i = 0; i < 3; ++i)
+        if (s[i] == 0 || !std::isfinite(s[i]))
+          throw InputError(Msg("mesh scale component ", i, " must be non-zero, got ", s[i]));
       if (shape.mesh_path.empty()) throw InputError("mesh shape has an empty mesh_path");
       MeshData m = LoadMeshFile(shape.mesh_path);
+      // A mirroring scale turns the winding inside out.
+      if (s.x() * s.y() * s.z() < 0)
+        for (size_t t = 0; t + 2 < m.indices.size(); t += 3) std::swap(m.indices[t + 1], m.indices[t + 2]);
       for (auto& p : m.positions) p = p.cwiseProduct(s);
       // Normals transform with the inverse scale (non-uniform scaling keeps them perpendicular).
       for (auto& n : m.normals) n = n.cwiseQuotient(s).normalized();

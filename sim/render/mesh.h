@@ -17,10 +17,17 @@ struct MeshData {
   std::vector<Eigen::Vector3f> positions;
   std::vector<Eigen::Vector3f> normals;
   std::vector<Eigen::Vector3f> colors;
-  std::vector<uint32_t> indices;  // triangles
+  std::vector<uint32_t> indices;  // triangles, counter-clockwise seen from outside where closed
+  // True if back faces may be culled: a closed surface whose triangles are all wound
+  // counter-clockwise seen from outside (primitives; mesh files that pass the check).
+  bool cullable = false;
 
   // Appends `other` (indices are shifted).
   void Append(const MeshData& other);
+  // Whether the triangles form closed surfaces with consistent winding (every edge used once in
+  // each direction, positions compared exactly); if so, flips all triangles when the enclosed
+  // volume is negative (wound inside out) and sets `cullable`.
+  void CheckClosedAndOrient();
   // Axis-aligned bounds of the positions; both zero when empty.
   void Bounds(Eigen::Vector3f* lo, Eigen::Vector3f* hi) const;
 };

@@ -81,21 +81,26 @@ TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
     if (step % 500 == 0) ctrl = MakeController(modes[(step / 500) % modes.size()]);
     Eigen::VectorXd a(ctrl->action_dim());
     for (int i = 0; i < a.size(); ++i) a[i] = u(rng);
-    if (ctrl->name() == "pd_joint_pos")
-      for (int i = 0; i < 7; ++i) a[i] = lo[i] + (a[i] + 1) * 0.5 * (hi[i] - lo[i]);
+    // pd_joint_pos takes the same random vector as absolute targets (clipped to the limits).
     ctrl->SetAction(a, robot);
     world.StepControl();
     const Eigen::VectorXd q = robot.qpos(), v = robot.qvel();
     ASSERT_TRUE(q.allFinite() && v.allFinite()) << "step " << step;
     for (int i = 0; i < 9; ++i) {
-      ASSERT_GE(q[i], lo[i] - 0.02) << "joint " << i << " step " << step;
-      ASSERT_LE(q[i], hi[i] + 0.02) << "joint " << i << " step " << step;
+      ASSERT_GE(q[i], lo[i] - 1e-9) << "joint " << i << " step " << step << " mode " << ctrl->name() << " q " << q.transpose() << " targets " << robot.drive_targets().transpose() << " tcp " << robot.tcp_pose().p.transpose();
+      ASSERT_LE(q[i], hi[i] + 1e-9) << "joint " << i << " step " << step;
     }
     const Pose p = world.ActorPose(c);
     ASSERT_TRUE(p.p.allFinite());
-    ASSERT_GT(p.p.z(), 0.01 - 0.003) << "cube below the table at step " << step;
-    for (int l = 0; l < robot.num_links(); ++l)
-      ASSERT_GT(robot.LinkPose(l).p.z(), -0.02) << robot.link_name(l) << " step " << step;
+    ASSERT_GT(p.p.z(), 0.01 - 0.001) << "cube below the table at step " << step;
+    // The table ends 11 cm behind the base, so the arm may legitimately reach below z = 0
+    // there; over the table (5 cm inside its edges) no link frame may be below its surface by
+    // more than 2 cm (link frames sit inside the geometry; primitives have >= 2 cm radius).
+    for (int l = 0; l < robot.num_links(); ++l) {
+      const Eigen::Vector3d lp = robot.LinkPose(l).p;
+      if (lp.x() < -0.7245 + 0.05 || lp.x() > 0.4845 - 0.05 || std::abs(lp.y()) > 1.209 - 0.05) continue;
+      ASSERT_GT(lp.z(), -0.02) << robot.link_name(l) << " step " << step << " mode " << ctrl->name() << " q " << q.transpose();
+    }
     if (std::abs(p.p.x()) > 0.4 || std::abs(p.p.y()) > 0.5 || p.p.z() > 0.3)
       world.SetActorPose(c, Pose{Eigen::Vector3d(0, 0, 0.01), {}});
   }
@@ -132,17 +137,25 @@ TEST(Physics, SaveRestoreReplaysBitIdentically) {
   world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
   RunRandom(world, 5, 20);  // history: contacts, velocities
   const WorldState saved = world.GetState();
-  const auto first = RunRandom(world, 9, 40);
+  RunRandom(world, 9, 40);  // more history, then restore
   world.SetState(saved);
   EXPECT_TRUE(world.GetState() == saved);
+  const auto first = RunRandom(world, 9, 40);
+  world.SetState(saved);
   const auto second = RunRandom(world, 9, 40);
   for (size_t i = 0; i < first.size(); ++i) ASSERT_TRUE(first[i] == second[i]) << "step " << i;
-  // A fresh world put in the saved state behaves the same.
+  // A fresh world (other history: the cube elsewhere, a few steps) put in the saved state
+  // behaves the same: SetState leaves no trace of what came before.
   World fresh;
   fresh.AddActor(Cube("cube", {0.3, 0.3, 0.01}));
+  for (int i = 0; i < 7; ++i) fresh.StepPhysics();
   fresh.SetState(saved);
   const auto third = RunRandom(fresh, 9, 40);
   for (size_t i = 0; i < first.size(); ++i) ASSERT_TRUE(first[i] == third[i]) << "step " << i;
+  // The stream does depend on the actions (the test could fail).
+  world.SetState(saved);
+  const auto other = RunRandom(world, 10, 40);
+  EXPECT_FALSE(other.back() == first.back());
 }
 
 TEST(Physics, StateLayoutIsManiSkills) {
