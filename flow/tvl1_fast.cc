@@ -126,7 +126,7 @@ MTP_CLONES void MedianPlane3(const float* src, int w, int h, int stride, float* 
 }
 
 // Keys cubic convolution weights (a = -0.5, Catmull-Rom, as in the IPOL TV-L1) for offset t.
-inline void CubicWeights(float t, float* w) {
+MTP_INLINE void CubicWeights(float t, float* w) {
   const float t2 = t * t, t3 = t2 * t;
   w[0] = -0.5f * t3 + t2 - 0.5f * t;
   w[1] = 1.5f * t3 - 2.5f * t2 + 1.0f;
@@ -232,6 +232,91 @@ MTP_INLINE float IterateImpl(const IterateArgs& a) {
 MTP_CLONES float IterateWithError(const IterateArgs& a) { return IterateImpl<true>(a); }
 MTP_CLONES void IterateNoError(const IterateArgs& a) { IterateImpl<false>(a); }
 
+// Everything the warping step reads and writes. `packed` holds (I1, I1x, I1y, 0) per pixel,
+// row stride 4 * stride, with a replicated 1-px border (columns -1 and w, rows -1 and h): one
+// 16-byte load fetches a tap of all three images, and the taps of a point inside the image
+// need no clamping.
+struct WarpArgs {
+  int w, h, stride;
+  const float *i0, *packed, *u1, *u2;
+  float *ix, *iy, *inv_grad, *rho_c;
+};
+
+typedef float V4 __attribute__((vector_size(16)));
+MTP_INLINE V4 Load4(const float* p) {
+  V4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+template <bool kCubic>
+MTP_INLINE void WarpImpl(const WarpArgs& a) {
+  const int w = a.w, h = a.h, s = a.stride, s4 = 4 * a.stride;
+  const float xmax = w - 1.0f, ymax = h - 1.0f;
+  const float* __restrict P = a.packed;
+  for (int y = 0; y < h; ++y) {
+    const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * s;
+    const float* __restrict u1 = a.u1 + o;
+    const float* __restrict u2 = a.u2 + o;
+    const float* __restrict i0 = a.i0 + o;
+    float* __restrict ix = a.ix + o;
+    float* __restrict iy = a.iy + o;
+    float* __restrict ig = a.inv_grad + o;
+    float* __restrict rc = a.rho_c + o;
+    for (int x = 0; x < w; ++x) {
+      const float xw = x + u1[x], yw = y + u2[x];
+      if (!(xw >= 0 && xw <= xmax && yw >= 0 && yw <= ymax)) {
+        ix[x] = iy[x] = ig[x] = rc[x] = 0.0f;  // leaves the image: no data term
+        continue;
+      }
+      const int x0 = std::min(static_cast<int>(xw), w - 2);
+      const int y0 = std::min(static_cast<int>(yw), h - 2);
+      const float fx = xw - x0, fy = yw - y0;
+      V4 acc;
+      if constexpr (kCubic) {
+        float wx[4], wy[4];
+        CubicWeights(fx, wx);
+        CubicWeights(fy, wy);
+        const float* r = P + static_cast<std::ptrdiff_t>(y0 - 1) * s4 + 4 * (x0 - 1);
+        acc = V4{0, 0, 0, 0};
+        for (int j = 0; j < 4; ++j, r += s4)
+          acc += wy[j] * (wx[0] * Load4(r) + wx[1] * Load4(r + 4) + wx[2] * Load4(r + 8) +
+                          wx[3] * Load4(r + 12));
+      } else {
+        const float* r = P + static_cast<std::ptrdiff_t>(y0) * s4 + 4 * x0;
+        const V4 top = Load4(r) + fx * (Load4(r + 4) - Load4(r));
+        const V4 bot = Load4(r + s4) + fx * (Load4(r + s4 + 4) - Load4(r + s4));
+        acc = top + fy * (bot - top);
+      }
+      const float v = acc[0], gx = acc[1], gy = acc[2];
+      const float g = gx * gx + gy * gy;
+      ix[x] = gx;
+      iy[x] = gy;
+      ig[x] = g > kMinGrad ? 1.0f / g : 0.0f;
+      rc[x] = v - gx * u1[x] - gy * u2[x] - i0[x];
+    }
+  }
+}
+
+MTP_CLONES void WarpCubic(const WarpArgs& a) { WarpImpl<true>(a); }
+MTP_CLONES void WarpLinear(const WarpArgs& a) { WarpImpl<false>(a); }
+
+// Interleaves (I1, I1x, I1y, 0) into `packed` (row stride 4 * s) with a replicated 1-px border.
+void Pack(const float* i1, const float* i1x, const float* i1y, int w, int h, int s, float* packed) {
+  const int s4 = 4 * s;
+  for (int y = -1; y <= h; ++y) {
+    const std::ptrdiff_t src = static_cast<std::ptrdiff_t>(std::clamp(y, 0, h - 1)) * s;
+    float* out = packed + static_cast<std::ptrdiff_t>(y) * s4;
+    for (int x = -1; x <= w; ++x) {
+      const int xs = std::clamp(x, 0, w - 1);
+      out[4 * x] = i1[src + xs];
+      out[4 * x + 1] = i1x[src + xs];
+      out[4 * x + 2] = i1y[src + xs];
+      out[4 * x + 3] = 0.0f;
+    }
+  }
+}
+
 }  // namespace
 
 void ValidateFastConfig(const FastConfig& f, const std::string& where) {
@@ -268,7 +353,7 @@ void FastTvl1::Allocate(int width, int height) {
     if (std::min(w, h) < config_.min_size) break;
     sizes.emplace_back(w, h);
   }
-  const int n_planes = 6 * static_cast<int>(sizes.size()) + 11;
+  const int n_planes = 10 * static_cast<int>(sizes.size()) + 11;  // 6 + 4 (packed) per level
   const std::size_t plane_floats = static_cast<std::size_t>(stride_) * (height + 2 * kGuardRows);
   arena_.assign(plane_floats * n_planes + 16, 0.0f);
   // Align the first plane to 64 bytes; every plane size is a multiple of 16 floats.
@@ -293,6 +378,11 @@ void FastTvl1::Allocate(int width, int height) {
     L.i1y = plane(L.w, L.h);
     L.u1 = plane(L.w, L.h);
     L.u2 = plane(L.w, L.h);
+    // Four consecutive plane slots hold the packed (I1, I1x, I1y, 0) image: same layout with
+    // every offset times four.
+    float* slot = base + plane_floats * next;
+    next += 4;
+    L.packed = slot + 4 * (kGuardRows * stride_ + kPad);
   }
   for (Plane* p : {&ix_, &iy_, &inv_grad_, &rho_c_, &p11_, &p12_, &p21_, &p22_, &m1_, &m2_, &tmp_})
     *p = plane(width, height);
@@ -369,7 +459,10 @@ void FastTvl1::BuildPyramid() {
     Downsample(levels_[l - 1].i0, &levels_[l].i0);
     Downsample(levels_[l - 1].i1, &levels_[l].i1);
   }
-  for (Level& L : levels_) Gradient(L.i1, &L.i1x, &L.i1y);
+  for (Level& L : levels_) {
+    Gradient(L.i1, &L.i1x, &L.i1y);
+    Pack(L.i1.data, L.i1x.data, L.i1y.data, L.w, L.h, stride_, L.packed);
+  }
 }
 
 // Bilinear zoom of the coarse flow to the fine level, scaled by the size ratio.
@@ -405,65 +498,12 @@ void FastTvl1::Upsample(const Level& coarse, Level* fine) {
 // rho(u) = rho_c + I1x u1 + I1y u2, with inv_grad = 1 / |grad I1|^2 (0 where there is no
 // gradient or the warped point leaves the image).
 void FastTvl1::Warp(const Level& L) {
-  const int w = L.w, h = L.h, s = stride_;
-  const float xmax = w - 1.0f, ymax = h - 1.0f;
-  const bool cubic = config_.bicubic;
-  for (int y = 0; y < h; ++y) {
-    const float* u1 = L.u1.data + y * s;
-    const float* u2 = L.u2.data + y * s;
-    const float* i0 = L.i0.data + y * s;
-    float* ix = ix_.data + y * s;
-    float* iy = iy_.data + y * s;
-    float* ig = inv_grad_.data + y * s;
-    float* rc = rho_c_.data + y * s;
-    for (int x = 0; x < w; ++x) {
-      const float xw = x + u1[x], yw = y + u2[x];
-      if (!(xw >= 0 && xw <= xmax && yw >= 0 && yw <= ymax)) {
-        ix[x] = iy[x] = ig[x] = rc[x] = 0;
-        continue;
-      }
-      const int x0 = std::min(static_cast<int>(xw), w - 2);
-      const int y0 = std::min(static_cast<int>(yw), h - 2);
-      const float fx = xw - x0, fy = yw - y0;
-      float v = 0, gx = 0, gy = 0;
-      if (cubic) {
-        float wx[4], wy[4];
-        CubicWeights(fx, wx);
-        CubicWeights(fy, wy);
-        int xs[4];
-        for (int i = 0; i < 4; ++i) xs[i] = std::clamp(x0 - 1 + i, 0, w - 1);
-        for (int j = 0; j < 4; ++j) {
-          const int off = std::clamp(y0 - 1 + j, 0, h - 1) * s;
-          const float* a = L.i1.data + off;
-          const float* b = L.i1x.data + off;
-          const float* c = L.i1y.data + off;
-          float ra = 0, rb = 0, rcv = 0;
-          for (int i = 0; i < 4; ++i) {
-            ra += wx[i] * a[xs[i]];
-            rb += wx[i] * b[xs[i]];
-            rcv += wx[i] * c[xs[i]];
-          }
-          v += wy[j] * ra;
-          gx += wy[j] * rb;
-          gy += wy[j] * rcv;
-        }
-      } else {
-        const int off = y0 * s + x0;
-        auto bil = [&](const float* p) {
-          const float t = p[off] + fx * (p[off + 1] - p[off]);
-          const float b = p[off + s] + fx * (p[off + s + 1] - p[off + s]);
-          return t + fy * (b - t);
-        };
-        v = bil(L.i1.data);
-        gx = bil(L.i1x.data);
-        gy = bil(L.i1y.data);
-      }
-      const float g = gx * gx + gy * gy;
-      ix[x] = gx;
-      iy[x] = gy;
-      ig[x] = g > kMinGrad ? 1.0f / g : 0.0f;
-      rc[x] = v - gx * u1[x] - gy * u2[x] - i0[x];
-    }
+  const WarpArgs a{L.w,      L.h,      stride_,  L.i0.data,      L.packed,   L.u1.data,
+                   L.u2.data, ix_.data, iy_.data, inv_grad_.data, rho_c_.data};
+  if (config_.bicubic) {
+    WarpCubic(a);
+  } else {
+    WarpLinear(a);
   }
 }
 

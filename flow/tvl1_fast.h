@@ -49,6 +49,7 @@ class FastTvl1 {
   struct Level {
     int w = 0, h = 0;
     Plane i0, i1, i1x, i1y, u1, u2;
+    float* packed = nullptr;  // (I1, I1x, I1y, 0) per pixel, row stride 4 * stride
   };
 
   void Allocate(int width, int height);
