@@ -1,10 +1,166 @@
-// PLACEHOLDER until its owner lands it: registers the subcommand so the tool links.
+// `mtpbench env`: reset a scene, step it with actions from a file (or zero actions) and print the
+// state after every control step as one JSON object per line (ManiSkill-style state layout).
+//
+//   mtpbench env --scene default --seed 3 --actions acts.csv --json
+//
+// Scenes: "default" = the Panda at its rest pose (+ N(0, 0.02) arm noise from the seed) and one
+// blue 2 cm cube on the table at a seeded position. The tasks issue adds --task; the scene set-up
+// (MakeDefaultScene) and the JSON line (StepJson) are separate functions so it can plug in.
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <sstream>
+
 #include "bench/cli/commands.h"
 #include "common/error.h"
+#include "sim/controller.h"
+#include "sim/world.h"
 
 namespace mtp::cli {
-void AddEnvCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("env", "(not built yet)");
-  cmd->callback([] { throw InputError("subcommand 'env' is not built yet"); });
+namespace {
+
+struct EnvOptions {
+  std::string scene = "default";
+  uint64_t seed = 0;
+  std::string actions_file;
+  int steps = -1;  // -1: number of action lines, or 20 without an actions file
+  std::string control_mode = "pd_ee_delta_pos";
+  std::string urdf;
+  bool json = false;
+};
+
+// Reads one action per line (comma separated); blank lines and lines starting with '#' are
+// skipped. Throws InputError naming the file, line and value for anything malformed.
+std::vector<Eigen::VectorXd> ReadActions(const std::string& path, int dim) {
+  std::ifstream in(path);
+  if (!in) throw InputError(Msg("actions file '", path, "': cannot open"));
+  std::vector<Eigen::VectorXd> actions;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#')
+      continue;
+    std::vector<double> values;
+    std::stringstream ss(line);
+    std::string field;
+    while (std::getline(ss, field, ',')) {
+      const size_t b = field.find_first_not_of(" \t\r");
+      const size_t e = field.find_last_not_of(" \t\r");
+      const std::string tok = b == std::string::npos ? "" : field.substr(b, e - b + 1);
+      char* end = nullptr;
+      const double v = std::strtod(tok.c_str(), &end);
+      if (tok.empty() || end != tok.c_str() + tok.size())
+        throw InputError(Msg("actions file '", path, "' line ", line_no, " value ", values.size(),
+                             ": '", tok, "' is not a number"));
+      if (!std::isfinite(v))
+        throw InputError(Msg("actions file '", path, "' line ", line_no, " value ", values.size(),
+                             " is ", tok, " (must be finite)"));
+      values.push_back(v);
+    }
+    if (static_cast<int>(values.size()) != dim)
+      throw InputError(Msg("actions file '", path, "' line ", line_no, ": expected ", dim,
+                           " comma-separated values, got ", values.size()));
+    actions.push_back(Eigen::Map<Eigen::VectorXd>(values.data(), dim));
+  }
+  return actions;
 }
+
+std::vector<double> ToVector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+}  // namespace
+
+// Builds the "default" scene: rest pose with seeded arm noise, one blue 2 cm cube.
+void MakeDefaultScene(sim::World& world, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  std::uniform_real_distribution<double> xy(-0.1, 0.1);
+  Eigen::VectorXd q(9);
+  q << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
+  for (int i = 0; i < 7; ++i) q[i] += noise(rng);
+  world.robot().SetQpos(q);
+  sim::ActorSpec cube;
+  cube.name = "cube";
+  cube.shape.type = sim::ShapeType::kBox;
+  cube.shape.size = Eigen::Vector3d::Constant(0.01);
+  cube.color = sim::Color{0.1f, 0.3f, 0.9f, 1};
+  const double x = xy(rng), y = xy(rng);
+  cube.pose.p = Eigen::Vector3d(x, y, 0.01);
+  world.AddActor(cube);
+}
+
+// One control step's state as a JSON object: step, qpos, qvel, tcp_pose, actors (name -> 13).
+nlohmann::json StepJson(int step, const sim::World& world) {
+  nlohmann::json j;
+  j["step"] = step;
+  j["qpos"] = ToVector(world.robot().qpos());
+  j["qvel"] = ToVector(world.robot().qvel());
+  const auto tcp = world.robot().tcp_pose().ToArray();
+  j["tcp_pose"] = std::vector<double>(tcp.begin(), tcp.end());
+  const sim::WorldState s = world.GetState();
+  nlohmann::json actors = nlohmann::json::object();
+  for (int i = 0; i < world.num_actors(); ++i)
+    actors[world.actor_name(i)] = std::vector<double>(s.actors[i].begin(), s.actors[i].end());
+  j["actors"] = actors;
+  return j;
+}
+
+void RunEnv(const EnvOptions& o) {
+  if (o.scene != "default") throw InputError(Msg("unknown scene '", o.scene, "' (known: default)"));
+  auto controller = sim::MakeController(o.control_mode);  // validates the mode first
+  std::vector<Eigen::VectorXd> actions;
+  if (!o.actions_file.empty()) actions = ReadActions(o.actions_file, controller->action_dim());
+  int steps = o.steps;
+  if (steps < 0) steps = o.actions_file.empty() ? 20 : static_cast<int>(actions.size());
+  if (!o.actions_file.empty() && steps > static_cast<int>(actions.size()))
+    throw InputError(Msg("--steps ", steps, " exceeds the ", actions.size(), " actions in '",
+                         o.actions_file, "'"));
+  sim::WorldConfig cfg;
+  cfg.robot_urdf = o.urdf;
+  sim::World world(cfg);
+  MakeDefaultScene(world, o.seed);
+  controller->Reset(world.robot());
+  Eigen::VectorXd hold = Eigen::VectorXd::Zero(controller->action_dim());
+  if (o.control_mode == "pd_joint_pos") hold.head<7>() = world.robot().qpos().head<7>();
+  hold[hold.size() - 1] = 1;  // gripper open
+  auto emit = [&](int step) {
+    if (o.json) {
+      std::cout << StepJson(step, world).dump() << "\n";
+    } else {
+      const auto tcp = world.robot().tcp_pose().p;
+      std::cout << "step " << step << " tcp " << tcp.x() << " " << tcp.y() << " " << tcp.z() << "\n";
+    }
+  };
+  emit(0);
+  for (int s = 0; s < steps; ++s) {
+    const Eigen::VectorXd& a = actions.empty() ? hold : actions[s];
+    try {
+      controller->SetAction(a, world.robot());
+    } catch (const InputError& e) {
+      throw InputError(Msg("step ", s + 1, ": ", e.what()));
+    }
+    world.StepControl();
+    emit(s + 1);
+  }
+  std::cout.flush();
+}
+
+void AddEnvCommand(CLI::App& app) {
+  auto opts = std::make_shared<EnvOptions>();
+  auto* cmd = app.add_subcommand("env", "Reset a scene, apply actions, print the state per control step");
+  cmd->add_option("--scene", opts->scene, "scene name (default: the robot and one cube)");
+  cmd->add_option("--seed", opts->seed, "seed for the reset randomisation");
+  cmd->add_option("--actions", opts->actions_file, "file with one comma-separated action per line");
+  cmd->add_option("--steps", opts->steps, "control steps (default: all actions, or 20)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--control-mode", opts->control_mode,
+                  "pd_ee_delta_pos, pd_ee_delta_pose, pd_joint_delta_pos, pd_joint_pos");
+  cmd->add_option("--urdf", opts->urdf, "robot URDF (default assets/robots/panda/panda.urdf)");
+  cmd->add_flag("--json", opts->json, "one JSON object per control step");
+  cmd->callback([opts] { RunEnv(*opts); });
+}
+
 }  // namespace mtp::cli

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# CLI tests of `mtpbench env`: JSON stream shape, determinism, and bad input (NaN/inf action,
+# wrong action length, malformed URDF) -> one-line error naming the problem, exit 2, no crash.
+# Usage: env_cli_test.sh /path/to/mtpbench
+set -u
+BIN="$1"
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+# Expects exit code $1, a single stderr line containing $2, for the command after.
+expect_error() {
+  local code="$1" pattern="$2"; shift 2
+  "$@" >"$TMP/out" 2>"$TMP/err"
+  local rc=$?
+  [ "$rc" -eq "$code" ] || fail "'$*' exited $rc, expected $code: $(cat "$TMP/err")"
+  [ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "'$*' printed more than one error line: $(cat "$TMP/err")"
+  grep -q -- "$pattern" "$TMP/err" || fail "'$*' error lacks '$pattern': $(cat "$TMP/err")"
+}
+
+# A valid run: 1 + N JSON lines with the documented keys.
+printf '0.5,0,0,1\n0,0.3,-0.2,-1\n0,0,0,0\n' >"$TMP/acts.csv"
+"$BIN" env --scene default --seed 4 --actions "$TMP/acts.csv" --json >"$TMP/a.jsonl" || fail "valid run failed"
+[ "$(wc -l <"$TMP/a.jsonl")" -eq 4 ] || fail "expected 4 JSON lines, got $(wc -l <"$TMP/a.jsonl")"
+for key in '"step":3' '"qpos":' '"qvel":' '"tcp_pose":' '"actors":{"cube":'; do
+  grep -q -- "$key" "$TMP/a.jsonl" || fail "JSON lacks $key"
+done
+# Same seed and actions: identical bytes. Another seed: different.
+"$BIN" env --scene default --seed 4 --actions "$TMP/acts.csv" --json >"$TMP/b.jsonl" || fail "rerun failed"
+cmp -s "$TMP/a.jsonl" "$TMP/b.jsonl" || fail "same seed and actions gave different streams"
+"$BIN" env --scene default --seed 5 --actions "$TMP/acts.csv" --json >"$TMP/c.jsonl" || fail "seed 5 failed"
+cmp -s "$TMP/a.jsonl" "$TMP/c.jsonl" && fail "different seeds gave the same stream"
+"$BIN" env --seed 1 --steps 2 --control-mode pd_joint_delta_pos --json >"$TMP/d.jsonl" || fail "zero-action run failed"
+[ "$(wc -l <"$TMP/d.jsonl")" -eq 3 ] || fail "--steps 2 should print 3 lines"
+
+# Bad input.
+printf '0.5,0,0,1\nnan,0,0,1\n' >"$TMP/nan.csv"
+expect_error 2 "line 2 value 0 is nan" "$BIN" env --actions "$TMP/nan.csv" --json
+printf '0.5,0,inf,1\n' >"$TMP/inf.csv"
+expect_error 2 "line 1 value 2 is inf" "$BIN" env --actions "$TMP/inf.csv"
+printf '0.5,0,0\n' >"$TMP/short.csv"
+expect_error 2 "expected 4 comma-separated values, got 3" "$BIN" env --actions "$TMP/short.csv"
+expect_error 2 "expected 8 comma-separated values, got 4" "$BIN" env --actions "$TMP/acts.csv" --control-mode pd_joint_pos
+printf '0.5,abc,0,1\n' >"$TMP/text.csv"
+expect_error 2 "'abc' is not a number" "$BIN" env --actions "$TMP/text.csv"
+expect_error 2 "cannot open" "$BIN" env --actions "$TMP/missing.csv"
+printf '<robot name="x"><link name="a"/><joint name="j" type="revolute">' >"$TMP/broken.urdf"
+expect_error 2 "$TMP/broken.urdf" "$BIN" env --urdf "$TMP/broken.urdf"
+printf '<robot name="x"><link name="a"/></robot>' >"$TMP/one_link.urdf"
+expect_error 2 "expected 7 revolute" "$BIN" env --urdf "$TMP/one_link.urdf"
+expect_error 2 "unknown control mode" "$BIN" env --control-mode pd_banana
+expect_error 2 "unknown scene" "$BIN" env --scene nowhere
+echo "env CLI tests passed"
