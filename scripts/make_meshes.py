@@ -21,7 +21,7 @@ MATERIALS = {
     "ceramic": (0.85, 0.85, 0.82),
     "plain": (1.0, 1.0, 1.0),
 }
-SEG = 28  # segments around a circle
+SEG = 18  # segments around a circle (triangle count matters to a software rasteriser)
 
 
 def norm(v):
@@ -102,7 +102,7 @@ def cylinder(m, mat, p0, p1, r, caps=True, seg=SEG):
             m.tri(mat, p0, a1, a0, neg, neg, neg)
 
 
-def sphere(m, mat, c, r, rings=8, seg=20):
+def sphere(m, mat, c, r, rings=6, seg=14):
     def pt(i, k):
         th = math.pi * i / rings
         ph = 2 * math.pi * k / seg
@@ -117,7 +117,9 @@ def sphere(m, mat, c, r, rings=8, seg=20):
 
 
 def capsule(m, mat, p0, p1, r):
-    cylinder(m, mat, p0, p1, r, caps=False)
+    # Capped cylinder (caps hidden inside the spheres) so that every part is a closed surface
+    # and the renderer may cull back faces.
+    cylinder(m, mat, p0, p1, r)
     sphere(m, mat, p0, r)
     sphere(m, mat, p1, r)
 

@@ -31,17 +31,18 @@ uniform mat4 u_proj;
 out vec3 v_world;
 out vec3 v_normal;
 out vec3 v_color;
-out vec3 v_local;
-out float v_depth;
+#if TEXTURE
+out vec2 v_local;  // textures are functions of the geom-frame x, y
+#endif
 void main() {
   vec4 w = u_model * vec4(a_pos, 1.0);
-  vec4 e = u_view * w;
   v_world = w.xyz;
   v_normal = u_normal_mat * a_normal;
   v_color = a_color;
-  v_local = a_pos;
-  v_depth = -e.z;
-  gl_Position = u_proj * e;
+#if TEXTURE
+  v_local = a_pos.xy;
+#endif
+  gl_Position = u_proj * (u_view * w);
 }
 )";
 
@@ -52,8 +53,9 @@ const char* kFragmentShader = R"(
 in vec3 v_world;
 in vec3 v_normal;
 in vec3 v_color;
-in vec3 v_local;
-in float v_depth;
+#if TEXTURE
+in vec2 v_local;
+#endif
 uniform vec3 u_color;
 uniform int u_seg;
 uniform vec3 u_eye;
@@ -75,13 +77,13 @@ vec3 Albedo() {
 #if TEXTURE == 1
   // Wood: grain stripes along local x, warped by a slow wave (two sines: llvmpipe evaluates
   // every fragment in software, and this covers most of the image).
-  vec2 p = v_local.xy;
+  vec2 p = v_local;
   float t = 0.5 + 0.5 * sin(p.y * 188.5 + 2.2 * sin(p.x * 4.0 + p.y * 9.0));
   t = t * t * t;
   return base * mix(vec3(0.60, 0.43, 0.27), vec3(0.42, 0.28, 0.16), t);
 #elif TEXTURE == 2
   // Ground: 0.5 m grey tiles.
-  vec2 c = floor(v_local.xy * 2.0);
+  vec2 c = floor(v_local * 2.0);
   return base * mix(vec3(0.33), vec3(0.40), mod(c.x + c.y, 2.0));
 #else
   return base;
@@ -123,7 +125,9 @@ void main() {
   }
 #endif
   o_color = vec4(clamp(c, 0.0, 1.0), 1.0);
-  o_depth = v_depth;
+  // gl_FragCoord.w = 1 / w_clip = 1 / (distance along the camera axis) for a perspective
+  // projection: metric depth without an extra varying.
+  o_depth = 1.0 / gl_FragCoord.w;
   o_seg = u_seg;
 }
 )";
