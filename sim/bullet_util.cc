@@ -200,15 +200,20 @@ void SpeculativeJointLimit::createConstraintRows(btMultiBodyConstraintArray& row
   const double h = info.m_timeStep;
   const double q = m_bodyA->getJointPos(m_linkA);
   const btVector3 zero(0, 0, 0);
+  const double qd = m_bodyA->getJointVel(m_linkA);
   for (int r = 0; r < 2; ++r) {
     const double gap = r == 0 ? q - lower_ : upper_ - q;
+    // A row is only needed if the limit could be reached this step (with a wide safety factor
+    // for the velocity change the step itself produces); far from the limit it would only cost.
+    const double approach = r == 0 ? -qd : qd;
+    if (gap > 0.02 + 4 * std::max(approach, 0.0) * h) continue;
     // Allowed velocity towards the limit along this row's direction (negative = approaching).
     const double v_min = gap >= 0 ? -gap / h : -erp_ * gap / h;
     btMultiBodySolverConstraint& row = rows.expandNonInitializing();
     fillMultiBodyConstraint(row, data, jacobianA(r), jacobianB(r), zero, zero, zero, zero, 0, info,
                             0, m_maxAppliedImpulse, false, 1, false, v_min);
     // Only push when the row would be violated: rhs from the current row velocity.
-    const double v = r == 0 ? m_bodyA->getJointVel(m_linkA) : -m_bodyA->getJointVel(m_linkA);
+    const double v = r == 0 ? qd : -qd;
     row.m_rhs = (v_min - v) * row.m_jacDiagABInv;
     row.m_rhsPenetration = 0;
     row.m_cfm = 0;

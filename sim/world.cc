@@ -428,6 +428,9 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   si.m_splitImpulse = true;
   // Batch all islands into one solver call (CanonicalSolver orders it).
   si.m_minimumSolverBatchSize = 1 << 30;
+  // Stop iterating once the impulse updates are negligible (sum of squared impulse changes,
+  // (N s)^2); deterministic, and most steps converge long before solver_iterations.
+  si.m_leastSquaresResidualThreshold = 1e-14;
   w.substep = 1.0 / (config.sim_freq * config.internal_substeps);
 
   // Table: static box with its top face at z = 0.

@@ -216,11 +216,7 @@ class GlRenderer final : public Renderer {
     glGenVertexArrays(1, &vao_);
     glGenBuffers(1, &vbo_);
     glGenBuffers(1, &ibo_);
-    glGenFramebuffers(1, &fbo_);
-    glGenFramebuffers(1, &fbo_ms_);
     glGenFramebuffers(1, &shadow_fbo_);
-    glGenRenderbuffers(4, rb_);
-    glGenRenderbuffers(2, rb_ms_);
     glGenTextures(1, &shadow_tex_);
     AllocateShadowMap(1);  // a valid (tiny) texture is always bound to the shadow sampler
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -238,11 +234,13 @@ class GlRenderer final : public Renderer {
     glDeleteVertexArrays(1, &vao_);
     glDeleteBuffers(1, &vbo_);
     glDeleteBuffers(1, &ibo_);
-    glDeleteFramebuffers(1, &fbo_);
-    glDeleteFramebuffers(1, &fbo_ms_);
+    for (Framebuffers& f : framebuffers_) {
+      glDeleteFramebuffers(1, &f.fbo);
+      glDeleteFramebuffers(1, &f.fbo_ms);
+      glDeleteRenderbuffers(4, f.rb);
+      glDeleteRenderbuffers(2, f.rb_ms);
+    }
     glDeleteFramebuffers(1, &shadow_fbo_);
-    glDeleteRenderbuffers(4, rb_);
-    glDeleteRenderbuffers(2, rb_ms_);
     glDeleteTextures(1, &shadow_tex_);
   }
 
@@ -542,35 +540,55 @@ class GlRenderer final : public Renderer {
     }
   }
 
+  // Framebuffers are kept per image size (a video alternates a 512 px and a 128 px camera;
+  // reallocating on every switch would cost more than the render).
   void EnsureFramebuffers(int w, int h) {
-    if (w == fb_w_ && h == fb_h_) return;
+    for (const Framebuffers& f : framebuffers_)
+      if (f.w == w && f.h == h) {
+        fbo_ = f.fbo;
+        fbo_ms_ = f.fbo_ms;
+        return;
+      }
+    Framebuffers f;
+    f.w = w;
+    f.h = h;
+    glGenFramebuffers(1, &f.fbo);
+    glGenFramebuffers(1, &f.fbo_ms);
+    glGenRenderbuffers(4, f.rb);
+    glGenRenderbuffers(2, f.rb_ms);
     const GLenum formats[4] = {GL_RGBA8, GL_R32F, GL_R32I, GL_DEPTH_COMPONENT32F};
     const GLenum attach[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
                               GL_DEPTH_ATTACHMENT};
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, f.fbo);
     for (int i = 0; i < 4; ++i) {
-      glBindRenderbuffer(GL_RENDERBUFFER, rb_[i]);
+      glBindRenderbuffer(GL_RENDERBUFFER, f.rb[i]);
       glRenderbufferStorage(GL_RENDERBUFFER, formats[i], w, h);
-      glFramebufferRenderbuffer(GL_FRAMEBUFFER, attach[i], GL_RENDERBUFFER, rb_[i]);
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, attach[i], GL_RENDERBUFFER, f.rb[i]);
     }
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw SystemError(Msg("offscreen framebuffer ", w, "x", h, " is incomplete"));
     if (config_.msaa_samples > 0) {
-      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ms_);
+      glBindFramebuffer(GL_FRAMEBUFFER, f.fbo_ms);
       const GLenum ms_formats[2] = {GL_RGBA8, GL_DEPTH_COMPONENT32F};
       const GLenum ms_attach[2] = {GL_COLOR_ATTACHMENT0, GL_DEPTH_ATTACHMENT};
       for (int i = 0; i < 2; ++i) {
-        glBindRenderbuffer(GL_RENDERBUFFER, rb_ms_[i]);
+        glBindRenderbuffer(GL_RENDERBUFFER, f.rb_ms[i]);
         glRenderbufferStorageMultisample(GL_RENDERBUFFER, config_.msaa_samples, ms_formats[i], w, h);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, ms_attach[i], GL_RENDERBUFFER, rb_ms_[i]);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, ms_attach[i], GL_RENDERBUFFER, f.rb_ms[i]);
       }
       if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         throw SystemError(Msg("multisampled framebuffer ", w, "x", h, "x", config_.msaa_samples,
                               " is incomplete"));
     }
-    fb_w_ = w;
-    fb_h_ = h;
+    framebuffers_.push_back(f);
+    fbo_ = f.fbo;
+    fbo_ms_ = f.fbo_ms;
   }
+
+  struct Framebuffers {
+    int w = 0, h = 0;
+    GLuint fbo = 0, fbo_ms = 0, rb[4] = {}, rb_ms[2] = {};
+  };
 
   RendererConfig config_;
   EglContext ctx_;
@@ -578,9 +596,11 @@ class GlRenderer final : public Renderer {
   FrameUniforms frame_;
   std::array<std::pair<size_t, size_t>, kNumTextures> texture_ranges_{};  // geoms_ index ranges
   GLuint shadow_program_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0;
-  GLuint fbo_ = 0, fbo_ms_ = 0, shadow_fbo_ = 0, rb_[4] = {}, rb_ms_[2] = {}, shadow_tex_ = 0;
+  std::vector<Framebuffers> framebuffers_;
+  GLuint fbo_ = 0, fbo_ms_ = 0;  // the current size's
+  GLuint shadow_fbo_ = 0, shadow_tex_ = 0;
   GLint shadow_mvp_loc_ = -1;
-  int fb_w_ = 0, fb_h_ = 0, shadow_size_ = 0;
+  int shadow_size_ = 0;
   std::vector<GpuGeom> geoms_;
   std::vector<Eigen::Matrix4f> body_mats_;
   size_t num_bodies_ = 0;
