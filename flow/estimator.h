@@ -63,16 +63,17 @@ struct FarnebackConfig {
   bool gaussian_window = false;  // OPTFLOW_FARNEBACK_GAUSSIAN
 };
 
-// Our TV-L1 (flow/tvl1_fast.h). Same energy as Tvl1Config; the schedule is tuned for 64-256 px.
+// Our TV-L1 (flow/tvl1_fast.h). Same energy as Tvl1Config (tau, lambda, theta); the schedule
+// is tuned for 64-256 px frames on rendered rollouts (see docs/flow.md for the measurements).
 struct FastConfig {
   double tau = 0.25;
   double lambda = 0.15;
   double theta = 0.3;
-  int scales = 5;              // pyramid levels (fewer if the coarsest would drop below min_size)
+  int scales = 5;              // pyramid levels at most (fewer if a side would drop below min_size)
   double scale_step = 0.5;     // pyramid down-scaling factor (< 1)
-  int min_size = 16;           // smallest pyramid side, px
-  int warps = 3;               // warpings per level
-  int iterations = 30;         // maximum dual/primal iterations per warping
+  int min_size = 32;           // smallest pyramid side, px (coarser levels alias on thin stripes)
+  int warps = 2;               // warpings per level
+  int iterations = 25;         // maximum dual/primal iterations per warping
   double epsilon = 0.01;       // early stop: RMS change of u per iteration below this (px)
   int check_every = 5;         // how often (iterations) the stopping test runs
   int median_filtering = 5;    // median kernel after each warping (1 = off, 3 or 5)

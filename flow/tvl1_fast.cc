@@ -401,14 +401,19 @@ void FastTvl1::Downsample(const Plane& src, Plane* dst) {
   for (int i = -radius; i <= radius; ++i) sum += k[i + radius] = std::exp(-0.5f * i * i / (sigma * sigma));
   for (int i = 0; i <= 2 * radius; ++i) k[i] /= sum;
   const int s = stride_;
-  // Horizontal pass src -> m1_, vertical pass m1_ -> tmp_.
+  // Horizontal pass src -> m1_ (through a row copy with replicated ends, so the tap loop has
+  // no clamping and vectorises), vertical pass m1_ -> tmp_.
+  float* padded = tmp_.data;  // tmp_ row 0 is free until the vertical pass
   for (int y = 0; y < src.h; ++y) {
     const float* in = src.data + y * s;
     float* out = m1_.data + y * s;
-    for (int x = 0; x < src.w; ++x) {
-      float acc = 0;
-      for (int i = -radius; i <= radius; ++i) acc += k[i + radius] * in[std::clamp(x + i, 0, src.w - 1)];
-      out[x] = acc;
+    for (int x = -radius; x < src.w + radius; ++x)
+      padded[x + radius] = in[std::clamp(x, 0, src.w - 1)];
+    for (int x = 0; x < src.w; ++x) out[x] = 0;
+    for (int i = 0; i <= 2 * radius; ++i) {
+      const float kv = k[i];
+      const float* p = padded + i;
+      for (int x = 0; x < src.w; ++x) out[x] += kv * p[x];
     }
   }
   for (int y = 0; y < src.h; ++y) {
