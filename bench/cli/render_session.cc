@@ -1,0 +1,107 @@
+#include "bench/cli/render_session.h"
+
+#include <random>
+
+#include "common/error.h"
+
+namespace mtp::cli {
+
+// Defined in cmd_env.cc: the "default" scene of `mtpbench env` (Panda at rest with seeded arm
+// noise and a blue cube at a seeded position).
+void MakeDefaultScene(sim::World& world, uint64_t seed);
+
+namespace {
+
+// tasks/demos.cc derives the expert's generator as mt19937_64(seed ^ this salt); the same here,
+// so a rendered episode is the dataset's episode of that seed.
+constexpr uint64_t kExpertSeedSalt = 0x9E3779B97F4A7C15ull;
+constexpr int kSceneSteps = 50;  // episode length of the bare physics scene
+
+}  // namespace
+
+RenderSession::RenderSession(const RenderSessionOptions& o) : options_(o) {
+  if (o.task.empty() == o.scene.empty())
+    throw InputError("give exactly one of --task NAME or --scene NAME");
+  if (o.episode < 0) throw InputError(Msg("--episode must be >= 0, got ", o.episode));
+  sim::RendererConfig rc;
+  rc.device = o.device;
+  if (!o.task.empty()) {
+    tasks::EnvConfig cfg;
+    cfg.task = o.task;
+    cfg.condition = o.condition;
+    cfg.Validate();  // names an unknown task / condition before any EGL work
+    env_ = std::make_unique<tasks::Env>(cfg, nullptr);  // pixels come from this session
+    env_->Reset(o.seed);
+    expert_ = env_->task().MakeExpert();
+    std::mt19937_64 rng(o.seed ^ kExpertSeedSalt);
+    expert_->Reset(env_->world(), rng);
+    max_steps_ = env_->max_episode_steps();
+  } else {
+    if (o.scene != "default") throw InputError(Msg("unknown scene '", o.scene, "' (known: default)"));
+    world_ = std::make_unique<sim::World>();
+    MakeDefaultScene(*world_, o.seed);
+    controller_ = sim::MakeController("pd_ee_delta_pos");
+    controller_->Reset(world_->robot());
+    max_steps_ = kSceneSteps;
+  }
+  // Distractors keep clear of every actor (task objects, goal) and the robot base.
+  std::vector<Eigen::Vector3d> keep_out;
+  for (int i = 0; i < world().num_actors(); ++i) keep_out.push_back(world().ActorPose(i).p);
+  keep_out.push_back(world().robot().base_pose().p);
+  perturbation_ = sim::MakePerturbation(o.condition, o.episode, o.seed, world().scene(), keep_out,
+                                        policy_camera());
+  scene_ = world().scene();
+  perturbation_.AddBodiesTo(&scene_);
+  renderer_ = sim::Renderer::Create(rc);
+  renderer_->SetScene(scene_);
+}
+
+RenderSession::~RenderSession() = default;
+
+const sim::World& RenderSession::world() const { return env_ ? env_->world() : *world_; }
+
+bool RenderSession::Step() {
+  if (steps_ >= max_steps_) return false;
+  if (env_) {
+    // float32 round trip, as the dataset stores actions (tasks/demos.cc).
+    const Eigen::VectorXd a = expert_->Act(env_->world()).cast<float>().cast<double>();
+    success_ = env_->Step(a).success || success_;
+  } else {
+    Eigen::VectorXd a(4);
+    a << 0.5, 0.0, 0.0, 1.0;  // TCP +x at half speed, gripper open
+    controller_->SetAction(a, world_->robot());
+    world_->StepControl();
+  }
+  ++steps_;
+  return true;
+}
+
+sim::Camera RenderSession::policy_camera() const {
+  if (env_) return env_->task().policy_camera();
+  return sim::Camera{};  // PushCube's base camera (tasks.md), for the default scene
+}
+
+sim::Camera RenderSession::human_camera() const {
+  if (env_) return env_->task().human_camera();
+  sim::Camera c;
+  c.eye = Eigen::Vector3d(0.6, 0.7, 0.6);
+  c.target = Eigen::Vector3d(0, 0, 0.35);
+  c.width = c.height = 512;
+  c.fovy = 1.0;
+  return c;
+}
+
+void RenderSession::Poses(sim::ScenePoses* poses) const {
+  world().ScenePosesInto(poses);
+  perturbation_.AddPosesTo(poses);
+}
+
+void RenderSession::Render(const sim::Camera& camera, const sim::RenderRequest& request,
+                           sim::RenderOutput* out) {
+  sim::ScenePoses poses;
+  Poses(&poses);
+  renderer_->Render(poses, camera, perturbation_.lights, request, out);
+  if (request.rgb) perturbation_.PostProcess(&out->rgb);
+}
+
+}  // namespace mtp::cli
