@@ -771,8 +771,8 @@ void World::ScenePosesInto(ScenePoses* poses) const {
   if (w.scene_dirty) w.BuildScene();
   poses->clear();
   poses->reserve(w.scene.bodies.size());
-  poses->push_back(Pose{Eigen::Vector3d(0.5 * (kTableXMax + kTableXMin), 0, -0.5 * kTableThickness), {}});
-  poses->push_back(Pose{Eigen::Vector3d(0, 0, -kTableThickness), {}});
+  poses->push_back(Pose{Eigen::Vector3d(0.5 * (kTableXMax + kTableXMin), 0, -0.5 * kTableThickness), Eigen::Quaterniond::Identity()});
+  poses->push_back(Pose{Eigen::Vector3d(0, 0, -kTableThickness), Eigen::Quaterniond::Identity()});
   const RobotModel& m = w.robot->model();
   for (size_t l = 0; l < m.links.size(); ++l)
     if (!m.links[l].visuals.empty()) poses->push_back(w.robot->LinkPose(static_cast<int>(l)));
