@@ -2,7 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <regex>
+#include <sstream>
+
+#include "common/config.h"
 
 #include "sim/kinematics.h"
 #include "sim/world.h"
@@ -92,6 +98,60 @@ TEST(Kinematics, IkReachesAPoseWithin100Iterations) {
   // Unreachable: 2 m away. Must report failure, not loop forever.
   target.p += Eigen::Vector3d(2, 0, 0);
   EXPECT_FALSE(kin.SolveIk(target, q0, &q));
+}
+
+// Franka's official description differs from ours: no panda_hand_tcp link, meshes referenced as
+// package://franka_description/meshes/..., links without <inertial>. The loader must accept it:
+// same kinematics (TCP 0.1034 along the hand), meshes resolved (collision as convex hulls),
+// missing meshes dropped with a warning.
+TEST(Kinematics, LoadsOfficialStyleUrdfWithPackageMeshes) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(::testing::TempDir()) / "official";
+  fs::create_directories(root / "franka_description" / "robots");
+  fs::create_directories(root / "franka_description" / "meshes" / "collision");
+  {
+    std::ofstream obj(root / "franka_description" / "meshes" / "collision" / "link7.obj");
+    obj << "v -0.04 -0.04 0.02\nv 0.04 -0.04 0.02\nv 0.04 0.04 0.02\nv -0.04 0.04 0.02\n"
+           "v -0.04 -0.04 0.1\nv 0.04 -0.04 0.1\nv 0.04 0.04 0.1\nv -0.04 0.04 0.1\n"
+           "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+           "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+  }
+  std::ifstream in(AssetPath("robots/panda/panda.urdf"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string xml = ss.str();
+  // Drop the TCP link and joint, the hand's inertial, and use a package:// mesh on link7.
+  xml = std::regex_replace(xml, std::regex("<joint name=\"panda_hand_tcp_joint\"[\\s\\S]*?</joint>"), "");
+  xml = std::regex_replace(xml, std::regex("<link name=\"panda_hand_tcp\"/>"), "");
+  xml = std::regex_replace(
+      xml, std::regex("(<link name=\"panda_link7\">[\\s\\S]*?)<collision>[\\s\\S]*?</collision>"),
+      "$1<collision><geometry><mesh filename=\"package://franka_description/meshes/collision/link7.obj\"/></geometry></collision>"
+      "<collision><geometry><mesh filename=\"package://franka_description/meshes/collision/missing.stl\"/></geometry></collision>");
+  ASSERT_EQ(xml.find("panda_hand_tcp"), std::string::npos);
+  ASSERT_NE(xml.find("package://"), std::string::npos);
+  const fs::path urdf = root / "franka_description" / "robots" / "panda.urdf";
+  std::ofstream(urdf) << xml;
+
+  const RobotModel model = LoadRobotModel(urdf.string());
+  EXPECT_EQ(model.tcp_link, model.hand_link);
+  int missing = 0;  // the missing collision mesh (visual meshes of the copy may be absent too)
+  for (const auto& w : model.warnings) missing += w.find("missing.stl") != std::string::npos;
+  EXPECT_EQ(missing, 1);
+  const int l7 = model.FindLink("panda_link7");
+  ASSERT_EQ(model.links[l7].collisions.size(), 1u);
+  EXPECT_EQ(model.links[l7].collisions[0].shape.type, ShapeType::kMesh);
+
+  WorldConfig cfg;
+  cfg.robot_urdf = urdf.string();
+  World official(cfg);
+  World ours;
+  Eigen::VectorXd q(9);
+  q << 0.3, 0.2, -0.1, -2.0, 0.1, 2.2, 0.5, 0.02, 0.02;
+  official.robot().SetQpos(q);
+  ours.robot().SetQpos(q);
+  EXPECT_LT((official.robot().tcp_pose().p - ours.robot().tcp_pose().p).norm(), 1e-9);
+  for (int i = 0; i < 20; ++i) official.StepControl();  // steps without trouble
+  EXPECT_TRUE(official.robot().qpos().allFinite());
 }
 
 }  // namespace

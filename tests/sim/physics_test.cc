@@ -58,6 +58,41 @@ TEST(Physics, SlidingCubeStopsAfterCoulombDistance) {
   EXPECT_NEAR(end.z(), 0.01, 0.0005);
 }
 
+// The closed gripper, lowered behind a cube, pushes it along +x: the cube slides (stays on
+// the table, level, no jitter) and ends ahead of the fingers.
+TEST(Physics, GripperPushesCube) {
+  World world;
+  Robot& robot = world.robot();
+  ActorId c = world.AddActor(Cube("cube", {0.05, 0.0, 0.01}));
+  auto ctrl = MakeController("pd_ee_delta_pos");
+  const Pose base = robot.base_pose();
+  auto go_to = [&](const Eigen::Vector3d& goal, int steps) {
+    for (int i = 0; i < steps; ++i) {
+      Eigen::VectorXd a(4);
+      a.head<3>() = (goal - (base.Inverse() * robot.tcp_pose()).p) / 0.1;
+      a[3] = -1;  // closed
+      ctrl->SetAction(a, robot);
+      world.StepControl();
+    }
+  };
+  // Base frame = world shifted by 0.615 in x.
+  go_to(Eigen::Vector3d(0.615 - 0.03, 0, 0.05), 15);
+  go_to(Eigen::Vector3d(0.615 - 0.03, 0, 0.015), 15);
+  const double x0 = world.ActorPose(c).p.x();
+  double z_min = 1, z_max = 0;
+  for (int i = 0; i < 40; ++i) {
+    go_to(Eigen::Vector3d(0.615 - 0.03 + 0.0025 * (i + 1), 0, 0.015), 1);
+    z_min = std::min(z_min, world.ActorPose(c).p.z());
+    z_max = std::max(z_max, world.ActorPose(c).p.z());
+  }
+  const Pose end = world.ActorPose(c);
+  EXPECT_GT(end.p.x() - x0, 0.025);  // fingers travel 6 cm before touching, then push
+  EXPECT_LT(std::abs(end.p.y()), 0.01);
+  EXPECT_GT(z_min, 0.01 - 0.001);  // pressed by the finger edge while pushed
+  EXPECT_LT(z_max, 0.01 + 0.002);
+  EXPECT_GT(end.p.x(), robot.tcp_pose().p.x());  // did not pass through the fingers
+}
+
 TEST(Physics, FastCubeDoesNotTunnelThroughTable) {
   World world;
   ActorId c = world.AddActor(Cube("cube", {0.0, -0.3, 0.3}));
