@@ -4,81 +4,110 @@
 
 namespace mtp::tasks {
 
+namespace {
+// Largest pivot x (m) over which the arm can still stand the peg up (measured: the TCP then
+// sits at x ~ 0.17, z ~ 0.21, the edge of the Panda's reach with the hand pointing down).
+constexpr double kMaxPivotX = 0.11;
+// How far past vertical the TCP's circle aims (rad).
+constexpr double kOvershoot = 0.3;
+}  // namespace
+
 void LiftPegUprightExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
-  approach_height_ = Uniform(rng, 0.07, 0.09);
-  lift_height_ = Uniform(rng, 0.165, 0.19);
-  speed_ = Uniform(rng, 0.032, 0.04);
-  grasp_offset_ = Uniform(rng, -0.01, 0.01);
+  approach_height_ = Uniform(rng, 0.045, 0.06);
+  speed_ = Uniform(rng, 0.09, 0.1);
+  grasp_offset_ = Uniform(rng, 0.08, 0.095);
+  tilt_rate_ = Uniform(rng, 0.5, 0.6);
 }
 
 Eigen::VectorXd LiftPegUprightExpert::Act(const sim::World& world) {
   const sim::Pose peg = world.ActorPose(task_.peg());
   const sim::Pose tcp = world.robot().tcp_pose();
-  const Eigen::Vector3d grasp = peg.p + peg.q * Eigen::Vector3d(grasp_offset_, 0, 0);
+  // The peg's -x end is grasped and lifted; its +x end is the pivot. (Lifting the +x end about
+  // the -x end keeps the TCP nearer the robot but the grip then turns the whole peg off the
+  // table instead of pivoting it.) `axis` points from the peg centre towards the pivot end.
+  const Eigen::Vector3d axis = peg.q * Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d grasp = peg.p - grasp_offset_ * axis;
   ++phase_steps_;
   auto next = [&](Phase p) {
     phase_ = p;
     phase_steps_ = 0;
   };
-  // The peg end nearer the robot (-x) goes down, so that the hand ends pointing forward (+x)
-  // rather than back at the robot. The end is chosen once, when the grasp closes.
-  const Eigen::Vector3d axis = peg.q * Eigen::Vector3d::UnitX();
-  if (phase_ == Phase::kClose) down_sign_ = axis.x() <= 0 ? 1.0 : -1.0;
-  const Eigen::Vector3d down = down_sign_ * axis;
-  // Rotation vector taking `down` onto world -z.
-  const Eigen::Vector3d cross = down.cross(-Eigen::Vector3d::UnitZ());
-  const double tilt = std::atan2(cross.norm(), down.dot(-Eigen::Vector3d::UnitZ()));
-  const Eigen::Vector3d upright_rot =
-      cross.norm() > 1e-9 ? Eigen::Vector3d(cross.normalized() * tilt) : Eigen::Vector3d::Zero();
   Eigen::Vector3d pos = Eigen::Vector3d::Zero();
-  Eigen::Vector3d rot = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hand_rot = Eigen::Vector3d::Zero();
   double gripper = kGripperClosed;
   switch (phase_) {
     case Phase::kAbove: {
       const Eigen::Vector3d target(grasp.x(), grasp.y(), approach_height_);
       pos = MoveToward(world, target, speed_);
       gripper = kGripperOpen;
-      if ((tcp.p - target).head<2>().norm() < 0.008) next(Phase::kDescend);
+      if ((tcp.p - target).head<2>().norm() < 0.012) next(Phase::kDescend);
       break;
     }
     case Phase::kDescend: {
       const Eigen::Vector3d target(grasp.x(), grasp.y(), LiftPegUpright::kHalfWidth);
       pos = MoveToward(world, target, speed_);
       gripper = kGripperOpen;
-      if (std::abs(tcp.p.z() - target.z()) < 0.005 && (tcp.p - target).head<2>().norm() < 0.008)
+      if (std::abs(tcp.p.z() - target.z()) < 0.004 && (tcp.p - target).head<2>().norm() < 0.008)
         next(Phase::kClose);
       break;
     }
     case Phase::kClose:
-      if (phase_steps_ >= 3) next(Phase::kLiftRotate);
+      if (phase_steps_ >= 2) {
+        // The arm cannot finish the tilt above a pivot beyond x ~ 0.115: drag the lying peg
+        // back towards the robot first when it lies further out.
+        drag_to_x_ = std::min(peg.p.x(), kMaxPivotX - LiftPegUpright::kHalfLength);
+        next(Phase::kDrag);
+      }
       break;
-    case Phase::kLiftRotate: {
-      const Eigen::Vector3d target(tcp.p.x(), tcp.p.y(), lift_height_);
-      pos = MoveToward(world, target, speed_);
-      // Rotate about world y only once the peg end clears the table.
-      if (tcp.p.z() > 0.13) {
-        rot = DeltaRotAction(world, upright_rot, 0.12);
-        if (tilt < 0.03 && tcp.p.z() > lift_height_ - 0.02) next(Phase::kLower);
+    case Phase::kDrag: {
+      const double dx = drag_to_x_ - peg.p.x();
+      pos = DeltaPosAction(world, Eigen::Vector3d(1.5 * dx, 0, 0.03 - tcp.p.z()), speed_);
+      if (dx > -0.006) {
+        tilt_dir_ = -axis.head<2>().normalized();
+        pivot_ = (peg.p + LiftPegUpright::kHalfLength * axis).head<2>();
+        next(Phase::kTilt);
       }
       break;
     }
-    case Phase::kLower: {
-      // The grasp point sits at the peg centre; the peg stands when the centre is at 0.12.
-      const double dz = (LiftPegUpright::kHalfLength + 0.002) - peg.p.z();
-      pos = DeltaPosAction(world, Eigen::Vector3d(0, 0, dz), 0.025);
-      rot = DeltaRotAction(world, upright_rot, 0.05);
-      if (std::abs(dz) < 0.003) next(Phase::kRelease);
+    case Phase::kTilt: {
+      // Elevation of the grasped end above the far end, and the far end (the pivot) itself.
+      const Eigen::Vector3d u = -axis;  // far end -> grasped end
+      const double elevation = std::atan2(u.z(), u.head<2>().norm());
+      // Aim past vertical: the grip holds some torque, so the peg lags behind the TCP's circle.
+      const double next_elev = std::min(elevation + tilt_rate_, M_PI / 2 + kOvershoot);
+      const double r = LiftPegUpright::kHalfLength + grasp_offset_;
+      // The far end stays where it was at the grasp (it pivots on the table).
+      const Eigen::Vector3d target(pivot_.x() + r * std::cos(next_elev) * tilt_dir_.x(),
+                                   pivot_.y() + r * std::cos(next_elev) * tilt_dir_.y(),
+                                   r * std::sin(next_elev));
+      // Keep the pivot end on the table: if the grip turned the whole peg off the table, push
+      // the TCP down by the peg's lowest point's height.
+      const Eigen::Matrix3d rm = peg.q.toRotationMatrix();
+      const double lowest = peg.p.z() - std::abs(rm(2, 0)) * LiftPegUpright::kHalfLength -
+                            (std::abs(rm(2, 1)) + std::abs(rm(2, 2))) * LiftPegUpright::kHalfWidth;
+      Eigen::Vector3d t2 = target;
+      t2.z() -= 1.5 * std::max(0.0, lowest - 0.001);
+      pos = MoveToward(world, t2, 0.1);
+      if (std::abs(elevation - M_PI / 2) < 0.04 && std::abs(peg.p.z() - LiftPegUpright::kHalfLength) < 0.004)
+        next(Phase::kRelease);
       break;
     }
     case Phase::kRelease:
       gripper = kGripperOpen;
-      if (phase_steps_ > 3) pos = DeltaPosAction(world, tcp.q * Eigen::Vector3d(0, 0, -0.02), 0.02);
+      if (phase_steps_ > 2) pos = DeltaPosAction(world, Eigen::Vector3d(0, 0, 0.03), 0.03);
       break;
   }
+  // Otherwise keep the hand pointing straight down (the controller holds whatever it has).
+  {
+    const Eigen::Vector3d hz = tcp.q * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d c = hz.cross(-Eigen::Vector3d::UnitZ());
+    const double tilt = std::atan2(c.norm(), hz.dot(-Eigen::Vector3d::UnitZ()));
+    if (c.norm() > 1e-9) hand_rot = DeltaRotAction(world, c.normalized() * tilt, 0.1);
+  }
   Eigen::VectorXd arm(6);
-  arm << pos, rot;
+  arm << pos, hand_rot;
   return MakeAction(arm, gripper);
 }
 

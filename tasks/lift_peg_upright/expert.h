@@ -1,7 +1,14 @@
-// LiftPegUpright's scripted expert (pd_ee_delta_pose): open over the peg's centre, lower, close,
-// lift, pitch the hand by -pi/2 about world y (the fingers' closing axis, so the grasp is not
-// disturbed) until the peg's long axis is vertical, lower it until it stands on the table,
-// then open the gripper and back away.
+// LiftPegUpright's scripted expert (pd_ee_delta_pose, the hand kept pointing down): grasp the
+// lying peg near its -x end (dragging it back towards the robot if its far end lies beyond the
+// arm's comfortable reach), then tilt it up about its far (+x) end, which stays on the table
+// as a pivot: the TCP follows a circle around that end, the peg turning freely in the grasp
+// about the fingers' closing axis, until the peg stands vertical on its far end; then open the
+// gripper and withdraw upwards.
+//
+// Why not rotate the hand by 90 degrees: in this controller a rotation step is only about a
+// third achieved per control step (PD lag), so a 90 degree turn alone needs more than the
+// episode's 50 steps, and the forward-pointing end pose runs into joint 6's limit. The pivot is
+// also how a person would do it with a two-finger grip that cannot hold the peg's torque.
 #pragma once
 
 #include "tasks/lift_peg_upright/lift_peg_upright.h"
@@ -15,15 +22,17 @@ class LiftPegUprightExpert : public Expert {
   Eigen::VectorXd Act(const sim::World& world) override;
 
  private:
-  enum class Phase { kAbove, kDescend, kClose, kLiftRotate, kLower, kRelease };
+  enum class Phase { kAbove, kDescend, kClose, kDrag, kTilt, kRelease };
   const LiftPegUpright& task_;
   Phase phase_ = Phase::kAbove;
   int phase_steps_ = 0;
-  double approach_height_ = 0.08;
-  double lift_height_ = 0.17;   // TCP height while rotating (peg swings down by 0.12)
-  double speed_ = 0.035;
-  double grasp_offset_ = 0.0;
-  double down_sign_ = 1.0;  // which peg end goes down: +1 its +x end, -1 its -x end
+  double approach_height_ = 0.07;
+  double speed_ = 0.08;          // m per step commanded while moving freely
+  double grasp_offset_ = 0.09;   // m from the peg centre towards its -x end
+  double tilt_rate_ = 0.5;       // rad of elevation commanded ahead per step
+  double drag_to_x_ = 0.0;       // peg centre x to drag the peg back to before tilting
+  Eigen::Vector2d tilt_dir_ = Eigen::Vector2d(-1, 0);  // horizontal, far end -> grasped end
+  Eigen::Vector2d pivot_ = Eigen::Vector2d::Zero();     // far end on the table (xy)
 };
 
 }  // namespace mtp::tasks

@@ -8,7 +8,7 @@ void PullCubeExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   approach_height_ = Uniform(rng, 0.06, 0.09);
   standoff_ = Uniform(rng, 0.03, 0.045);
-  speed_ = Uniform(rng, 0.025, 0.035);
+  speed_ = Uniform(rng, 0.06, 0.08);
   overshoot_ = Uniform(rng, -0.01, 0.03);
 }
 
@@ -33,7 +33,7 @@ Eigen::VectorXd PullCubeExpert::Act(const sim::World& world) {
     case Phase::kPull: {
       const double x_end = goal.x() - overshoot_ + h + 0.01;
       target = Eigen::Vector3d(std::max(tcp.x() - speed, x_end), cube.y(), h);
-      speed = 0.6 * speed_;
+      speed = 0.7 * speed_;
       if ((cube.head<2>() - goal.head<2>()).norm() < 0.02 || tcp.x() <= x_end + 0.003)
         phase_ = Phase::kRetreat;
       break;

@@ -8,7 +8,7 @@ void PushCubeExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   approach_height_ = Uniform(rng, 0.05, 0.08);
   standoff_ = Uniform(rng, 0.035, 0.05);
-  speed_ = Uniform(rng, 0.025, 0.035);
+  speed_ = Uniform(rng, 0.06, 0.08);
   overshoot_ = Uniform(rng, -0.03, 0.01);
 }
 
@@ -34,7 +34,7 @@ Eigen::VectorXd PushCubeExpert::Act(const sim::World& world) {
       // Drive the TCP so that the cube centre ends at the goal (+ overshoot); steer on cube y.
       const double x_end = goal.x() + overshoot_ - h - 0.005;
       target = Eigen::Vector3d(std::min(tcp.x() + speed, x_end), cube.y(), h);
-      speed = 0.6 * speed_;
+      speed = 0.7 * speed_;
       if ((cube.head<2>() - goal.head<2>()).norm() < 0.02 || tcp.x() >= x_end - 0.003)
         phase_ = Phase::kRetreat;
       break;
