@@ -71,12 +71,13 @@ ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vecto
   const double table_thickness = 0.9196;
   Pose ground;
   ground.p = Eigen::Vector3d(0, 0, -table_thickness);
-  add("ground", 1, Geom(ShapeType::kPlane, Eigen::Vector3d::Ones(), {1, 1, 1, 1}, "ground"), ground);
+  // Colours as sim::World gives them (world.cc BuildScene).
+  add("ground", 1, Geom(ShapeType::kPlane, Eigen::Vector3d::Ones(), {0.5, 0.5, 0.5, 1}, "ground"), ground);
   Pose table;
   table.p = Eigen::Vector3d((-0.7245 + 0.4845) / 2, 0, -table_thickness / 2);
   add("table", 2,
       Geom(ShapeType::kBox, Eigen::Vector3d((0.4845 + 0.7245) / 2, 1.209, table_thickness / 2),
-           {1, 1, 1, 1}, "wood"),
+           {0.82f, 0.66f, 0.47f, 1}, "wood"),
       table);
   Pose goal;
   goal.p = Eigen::Vector3d(goal_xy.x(), goal_xy.y(), 0.001);

@@ -75,16 +75,17 @@ layout(location = 2) out int o_seg;
 vec3 Albedo() {
   vec3 base = u_color * v_color;
 #if TEXTURE == 1
-  // Wood: grain stripes along local x, warped by a slow wave (two sines: llvmpipe evaluates
-  // every fragment in software, and this covers most of the image).
+  // Wood: a brightness grain around the base colour, stripes along local x whose phase wanders
+  // with two slow waves (only sines: llvmpipe evaluates every fragment in software, and this
+  // covers most of the image).
   vec2 p = v_local;
-  float t = 0.5 + 0.5 * sin(p.y * 188.5 + 2.2 * sin(p.x * 4.0 + p.y * 9.0));
-  t = t * t * t;
-  return base * mix(vec3(0.60, 0.43, 0.27), vec3(0.42, 0.28, 0.16), t);
+  float g = p.y * 95.0 + 5.0 * sin(p.x * 2.3 + p.y * 4.1) + 1.7 * sin(p.x * 9.0 - p.y * 13.0);
+  float t = 0.5 + 0.5 * sin(g);
+  return base * (1.06 - 0.22 * t * t);
 #elif TEXTURE == 2
-  // Ground: 0.5 m grey tiles.
+  // Ground: 0.5 m tiles, a little darker every other one.
   vec2 c = floor(v_local * 2.0);
-  return base * mix(vec3(0.33), vec3(0.40), mod(c.x + c.y, 2.0));
+  return base * (1.0 - 0.12 * mod(c.x + c.y, 2.0));
 #else
   return base;
 #endif
@@ -121,7 +122,9 @@ void main() {
 #else
     float vis = 1.0;
 #endif
-    c += vis * u_light_color[i] * (a * d + spec);
+    // Lambert diffuse BRDF albedo / pi (as SAPIEN's, whose light colours ManiSkill's are):
+    // a white top face under the default lights reaches 0.3 + 1.58 / pi = 0.8, not saturation.
+    c += vis * u_light_color[i] * (a * (d * 0.31830989) + spec);
   }
 #endif
   o_color = vec4(clamp(c, 0.0, 1.0), 1.0);
