@@ -24,7 +24,7 @@ struct WorldConfig {
   double sim_freq = 100.0;         // Hz, physics step
   int control_substeps = 5;        // physics steps per control step (20 Hz control)
   int internal_substeps = 1;       // Bullet substeps inside one physics step, if contacts need it
-  int solver_iterations = 50;
+  int solver_iterations = 30;
   double contact_margin = 0.001;   // m, collision margin for convex shapes
   double gravity = -9.81;
   double default_friction = 0.3;
