@@ -50,8 +50,8 @@ TEST(FlowEstimatorTest, SubPixelTranslationRecoveredByTvl1AndFast) {
   }
 }
 
-// Fixed pairs: the synthetic standard motions at 128 px (and the rendered rollout pairs of
-// tests/data/flow when present): fast's mean EPE is at most 1.1x tvl1's.
+// Fixed pairs: the synthetic standard motions at 128 px and the rendered expert-rollout pairs
+// of tests/data/flow (renderer ground truth): fast's mean EPE is at most 1.1x tvl1's.
 TEST(FlowEstimatorTest, FastWithinTenPercentOfTvl1) {
   std::vector<FlowPair> pairs;
   for (const MotionSpec& m : StandardMotions()) pairs.push_back(MakeSyntheticPair(m, 128, 11));
@@ -68,6 +68,9 @@ TEST(FlowEstimatorTest, FastWithinTenPercentOfTvl1) {
     ASSERT_FALSE(p.prev.empty() || p.next.empty() || p.valid.empty()) << stem;
     pairs.push_back(p);
   }
+  // The committed rendered pairs (one per task, made by `mtpbench flow-accuracy
+  // --write-test-data`) must be there: they are the case the bound is about.
+  ASSERT_GE(pairs.size(), StandardMotions().size() + 5) << "no rollout pairs in " << dir;
   auto tvl1 = MakeFlowEstimator("tvl1");
   auto fast = MakeFlowEstimator("fast");
   double sum_ref = 0, sum_fast = 0;
