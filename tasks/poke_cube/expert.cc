@@ -7,11 +7,13 @@ namespace mtp::tasks {
 void PokeCubeExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
-  grasp_offset_ = Uniform(rng, -0.03, 0.0);
-  approach_height_ = Uniform(rng, 0.07, 0.09);
-  lift_ = Uniform(rng, 0.008, 0.015);
-  speed_ = Uniform(rng, 0.032, 0.04);
-  stop_dist_ = Uniform(rng, 0.0, 0.015);
+  // Grasp behind the centre: the peg head then reaches the farthest goals (x up to 0.42) with
+  // the TCP still inside the arm's reach at table height (x <~ 0.17).
+  grasp_offset_ = Uniform(rng, -0.1, -0.08);
+  approach_height_ = Uniform(rng, 0.05, 0.07);
+  lift_ = Uniform(rng, 0.002, 0.005);
+  speed_ = Uniform(rng, 0.08, 0.1);
+  stop_dist_ = Uniform(rng, 0.0, 0.02);
 }
 
 Eigen::VectorXd PokeCubeExpert::Act(const sim::World& world) {
@@ -34,7 +36,7 @@ Eigen::VectorXd PokeCubeExpert::Act(const sim::World& world) {
       const Eigen::Vector3d target(grasp.x(), grasp.y(), approach_height_);
       arm = MoveToward(world, target, speed_);
       gripper = kGripperOpen;
-      if ((tcp - target).head<2>().norm() < 0.008) next(Phase::kDescend);
+      if ((tcp - target).head<2>().norm() < 0.012) next(Phase::kDescend);
       break;
     }
     case Phase::kDescend: {
@@ -47,7 +49,7 @@ Eigen::VectorXd PokeCubeExpert::Act(const sim::World& world) {
     }
     case Phase::kClose:
       gripper = kGripperClosed;
-      if (phase_steps_ >= 3) next(Phase::kLift);
+      if (phase_steps_ >= 2) next(Phase::kLift);
       break;
     case Phase::kLift: {
       const Eigen::Vector3d target(tcp.x(), tcp.y(), z_carry);
@@ -60,18 +62,19 @@ Eigen::VectorXd PokeCubeExpert::Act(const sim::World& world) {
       const Eigen::Vector3d head_target(cube.x() - PokeCube::kCubeHalf - 0.015, cube.y(),
                                         head.z());
       const Eigen::Vector3d delta = head_target - head;
-      arm = DeltaPosAction(world, Eigen::Vector3d(delta.x(), delta.y(), z_carry - tcp.z()), speed_);
-      if (delta.head<2>().norm() < 0.006) next(Phase::kPoke);
+      arm = DeltaPosAction(world, Eigen::Vector3d(1.5 * delta.x(), 1.5 * delta.y(), z_carry - tcp.z()),
+                           speed_);
+      if (delta.head<2>().norm() < 0.008) next(Phase::kPoke);
       break;
     }
     case Phase::kPoke: {
       // Drive the head through the cube towards the goal line, steering on the cube's y.
-      const double head_x_end = goal.x() - PokeCube::kCubeHalf;
-      const Eigen::Vector3d delta(std::min(0.8 * speed_, head_x_end - head.x()),
-                                  cube.y() - head.y(), z_carry - tcp.z());
-      arm = DeltaPosAction(world, delta, 0.8 * speed_);
-      if ((cube.head<2>() - goal.head<2>()).norm() < stop_dist_ + 0.005 ||
-          head.x() >= head_x_end - 0.002)
+      // The cube should stop stop_dist_ short of the goal centre (well inside its 5 cm).
+      const double head_x_end = goal.x() - stop_dist_ - PokeCube::kCubeHalf;
+      const Eigen::Vector3d delta(std::min(0.5 * speed_, 1.5 * (head_x_end - head.x())),
+                                  1.5 * (cube.y() - head.y()), z_carry - tcp.z());
+      arm = DeltaPosAction(world, delta, 0.5 * speed_);
+      if (cube.x() >= goal.x() - stop_dist_ - 0.005 || head.x() >= head_x_end - 0.003)
         next(Phase::kHold);
       break;
     }
