@@ -82,7 +82,7 @@ void BM_Reset(benchmark::State& state) {
     Eigen::VectorXd q = RestQpos();
     for (int i = 0; i < 7; ++i) q[i] += noise(rng);
     world->robot().SetQpos(q);
-    world->SetActorPose(0, Pose{Eigen::Vector3d(noise(rng), noise(rng), 0.01), {}});
+    world->SetActorPose(0, Pose{Eigen::Vector3d(noise(rng), noise(rng), 0.01), Eigen::Quaterniond::Identity()});
     benchmark::DoNotOptimize(world->GetState());
   }
   state.SetItemsProcessed(state.iterations());

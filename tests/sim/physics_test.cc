@@ -137,7 +137,7 @@ TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
       ASSERT_GT(lp.z(), -0.02) << robot.link_name(l) << " step " << step << " mode " << ctrl->name() << " q " << q.transpose();
     }
     if (std::abs(p.p.x()) > 0.4 || std::abs(p.p.y()) > 0.5 || p.p.z() > 0.3)
-      world.SetActorPose(c, Pose{Eigen::Vector3d(0, 0, 0.01), {}});
+      world.SetActorPose(c, Pose{Eigen::Vector3d(0, 0, 0.01), Eigen::Quaterniond::Identity()});
   }
 }
 
