@@ -69,15 +69,20 @@ void BM_Render(benchmark::State& state) {
 }
 BENCHMARK(BM_Render)->ArgsProduct({{128, 512}, {0, 1}})->ArgNames({"px", "aux"})->Unit(benchmark::kMicrosecond)->UseRealTime();
 
-// The fixed cost of a frame (clears, synchronisation, readback): one 1 cm box, 128 x 128 RGB.
+// The fixed cost of a frame (clears, synchronisation, readback) and the cost per draw call:
+// N tiny boxes (1 cm, a few pixels each), 128 x 128 RGB. Arg: N.
 void BM_RenderFixedCost(benchmark::State& state) {
   mtp::sim::SceneDescription scene;
-  scene.bodies.resize(1);
-  scene.bodies[0].name = "box";
-  scene.bodies[0].segmentation_id = 1;
-  scene.bodies[0].geoms.resize(1);
-  scene.bodies[0].geoms[0].shape.size = Eigen::Vector3d::Constant(0.005);
-  mtp::sim::ScenePoses poses(1);
+  const int n = static_cast<int>(state.range(0));
+  scene.bodies.resize(n);
+  for (int i = 0; i < n; ++i) {
+    scene.bodies[i].name = "box" + std::to_string(i);
+    scene.bodies[i].segmentation_id = i + 1;
+    scene.bodies[i].geoms.resize(1);
+    scene.bodies[i].geoms[0].shape.size = Eigen::Vector3d::Constant(0.005);
+  }
+  mtp::sim::ScenePoses poses(n);
+  for (int i = 0; i < n; ++i) poses[i].p = Eigen::Vector3d(-0.1 + 0.01 * (i % 8), 0.02 * (i / 8), 0.1);
   mtp::sim::Renderer& r = SharedRenderer();
   r.SetScene(scene);
   RenderOutput out;
@@ -90,7 +95,7 @@ void BM_RenderFixedCost(benchmark::State& state) {
   state.counters["renders_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
                                                        benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_RenderFixedCost)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_RenderFixedCost)->Arg(1)->Arg(16)->ArgName("draws")->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // Args: 0 = control step only (5 physics substeps), 1 = control step + 128 x 128 RGB render.
 void BM_ControlStepRender(benchmark::State& state) {

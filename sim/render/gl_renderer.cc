@@ -113,10 +113,16 @@ void main() {
   for (int i = 0; i < NUM_LIGHTS; ++i) {
     vec3 l = u_light_dir[i];
     float d = max(dot(n, l), 0.0);
+#if TEXTURE == 0
     // Blinn-Phong highlight, exponent 32 by repeated squaring (pow is exp2(log2) in software).
+    // The textured table and ground are matte (and cover most pixels: the highlight's cost
+    // would be paid nearly everywhere).
     float s = max(dot(n, normalize(l + v)), 0.0);
     s *= s; s *= s; s *= s; s *= s; s *= s;
     float spec = d > 0.0 ? 0.15 * s : 0.0;
+#else
+    const float spec = 0.0;
+#endif
 #if SHADOWS
     float vis = ShadowVisibility(i, n);
 #else
