@@ -66,7 +66,7 @@ typedef float V8 __attribute__((vector_size(32)));
 
 #define MTP_INLINE inline __attribute__((always_inline))
 // Hot kernels get an AVX2/FMA clone picked at load time (portable binary, fast where possible).
-#define MTP_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define MTP_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 
 MTP_INLINE V8 Load8(const float* p) {
   V8 v;
