@@ -11,13 +11,17 @@ constexpr double kFingerHalfWidth = 0.015;
 constexpr double kFingerHalfThickness = 0.01;
 // Below this angle between face normal and strike direction the face centre is used.
 constexpr double kMinEdgeAngle = 0.02;
+constexpr double kAimGain = 0.6;
+// The run-up start keeps at least this xy distance from the robot base (m): closer, the arm's
+// IK stalls at table height.
+constexpr double kMinBaseDistance = 0.3;
 }  // namespace
 
 void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
-  run_up_ = Uniform(rng, 0.07, 0.09);
-  approach_height_ = Uniform(rng, 0.08, 0.1);
+  run_up_ = Uniform(rng, 0.04, 0.06);
+  approach_height_ = Uniform(rng, 0.08, 0.085);
   strike_z_ = Uniform(rng, 0.038, 0.045);
   strike_speed_ = Uniform(rng, 0.09, 0.1);
 }
@@ -26,13 +30,18 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
                                     Eigen::Vector2d* dir) const {
   const Eigen::Vector2d ball = world.ActorPose(task_.ball()).p.head<2>();
   const Eigen::Vector2d goal = world.ActorPose(task_.goal()).p.head<2>();
-  const Eigen::Vector2d d = (goal - ball).normalized();
+  const Eigen::Vector2d to_goal = (goal - ball).normalized();
   // Front-face normal: the hand x axis in the table plane, the side facing the strike.
   const Eigen::Vector3d hx = world.robot().tcp_pose().q * Eigen::Vector3d::UnitX();
   Eigen::Vector2d n = hx.head<2>().normalized();
-  if (n.dot(d) < 0) n = -n;
+  if (n.dot(to_goal) < 0) n = -n;
   const Eigen::Vector2d t(-n.y(), n.x());
-  const double theta = std::atan2(n.x() * d.y() - n.y() * d.x(), n.dot(d));
+  // The ball leaves an edge hit deflected further than the contact normal (the finger drags
+  // it sideways by friction): measured, the deflection is ~1.6x the planned angle, so aim at
+  // kAimGain of the angle.
+  const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
+  const double theta = kAimGain * theta_goal;
+  const Eigen::Vector2d d = std::cos(theta) * n + std::sin(theta) * t;
   const double r = RollBall::kRadius;
   if (std::abs(theta) < kMinEdgeAngle) {
     *contact_tcp = ball - n * (r + kFingerHalfThickness);
@@ -54,17 +63,23 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
   Eigen::Vector3d arm = Eigen::Vector3d::Zero();
   if (phase_ != Phase::kStrike && phase_ != Phase::kStop)
     StrikeGeometry(world, &contact_tcp_, &strike_dir_);
-  const Eigen::Vector2d start = contact_tcp_ - strike_dir_ * run_up_;
+  Eigen::Vector2d start = contact_tcp_ - strike_dir_ * run_up_;
+  {
+    const Eigen::Vector2d base = world.robot().base_pose().p.head<2>();
+    for (double r = run_up_; r > 0.005 && (start - base).norm() < kMinBaseDistance; r -= 0.005)
+      start = contact_tcp_ - strike_dir_ * r;
+  }
   switch (phase_) {
     case Phase::kAbove: {
+      // Just above the ball's top (the arm cannot reach high points this close to its base).
       const Eigen::Vector3d target(start.x(), start.y(), approach_height_);
-      arm = MoveToward(world, target, 0.05);
+      arm = MoveToward(world, target, 0.1);
       if ((tcp - target).head<2>().norm() < 0.01) next(Phase::kDescend);
       break;
     }
     case Phase::kDescend: {
       const Eigen::Vector3d target(start.x(), start.y(), strike_z_);
-      arm = MoveToward(world, target, 0.04);
+      arm = DeltaPosAction(world, 1.5 * (target - tcp), 0.1);
       if ((tcp - target).norm() < 0.004) next(Phase::kStrike);
       break;
     }
