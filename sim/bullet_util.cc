@@ -3,6 +3,8 @@
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <BulletCollision/CollisionDispatch/btBoxBoxDetector.h>
+#include <BulletCollision/CollisionDispatch/btCollisionObjectWrapper.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
@@ -224,6 +226,63 @@ void SpeculativeJointLimit::createConstraintRows(btMultiBodyConstraintArray& row
 
 namespace {
 
+// Forwards detector results with the inflation undone: points moved back onto B's surface and
+// depths increased by both inflations.
+struct DeflatedResult : public btDiscreteCollisionDetectorInterface::Result {
+  btDiscreteCollisionDetectorInterface::Result* out;
+  double inflation;
+  void setShapeIdentifiersA(int part, int index) override { out->setShapeIdentifiersA(part, index); }
+  void setShapeIdentifiersB(int part, int index) override { out->setShapeIdentifiersB(part, index); }
+  void addContactPoint(const btVector3& normal_on_b, const btVector3& point_on_b, btScalar depth) override {
+    out->addContactPoint(normal_on_b, point_on_b - normal_on_b * inflation, depth + 2 * inflation);
+  }
+};
+
+}  // namespace
+
+CompleteBoxBoxAlgorithm::CompleteBoxBoxAlgorithm(const btCollisionAlgorithmConstructionInfo& ci,
+                                                 const btCollisionObjectWrapper* a,
+                                                 const btCollisionObjectWrapper* b)
+    : btCollisionAlgorithm(ci) {
+  if (m_dispatcher->needsCollision(a->getCollisionObject(), b->getCollisionObject()))
+    manifold_ = m_dispatcher->getNewManifold(a->getCollisionObject(), b->getCollisionObject());
+}
+
+CompleteBoxBoxAlgorithm::~CompleteBoxBoxAlgorithm() {
+  if (manifold_) m_dispatcher->releaseManifold(manifold_);
+}
+
+void CompleteBoxBoxAlgorithm::processCollision(const btCollisionObjectWrapper* a,
+                                               const btCollisionObjectWrapper* b,
+                                               const btDispatcherInfo& info, btManifoldResult* result) {
+  if (!manifold_) return;
+  const auto* box_a = static_cast<const btBoxShape*>(a->getCollisionShape());
+  const auto* box_b = static_cast<const btBoxShape*>(b->getCollisionShape());
+  const btVector3 grow(kInflation, kInflation, kInflation);
+  btBoxShape inflated_a(box_a->getHalfExtentsWithMargin() + grow);
+  btBoxShape inflated_b(box_b->getHalfExtentsWithMargin() + grow);
+  result->setPersistentManifold(manifold_);
+  btDiscreteCollisionDetectorInterface::ClosestPointInput input;
+  input.m_maximumDistanceSquared = BT_LARGE_FLOAT;
+  input.m_transformA = a->getWorldTransform();
+  input.m_transformB = b->getWorldTransform();
+  btBoxBoxDetector detector(&inflated_a, &inflated_b);
+  DeflatedResult deflated;
+  deflated.out = result;
+  deflated.inflation = kInflation;
+  detector.getClosestPoints(input, deflated, info.m_debugDraw);
+  result->refreshContactPoints();
+}
+
+btCollisionAlgorithm* CompleteBoxBoxAlgorithm::CreateFunc::CreateCollisionAlgorithm(
+    btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* a,
+    const btCollisionObjectWrapper* b) {
+  void* mem = ci.m_dispatcher1->allocateCollisionAlgorithm(sizeof(CompleteBoxBoxAlgorithm));
+  return new (mem) CompleteBoxBoxAlgorithm(ci, a, b);
+}
+
+namespace {
+
 // Strict order on manifolds: object indices, then point count and point coordinates.
 bool ManifoldLess(const btPersistentManifold* a, const btPersistentManifold* b) {
   const int a0 = a->getBody0()->getWorldArrayIndex(), a1 = a->getBody1()->getWorldArrayIndex();
@@ -253,7 +312,7 @@ void CanonicalDispatcher::ClearNow(btOverlappingPairCache* pairs) {
 void CanonicalDispatcher::dispatchAllCollisionPairs(btOverlappingPairCache* pairs,
                                                     const btDispatcherInfo& info,
                                                     btDispatcher* dispatcher) {
-  if (clear_) ClearNow(pairs);
+  if (clear_ || fresh_every_step_) ClearNow(pairs);
   btCollisionDispatcher::dispatchAllCollisionPairs(pairs, info, dispatcher);
   std::vector<btPersistentManifold*> sorted(m_manifoldsPtr.size());
   for (int i = 0; i < m_manifoldsPtr.size(); ++i) sorted[i] = m_manifoldsPtr[i];

@@ -93,6 +93,37 @@ class SpeculativeJointLimit : public btMultiBodyConstraint {
   double lower_, upper_, erp_;
 };
 
+// Box-box contacts that are complete in a single frame. Bullet's box-box detector reports only
+// penetrating corners; with persistent manifolds the missing corners are remembered from earlier
+// frames, but that history would break exact save/restore. This algorithm runs the same detector
+// on both boxes inflated by `kInflation` and shifts the results back, so corners within
+// 2 * kInflation of touching are reported too (as speculative points): a resting cube gets its 4
+// corners every step with no history. Registered for BOX-BOX by World.
+class CompleteBoxBoxAlgorithm : public btCollisionAlgorithm {
+ public:
+  static constexpr double kInflation = 2e-4;  // m
+  CompleteBoxBoxAlgorithm(const btCollisionAlgorithmConstructionInfo& ci,
+                          const btCollisionObjectWrapper* a, const btCollisionObjectWrapper* b);
+  ~CompleteBoxBoxAlgorithm() override;
+  void processCollision(const btCollisionObjectWrapper* a, const btCollisionObjectWrapper* b,
+                        const btDispatcherInfo& info, btManifoldResult* result) override;
+  btScalar calculateTimeOfImpact(btCollisionObject*, btCollisionObject*, const btDispatcherInfo&,
+                                 btManifoldResult*) override {
+    return 1;
+  }
+  void getAllContactManifolds(btManifoldArray& out) override {
+    if (manifold_) out.push_back(manifold_);
+  }
+  struct CreateFunc : public btCollisionAlgorithmCreateFunc {
+    btCollisionAlgorithm* CreateCollisionAlgorithm(btCollisionAlgorithmConstructionInfo& ci,
+                                                   const btCollisionObjectWrapper* a,
+                                                   const btCollisionObjectWrapper* b) override;
+  };
+
+ private:
+  btPersistentManifold* manifold_ = nullptr;
+};
+
 // A dispatcher that makes the contact solve independent of the broadphase's history: after the
 // narrow phase it sorts the contact manifolds into a canonical order (by the two objects' world
 // indices, then by content), so the solver sees the same rows in the same order whenever the
@@ -103,6 +134,9 @@ class CanonicalDispatcher : public btCollisionDispatcher {
  public:
   using btCollisionDispatcher::btCollisionDispatcher;
   void RequestClear() { clear_ = true; }
+  // If set, every step starts from empty manifolds: contacts are a function of the current
+  // poses only, so any saved state restores bit-exactly (World's default).
+  void SetFreshEveryStep(bool on) { fresh_every_step_ = on; }
   // Drops all manifolds now (used by SetState so contact queries see no stale points).
   void ClearNow(btOverlappingPairCache* pairs);
   void dispatchAllCollisionPairs(btOverlappingPairCache* pairs, const btDispatcherInfo& info,
@@ -110,6 +144,7 @@ class CanonicalDispatcher : public btCollisionDispatcher {
 
  private:
   bool clear_ = false;
+  bool fresh_every_step_ = false;
 };
 
 // The multibody solver with a canonical row order. Bullet hands the solver the bodies, manifolds

@@ -386,6 +386,7 @@ struct ActorRecord {
 struct World::Impl {
   WorldConfig cfg;
   btDefaultCollisionConfiguration collision_config;
+  internal::CompleteBoxBoxAlgorithm::CreateFunc box_box_cf;
   std::unique_ptr<internal::CanonicalDispatcher> dispatcher;
   std::unique_ptr<btDbvtBroadphase> broadphase;
   std::unique_ptr<internal::CanonicalSolver> solver;
@@ -415,6 +416,8 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   w.cfg = config;
   gCalculateCombinedFrictionCallback = &AverageFriction;
   w.dispatcher = std::make_unique<internal::CanonicalDispatcher>(&w.collision_config);
+  w.dispatcher->registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE, &w.box_box_cf);
+  w.dispatcher->SetFreshEveryStep(true);
   w.broadphase = std::make_unique<btDbvtBroadphase>();
   w.solver = std::make_unique<internal::CanonicalSolver>();
   w.world = std::make_unique<btMultiBodyDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(),

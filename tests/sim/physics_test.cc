@@ -172,10 +172,9 @@ TEST(Physics, SaveRestoreReplaysBitIdentically) {
   world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
   RunRandom(world, 5, 20);  // history: contacts, velocities
   const WorldState saved = world.GetState();
-  RunRandom(world, 9, 40);  // more history, then restore
+  const auto first = RunRandom(world, 9, 40);  // the original continuation
   world.SetState(saved);
   EXPECT_TRUE(world.GetState() == saved);
-  const auto first = RunRandom(world, 9, 40);
   world.SetState(saved);
   const auto second = RunRandom(world, 9, 40);
   for (size_t i = 0; i < first.size(); ++i) ASSERT_TRUE(first[i] == second[i]) << "step " << i;
