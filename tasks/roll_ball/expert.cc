@@ -11,7 +11,7 @@ constexpr double kFingerHalfWidth = 0.015;
 constexpr double kFingerHalfThickness = 0.01;
 // Below this angle between face normal and strike direction the face centre is used.
 constexpr double kMinEdgeAngle = 0.02;
-constexpr double kAimGain = 0.6;
+constexpr double kAimGain = 0.5;
 // The run-up start keeps at least this xy distance from the robot base (m): closer, the arm's
 // IK stalls at table height.
 constexpr double kMinBaseDistance = 0.3;
@@ -37,7 +37,7 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   if (n.dot(to_goal) < 0) n = -n;
   const Eigen::Vector2d t(-n.y(), n.x());
   // The ball leaves an edge hit deflected further than the contact normal (the finger drags
-  // it sideways by friction): measured, the deflection is ~1.6x the planned angle, so aim at
+  // it sideways by friction): measured, the deflection is ~1.6-2x the planned angle, so aim at
   // kAimGain of the angle.
   const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
   const double theta = kAimGain * theta_goal;
