@@ -89,9 +89,10 @@ at::Tensor Policy::PrepareEvalImages(const at::Tensor& rgb) const {
                          config_.obs.n_obs_steps, ", 3, H, W]"));
   }
   const int64_t b = rgb.size(0), n = rgb.size(1);
-  auto frames = ResizeFrames(rgb.flatten(0, 1).to(device_), config_.obs.image_size);
+  // contiguous(): an expanded (stride-0) window must take the same kernels as a stacked one.
+  auto frames = ResizeFrames(rgb.flatten(0, 1).to(device_).contiguous(), config_.obs.image_size);
   frames = CentreCrop(frames, config_.obs.CropSize());
-  return ImagesToFloat(frames).reshape({b, n, 3, frames.size(-2), frames.size(-1)});
+  return ImagesToFloat(frames).contiguous().reshape({b, n, 3, frames.size(-2), frames.size(-1)});
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -115,7 +116,7 @@ at::Tensor UnetPolicy::PredictChunk(const at::Tensor& rgb, const at::Tensor& sta
                          ", ", config_.obs.n_obs_steps, ", ", config_.state_dim, "]"));
   }
   auto images = PrepareEvalImages(rgb);
-  auto obs = net_->EncodeObs(images, normalizer_.NormalizeState(state.to(device_, at::kFloat)));
+  auto obs = net_->EncodeObs(images, normalizer_.NormalizeState(state.to(device_, at::kFloat).contiguous()));
   Denoiser denoiser = [&](const at::Tensor& x, const at::Tensor& t) {
     return net_->forward(x, t, obs);
   };

@@ -1,5 +1,7 @@
 #include "policy/registry.h"
 
+#include <ATen/Context.h>
+
 #include "common/error.h"
 #include "policy/policy.h"
 
@@ -45,6 +47,10 @@ void ApplyPolicyVariant(const std::string& name, PolicyConfig* config) {
 
 std::unique_ptr<Policy> MakePolicy(const PolicyConfig& config, const at::Device& device) {
   const auto& info = FindPolicy(config.policy);
+  // libtorch's layer initialisers take no generator and draw from the default CPU generator;
+  // seeding it here makes the initial weights a function of the config alone (exact resume and
+  // reproducible runs need that). Modules are built on the CPU, then moved to `device`.
+  at::manual_seed(config.train.seed);
   if (info.family == "dp") {
     return std::make_unique<UnetPolicy>(config, device, UnetPolicy::Objective::kDiffusion);
   }

@@ -32,7 +32,8 @@ std::vector<std::string> PolicyNames();
 const PolicyInfo& FindPolicy(const std::string& name);
 // Sets config->policy = name and applies the variant's config values.
 void ApplyPolicyVariant(const std::string& name, PolicyConfig* config);
-// A fresh (untrained, normaliser unset) policy for config.policy on `device`.
+// A fresh (untrained, normaliser unset) policy for config.policy on `device`; its initial
+// weights depend only on the config (train.seed).
 std::unique_ptr<Policy> MakePolicy(const PolicyConfig& config, const at::Device& device);
 
 }  // namespace mtp::policy

@@ -1,0 +1,261 @@
+// Data windows, normaliser, the policy contract, training (overfit one demonstration), exact
+// checkpoint round trip and resume, and bad input. Built on small synthetic datasets in memory.
+#include <ATen/ATen.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/error.h"
+#include "policy/checkpoint.h"
+#include "policy/data.h"
+#include "policy/policy.h"
+#include "policy/registry.h"
+#include "policy/trainer.h"
+#include "tests/policy/synthetic.h"
+
+namespace mtp::policy {
+namespace {
+using namespace synthetic;  // NOLINT
+using PolicyTrainingTest = TempDirTest;
+
+// ---------------------------------------------------------------------------------------------
+// Data.
+
+TEST(DataTest, WindowsArePaddedAsTheSpecSays) {
+  auto ds = MakeDataset(1, 20);
+  auto c = TinyConfig("dp");
+  ResolveDims(ds, &c);
+  TrainingData data(ds, c);
+  ASSERT_EQ(data.num_samples(), 20);
+  auto b = data.CentreBatch({0, 19});
+  const auto& ep = ds.episodes[0];
+  // t = 0: the history repeats observation 0; action index -1 repeats action 0.
+  for (int k = 0; k < 2; ++k) {
+    for (int d = 0; d < kS; ++d) EXPECT_EQ(b.state[0][k][d].item<float>(), ep.state[d]);
+  }
+  for (int d = 0; d < kA; ++d) {
+    EXPECT_EQ(b.action[0][0][d].item<float>(), ep.actions[d]);
+    EXPECT_EQ(b.action[0][1][d].item<float>(), ep.actions[d]);
+    EXPECT_EQ(b.action[0][2][d].item<float>(), ep.actions[kA + d]);
+  }
+  // t = 19 (last): obs 18, 19; actions 18, 19 then zero arm delta + last gripper command.
+  for (int d = 0; d < kS; ++d) EXPECT_EQ(b.state[1][1][d].item<float>(), ep.state[19 * kS + d]);
+  for (int d = 0; d < kA; ++d) EXPECT_EQ(b.action[1][1][d].item<float>(), ep.actions[19 * kA + d]);
+  for (int j = 2; j < 16; ++j) {
+    for (int d = 0; d < kA - 1; ++d) EXPECT_EQ(b.action[1][j][d].item<float>(), 0.0f);
+    EXPECT_EQ(b.action[1][j][kA - 1].item<float>(), ep.actions[19 * kA + kA - 1]);
+  }
+  // The images are the centre crop of the stored frames.
+  const int crop = c.obs.CropSize(), off = (kHW - crop) / 2;
+  ASSERT_EQ(b.rgb.sizes(), at::IntArrayRef({2, 2, 3, crop, crop}));
+  EXPECT_EQ(b.rgb[1][1][0][3][5].item<uint8_t>(), ep.rgb[((19 * kHW + 3 + off) * kHW + 5 + off) * 3]);
+}
+
+TEST(DataTest, RandomCropsVaryAndTheLoaderMatchesRandomBatch) {
+  auto ds = MakeDataset(3, 12);
+  auto c = TinyConfig("dp");
+  ResolveDims(ds, &c);
+  TrainingData data(ds, c);
+  BatchLoader loader(data, 42, 8, 5, 9);
+  for (int step = 5; step < 9; ++step) {
+    auto a = loader.Next();
+    auto b = data.RandomBatch(42, step, 8);
+    EXPECT_TRUE(at::equal(a.rgb, b.rgb) && at::equal(a.action, b.action)) << step;
+  }
+  EXPECT_FALSE(at::equal(data.RandomBatch(42, 1, 8).rgb, data.RandomBatch(42, 2, 8).rgb));
+}
+
+TEST(DataTest, NormalizerMapsToUnitRangeAndCentresConstants) {
+  auto states = at::tensor({0.0f, 5.0f, 2.0f, 5.0f, 4.0f, 5.0f}).reshape({3, 2});
+  auto actions = at::tensor({-2.0f, 6.0f}).reshape({2, 1});
+  auto n = MinMaxNormalizer::Fit(states, actions);
+  auto y = n.NormalizeState(states);
+  EXPECT_TRUE(at::allclose(y.select(1, 0), at::tensor({-1.0f, 0.0f, 1.0f})));
+  EXPECT_TRUE(at::allclose(y.select(1, 1), at::zeros({3})));  // constant: centred only
+  auto a = n.NormalizeAction(actions);
+  EXPECT_TRUE(at::allclose(a.reshape({-1}), at::tensor({-1.0f, 1.0f})));
+  EXPECT_TRUE(at::allclose(n.UnnormalizeAction(a), actions));
+}
+
+TEST(DataTest, BadDatasetsAreRejectedByName) {
+  auto ds = MakeDataset(2, 10);
+  ds.path = "demo.h5";
+  auto c = TinyConfig("dp");
+  c.action_dim = 7;
+  try {
+    ResolveDims(ds, &c);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("action size 4"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("demo.h5"), std::string::npos) << e.what();
+  }
+  c = TinyConfig("dp");
+  ResolveDims(ds, &c);
+  ds.episodes[1].actions[13] = std::nanf("");
+  try {
+    TrainingData data(ds, c);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("episode 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("step 3"), std::string::npos) << e.what();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Policy contract.
+
+TEST(PolicyContractTest, SelectActionQueuesTheExecutedSliceOfOneChunk) {
+  auto ds = MakeDataset(1, 12);
+  for (const std::string name : {"dp", "fp_single_obs"}) {
+    SCOPED_TRACE(name);
+    auto c = TinyConfig(name);
+    c.diffusion.sampler = "ddim";
+    ResolveDims(ds, &c);
+    TrainingData data(ds, c);
+    auto policy = MakePolicy(c, at::kCPU);
+    policy->set_normalizer(data.FitNormalizer());
+    const int n_obs = c.obs.n_obs_steps;
+    auto frame = at::from_blob(ds.episodes[0].rgb.data(), {kHW, kHW, 3}, at::kByte);
+    auto state = at::from_blob(ds.episodes[0].state.data(), {kS}, at::kFloat);
+    auto window_rgb = HwcToChw(frame).unsqueeze(0).expand({n_obs, 3, kHW, kHW}).unsqueeze(0);
+    auto window_state = state.unsqueeze(0).expand({n_obs, kS}).unsqueeze(0);
+    auto g1 = MakeGenerator(3), g2 = MakeGenerator(3);
+    auto chunk = policy->PredictChunk(window_rgb, window_state, g1)[0];
+    ASSERT_EQ(chunk.sizes(), at::IntArrayRef({16, kA}));
+    policy->Reset();
+    for (int i = 0; i < c.obs.act_horizon; ++i) {
+      auto a = policy->SelectAction({frame, state}, g2);
+      EXPECT_TRUE(at::allclose(a, chunk[n_obs - 1 + i], 1e-5, 1e-6)) << i;
+    }
+  }
+}
+
+TEST(PolicyContractTest, NanInABatchIsAnInputError) {
+  auto ds = MakeDataset(1, 12);
+  auto c = TinyConfig("fp");
+  ResolveDims(ds, &c);
+  TrainingData data(ds, c);
+  auto policy = MakePolicy(c, at::kCPU);
+  policy->set_normalizer(data.FitNormalizer());
+  auto gen = MakeGenerator(1);
+  auto batch = data.RandomBatch(1, 0, 4);
+  EXPECT_NO_THROW(policy->ComputeLoss(batch, gen));
+  batch.action[2][5][1] = NAN;
+  EXPECT_THROW(policy->ComputeLoss(batch, gen), InputError);
+  batch = data.RandomBatch(1, 0, 4);
+  batch.state[0][1][0] = INFINITY;
+  EXPECT_THROW(policy->ComputeLoss(batch, gen), InputError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Training.
+
+TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
+  auto ds = MakeDataset(2, 12);
+  auto c = TinyConfig("dp");
+  c.train.iterations = 5;
+  c.diffusion.sampler = "ddim";
+  Train(c, ds, Options("a.ckpt"));
+  auto p1 = LoadPolicy(Path("a.ckpt"), at::kCPU, /*use_ema=*/false);
+  CheckpointMeta meta = ReadCheckpointMeta(Path("a.ckpt"));
+  EXPECT_EQ(meta.step, 5);
+  SaveCheckpoint(Path("b.ckpt"), meta, *p1, nullptr, nullptr, nullptr);
+  auto p2 = LoadPolicy(Path("b.ckpt"), at::kCPU, /*use_ema=*/false);
+  // Predict from the first two full frames of episode 0.
+  auto frame = at::from_blob(ds.episodes[0].rgb.data(), {2, kHW, kHW, 3}, at::kByte);
+  auto rgb = HwcToChw(frame).unsqueeze(0);
+  auto state = at::from_blob(ds.episodes[0].state.data(), {1, 2, kS}, at::kFloat);
+  auto g1 = MakeGenerator(9), g2 = MakeGenerator(9);
+  auto a = p1->PredictChunk(rgb, state, g1);
+  auto b = p2->PredictChunk(rgb, state, g2);
+  EXPECT_TRUE(at::equal(a, b));
+  EXPECT_TRUE(at::equal(p1->normalizer().action_max, p2->normalizer().action_max));
+}
+
+TEST_F(PolicyTrainingTest, ResumeEqualsAnUninterruptedRun) {
+  auto ds = MakeDataset(2, 12);
+  auto c = TinyConfig("fp");
+  c.train.iterations = 24;
+  c.train.checkpoint_every = 7;
+  Train(c, ds, Options("full.ckpt"));
+  auto opts = Options("part.ckpt");
+  opts.stop_after = 10;
+  EXPECT_EQ(Train(c, ds, opts).end_step, 10);
+  EXPECT_EQ(ReadCheckpointMeta(Path("part.ckpt")).step, 10);
+  opts.stop_after = -1;
+  opts.resume = true;
+  const auto s = Train(c, ds, opts);
+  EXPECT_EQ(s.start_step, 10);
+  EXPECT_EQ(s.end_step, 24);
+  for (bool ema : {false, true}) {
+    auto a = LoadPolicy(Path("full.ckpt"), at::kCPU, ema);
+    auto b = LoadPolicy(Path("part.ckpt"), at::kCPU, ema);
+    auto pa = a->network().parameters(), pb = b->network().parameters();
+    ASSERT_EQ(pa.size(), pb.size());
+    for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(at::equal(pa[i], pb[i])) << i;
+  }
+  // The log has each step once.
+  const std::string log = ReadAll(Path("part.ckpt.log.csv"));
+  EXPECT_NE(log.find("\n10,"), std::string::npos);
+  EXPECT_EQ(log.find("\n10,"), log.rfind("\n10,"));
+  EXPECT_NE(log.find("\n24,"), std::string::npos);
+}
+
+TEST_F(PolicyTrainingTest, ResumeIntoAMismatchedConfigNamesTheKey) {
+  auto ds = MakeDataset(1, 12);
+  auto c = TinyConfig("dp");
+  c.train.iterations = 3;
+  Train(c, ds, Options("a.ckpt"));
+  c.unet.down_dims = {32, 32};
+  auto opts = Options("a.ckpt");
+  opts.resume = true;
+  try {
+    Train(c, ds, opts);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unet.down_dims"), std::string::npos) << e.what();
+  }
+  opts.out_path = Path("missing.ckpt");
+  EXPECT_THROW(Train(TinyConfig("dp"), ds, opts), InputError);
+}
+
+TEST_F(PolicyTrainingTest, CorruptOrTruncatedCheckpointsNameTheFile) {
+  auto ds = MakeDataset(1, 12);
+  auto c = TinyConfig("dp");
+  c.train.iterations = 2;
+  Train(c, ds, Options("good.ckpt"));
+  const std::string good = ReadAll(Path("good.ckpt"));
+  {
+    std::ofstream(Path("garbage.ckpt"), std::ios::binary) << "this is not a checkpoint";
+    std::ofstream(Path("short.ckpt"), std::ios::binary) << good.substr(0, good.size() / 2);
+  }
+  for (const std::string name : {"garbage.ckpt", "short.ckpt", "absent.ckpt"}) {
+    try {
+      LoadPolicy(Path(name), at::kCPU);
+      FAIL() << name;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(Path(name)), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST_F(PolicyTrainingTest, BadInputOverwritesNothing) {
+  auto ds = MakeDataset(1, 12);
+  const std::string out = Path("keep.ckpt");
+  std::ofstream(out) << "previous";
+  auto c = TinyConfig("dp");
+  c.action_dim = 7;  // the dataset has 4
+  EXPECT_THROW(Train(c, ds, Options("keep.ckpt")), InputError);
+  c = TinyConfig("dp");
+  ds.episodes[0].state[7] = NAN;
+  EXPECT_THROW(Train(c, ds, Options("keep.ckpt")), InputError);
+  EXPECT_EQ(ReadAll(out), "previous");
+  EXPECT_FALSE(std::filesystem::exists(out + ".config.yaml"));
+  EXPECT_FALSE(std::filesystem::exists(out + ".log.csv"));
+}
+
+}  // namespace
+}  // namespace mtp::policy
