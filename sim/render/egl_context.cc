@@ -73,16 +73,18 @@ EglContext::EglContext(const std::string& requested) {
   if (const char* env = std::getenv("MTP_EGL_DEVICE"); env && *env) device = env;
   const bool numeric = !device.empty() && device.find_first_not_of("0123456789") == std::string::npos;
   if (device != "auto" && device != "nvidia" && device != "software" && device != "none" &&
-      !numeric)
+      device != "surfaceless" && !numeric)
     throw InputError(Msg("EGL device '", device,
-                         "' is unknown (use auto, nvidia, software, none or a device index)"));
+                         "' is unknown (use auto, nvidia, software, surfaceless, none or a device "
+                         "index)"));
   if (!epoxy_has_egl()) throw SystemError("no EGL device: libEGL could not be loaded");
 
-  const std::vector<Device> devices = device == "none" ? std::vector<Device>{} : QueryDevices();
+  const std::vector<Device> devices =
+      device == "none" || device == "surfaceless" ? std::vector<Device>{} : QueryDevices();
   EGLDisplay display = EGL_NO_DISPLAY;
   std::string where;
   if (devices.empty()) {
-    if (device != "auto")
+    if (device != "auto" && device != "surfaceless")
       throw SystemError(Msg("no EGL device found (requested '", device,
                             "'; the EGL device platform reports none)"));
     // Fallback: Mesa's surfaceless platform renders without any device node.
@@ -93,7 +95,9 @@ EglContext::EglContext(const std::string& requested) {
       throw SystemError(
           "no EGL device found (EGL device platform reports none, surfaceless Mesa platform "
           "unavailable)");
-    where = "EGL_PLATFORM_SURFACELESS_MESA (the device platform reported no device)";
+    where = device == "surfaceless"
+                ? "EGL_PLATFORM_SURFACELESS_MESA (requested)"
+                : "EGL_PLATFORM_SURFACELESS_MESA (the device platform reported no device)";
   } else {
     int index = -1;
     if (numeric) {

@@ -15,7 +15,8 @@ namespace mtp::sim {
 
 class EglContext {
  public:
-  // device: "auto", "nvidia", "software", or a device index ("0", "1", ...), or "none".
+  // device: "auto", "nvidia", "software", a device index ("0", "1", ...), "surfaceless" (Mesa's
+  // surfaceless platform directly: the fallback path), or "none".
   // Throws SystemError with a one-line reason when no usable device or context exists, and
   // InputError for an unknown device string.
   explicit EglContext(const std::string& device);

@@ -56,8 +56,9 @@ struct RenderOutput {
 };
 
 struct RendererConfig {
-  // "auto" (NVIDIA if present, else Mesa software), "nvidia", "software", a device index, or
-  // "none" (behave as if no EGL device existed). $MTP_EGL_DEVICE overrides it.
+  // "auto" (NVIDIA if present, else Mesa software), "nvidia", "software", a device index,
+  // "surfaceless" (Mesa's surfaceless platform, the fallback when the device platform lists no
+  // device), or "none" (behave as if no EGL device existed). $MTP_EGL_DEVICE overrides it.
   std::string device = "auto";
   // > 0: the colour image is drawn multisampled and resolved; depth and ids stay single-sampled.
   int msaa_samples = 0;

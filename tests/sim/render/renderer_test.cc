@@ -237,6 +237,26 @@ TEST(Renderer, NoEglDeviceGivesAOneLineSystemError) {
   EXPECT_THROW(Renderer::Create(cfg), InputError);
 }
 
+TEST(Renderer, SurfacelessFallbackRendersTheSameImage) {
+  const ExampleScene ex = MakeExampleScene({0.05, 0.05}, {0.25, 0.05});
+  RendererConfig cfg;
+  cfg.device = "surfaceless";
+  std::unique_ptr<Renderer> r;
+  try {
+    r = Renderer::Create(cfg);
+  } catch (const SystemError& e) {
+    GTEST_SKIP() << "no surfaceless Mesa platform here: " << e.what();
+  }
+  EXPECT_NE(r->device_description().find("SURFACELESS"), std::string::npos);
+  r->SetScene(ex.scene);
+  RenderOutput a;
+  r->Render(ex.poses, Camera{}, Lights{}, {}, &a);
+  const RenderOutput b = RenderAll(ex, Camera{});
+  // Same software rasteriser behind both platforms when the device is Mesa's.
+  if (SharedRenderer().device_description().find("Mesa software") != std::string::npos)
+    EXPECT_EQ(cv::norm(a.rgb, b.rgb, cv::NORM_INF), 0.0);
+}
+
 TEST(Renderer, PandaMeshesRenderWithTheirOwnIds) {
   const ExampleScene ex = MakeExampleScene({0.05, 0.05}, {0.25, 0.05}, /*with_robot=*/true);
   // The spec's rest pose puts the TCP (hand + 0.1034 along hand z) near (0, 0, 0.17), pointing down.
