@@ -1,10 +1,126 @@
-// PLACEHOLDER until its owner lands it: registers the subcommand so the tool links.
+// `mtpbench train`: trains a registered policy on a demonstration dataset.
+//   mtpbench train --policy dp --task PushCube --preset quick --data demos/PushCube \
+//       --out runs/PushCube/dp.ckpt [--resume] [--iterations N] [--device cpu|cuda]
+//       [--config FILE]
+// The config is built as: defaults < preset file < the policy variant's values < --config FILE
+// < --iterations. The run writes CKPT, CKPT.config.yaml (the fully expanded config) and
+// CKPT.log.csv; a JSON summary goes to stdout.
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
 #include "bench/cli/commands.h"
 #include "common/error.h"
+#include "policy/config.h"
+#include "policy/registry.h"
+#include "policy/trainer.h"
+#include "tasks/dataset.h"
 
 namespace mtp::cli {
-void AddTrainCommand(CLI::App& app) {
-  auto* cmd = app.add_subcommand("train", "(not built yet)");
-  cmd->callback([] { throw InputError("subcommand 'train' is not built yet"); });
+namespace {
+
+struct TrainArgs {
+  std::string policy, task, preset = "quick", data, out, device = "cpu", config_file;
+  int iterations = 0;
+  int max_episodes = -1;
+  bool resume = false;
+  bool no_progress = false;
+};
+
+// DIR is the .h5 itself, or a folder holding exactly one trajectory*.h5 (directly or under
+// DIR/<task>/).
+std::string FindDataset(const std::string& dir, const std::string& task) {
+  namespace fs = std::filesystem;
+  if (fs::is_regular_file(dir)) return dir;
+  if (!fs::is_directory(dir)) throw InputError(Msg("--data '", dir, "' does not exist"));
+  for (const fs::path folder : {fs::path(dir), fs::path(dir) / task}) {
+    if (!fs::is_directory(folder)) continue;
+    std::vector<std::string> found;
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      const std::string name = entry.path().filename().string();
+      if (entry.is_regular_file() && name.rfind("trajectory", 0) == 0 &&
+          entry.path().extension() == ".h5") {
+        found.push_back(entry.path().string());
+      }
+    }
+    if (found.size() == 1) return found[0];
+    if (found.size() > 1) {
+      throw InputError(Msg("--data '", folder.string(), "' holds ", found.size(),
+                           " trajectory .h5 files; pass the one to use"));
+    }
+  }
+  throw InputError(Msg("--data '", dir, "' holds no trajectory*.h5 (run `mtpbench demos` first)"));
 }
+
+std::string PolicyList() {
+  std::string s = "Registered policies and variants:\n";
+  for (const auto& p : policy::RegisteredPolicies()) {
+    s += Msg("  ", p.name, std::string(16 - std::min<size_t>(15, p.name.size()), ' '),
+             p.description, "\n");
+  }
+  s += "Presets (configs/presets):";
+  for (const auto& n : policy::PresetNames()) s += " " + n;
+  return s;
+}
+
+void RunTrain(const TrainArgs& a) {
+  policy::PolicyConfig config;
+  policy::FindPolicy(a.policy);  // a bad name fails before any file is read
+  policy::ApplyYamlFile(policy::PresetPath(a.preset), &config);
+  policy::ApplyPolicyVariant(a.policy, &config);
+  if (!a.config_file.empty()) policy::ApplyYamlFile(a.config_file, &config);
+  if (a.iterations > 0) config.train.iterations = a.iterations;
+  config.task = a.task;
+  config.Validate();
+  policy::CheckDevice(a.device);
+
+  tasks::ReadOptions read;
+  read.expect_task = a.task;
+  read.max_episodes = a.max_episodes;
+  const tasks::Dataset dataset = tasks::ReadDataset(FindDataset(a.data, a.task), read);
+
+  policy::TrainOptions options;
+  options.out_path = a.out;
+  options.resume = a.resume;
+  options.device = a.device;
+  options.progress = !a.no_progress;
+  const auto s = policy::Train(config, dataset, options);
+  nlohmann::json j = {{"checkpoint", a.out},
+                      {"config", a.out + ".config.yaml"},
+                      {"log", a.out + ".log.csv"},
+                      {"policy", a.policy},
+                      {"task", a.task},
+                      {"preset", a.preset},
+                      {"start_step", s.start_step},
+                      {"end_step", s.end_step},
+                      {"first_loss", s.first_loss},
+                      {"last_loss", s.last_loss},
+                      {"seconds", s.seconds},
+                      {"samples_per_second", s.samples_per_second}};
+  std::printf("%s\n", j.dump().c_str());
+}
+
+}  // namespace
+
+void AddTrainCommand(CLI::App& app) {
+  auto args = std::make_shared<TrainArgs>();
+  auto* cmd = app.add_subcommand("train", "train a policy on a demonstration dataset");
+  cmd->add_option("--policy", args->policy, "policy or variant name (listed below)")->required();
+  cmd->add_option("--task", args->task, "task of the dataset, e.g. PushCube")->required();
+  cmd->add_option("--preset", args->preset, "paper | cpu | quick (configs/presets)")
+      ->capture_default_str();
+  cmd->add_option("--data", args->data, "folder with the trajectory .h5 (or the file)")
+      ->required();
+  cmd->add_option("--out", args->out, "checkpoint file to write")->required();
+  cmd->add_flag("--resume", args->resume, "continue from --out exactly where it stopped");
+  cmd->add_option("--iterations", args->iterations, "override the preset's train.iterations");
+  cmd->add_option("--device", args->device, "cpu | cuda | cuda:N")->capture_default_str();
+  cmd->add_option("--config", args->config_file, "YAML overrides applied over the preset");
+  cmd->add_option("--max-episodes", args->max_episodes, "use only the first N episodes");
+  cmd->add_flag("--no-progress", args->no_progress, "no progress bar");
+  cmd->footer(PolicyList());
+  cmd->callback([args] { RunTrain(*args); });
+}
+
 }  // namespace mtp::cli

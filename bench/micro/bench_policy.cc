@@ -1,0 +1,183 @@
+// Policy microbenchmarks (Google Benchmark; run with --benchmark_format=json):
+//   BM_UnetCall/<preset>                     one U-Net forward, batch 1
+//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch 1
+//   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
+//   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
+//   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
+// Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_SMOKE=1 registers only the quick preset with tiny
+// batches (the test suite runs each benchmark once that way).
+#include <ATen/Context.h>
+#include <ATen/Parallel.h>
+#include <benchmark/benchmark.h>
+#include <torch/optim/adamw.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "common/error.h"
+#include "policy/config.h"
+#include "policy/policy.h"
+#include "policy/registry.h"
+
+namespace mtp::policy {
+namespace {
+
+const char* kPresets[] = {"quick", "cpu", "paper"};
+
+bool Smoke() {
+  const char* s = std::getenv("MTP_BENCH_SMOKE");
+  return s && std::string(s) == "1";
+}
+
+PolicyConfig Preset(int index, const std::string& policy) {
+  PolicyConfig c;
+  ApplyYamlFile(PresetPath(kPresets[index]), &c);
+  ApplyPolicyVariant(policy, &c);
+  c.action_dim = 4;  // pd_ee_delta_pos
+  c.state_dim = 25;  // qpos 9, qvel 9, tcp pose 7
+  return c;
+}
+
+// Statistics spanning [-1, 1] so normalisation is a no-op scale.
+MinMaxNormalizer UnitNormalizer(const PolicyConfig& c) {
+  return {-at::ones({c.state_dim}), at::ones({c.state_dim}), -at::ones({c.action_dim}),
+          at::ones({c.action_dim})};
+}
+
+Batch RandomBatch(const PolicyConfig& c, int b, at::Generator& gen) {
+  const int crop = c.obs.CropSize(), n = c.obs.n_obs_steps;
+  return {at::randint(0, 256, {b, n, 3, crop, crop}, gen, at::kByte),
+          at::rand({b, n, c.state_dim}, gen) * 2 - 1,
+          at::rand({b, c.obs.pred_horizon, c.action_dim}, gen) * 2 - 1};
+}
+
+void BM_UnetCall(benchmark::State& state) {
+  const auto c = Preset(state.range(0), "dp");
+  const int g = c.obs.n_obs_steps * (c.encoder.feature_dim + c.state_dim);
+  ConditionalUnet1D unet(c.action_dim, g, c.unet);
+  at::NoGradGuard no_grad;
+  auto x = at::randn({1, c.obs.pred_horizon, c.action_dim});
+  auto t = at::full({1}, 50.0f);
+  auto cond = at::randn({1, g});
+  unet->forward(x, t, cond);  // warm-up
+  for (auto _ : state) benchmark::DoNotOptimize(unet->forward(x, t, cond));
+  state.SetLabel(kPresets[state.range(0)]);
+}
+
+void RunPredict(benchmark::State& state, PolicyConfig c) {
+  auto policy = MakePolicy(c, at::kCPU);
+  policy->set_normalizer(UnitNormalizer(c));
+  const int n = c.obs.n_obs_steps, s = c.obs.image_size;
+  auto gen = MakeGenerator(1);
+  auto rgb = at::randint(0, 256, {1, n, 3, s, s}, gen, at::kByte);
+  auto st = at::rand({1, n, c.state_dim}, gen);
+  policy->PredictChunk(rgb, st, gen);  // warm-up
+  for (auto _ : state) benchmark::DoNotOptimize(policy->PredictChunk(rgb, st, gen));
+}
+
+void BM_FlowEuler(benchmark::State& state) {
+  auto c = Preset(state.range(0), "fp");
+  c.flow.n_steps = static_cast<int>(state.range(1));
+  state.SetLabel(kPresets[state.range(0)]);
+  RunPredict(state, c);
+}
+
+void BM_Ddpm100(benchmark::State& state) {
+  auto c = Preset(state.range(0), "dp");
+  c.diffusion.sampler = "ddpm";
+  state.SetLabel(kPresets[state.range(0)]);
+  RunPredict(state, c);
+}
+
+void BM_Ddim10(benchmark::State& state) {
+  auto c = Preset(state.range(0), "dp");
+  c.diffusion.sampler = "ddim";
+  c.diffusion.ddim_steps = 10;
+  state.SetLabel(kPresets[state.range(0)]);
+  RunPredict(state, c);
+}
+
+void BM_Encoder(benchmark::State& state) {
+  const auto c = Preset(state.range(0), "dp");
+  const int b = static_cast<int>(state.range(1));
+  const bool channels_last = state.range(2) != 0, mkldnn = state.range(3) != 0;
+  const bool was = at::globalContext().userEnabledMkldnn();
+  at::globalContext().setUserEnabledMkldnn(mkldnn);
+  ImageEncoder enc(c.encoder);
+  enc->SetChannelsLast(channels_last);
+  const int crop = c.obs.CropSize();
+  auto x = at::rand({b, c.encoder.in_channels, crop, crop}) * 2 - 1;
+  enc->forward(x).sum().backward();  // warm-up
+  for (auto _ : state) {
+    enc->zero_grad();
+    auto y = enc->forward(x);
+    y.sum().backward();
+    benchmark::DoNotOptimize(y);
+  }
+  at::globalContext().setUserEnabledMkldnn(was);
+  state.SetLabel(Msg(kPresets[state.range(0)], channels_last ? " NHWC" : " NCHW",
+                     mkldnn ? " mkldnn" : " no-mkldnn"));
+  state.counters["images_per_second"] =
+      benchmark::Counter(static_cast<double>(b), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_TrainStep(benchmark::State& state) {
+  const char* name = state.range(0) == 0 ? "dp" : "fp";
+  auto c = Preset(state.range(1), name);
+  if (Smoke()) c.train.batch_size = 4;
+  auto policy = MakePolicy(c, at::kCPU);
+  policy->set_normalizer(UnitNormalizer(c));
+  torch::optim::AdamW opt(policy->network().parameters(),
+                          torch::optim::AdamWOptions(c.train.lr).betas({0.95, 0.999}));
+  auto gen = MakeGenerator(2);
+  auto batch = RandomBatch(c, c.train.batch_size, gen);
+  auto step = [&] {
+    auto out = policy->ComputeLoss(batch, gen);
+    opt.zero_grad();
+    out.loss.backward();
+    opt.step();
+  };
+  step();  // warm-up
+  for (auto _ : state) step();
+  state.SetLabel(Msg(name, " ", kPresets[state.range(1)], " batch ", c.train.batch_size));
+  state.counters["samples_per_second"] = benchmark::Counter(
+      static_cast<double>(c.train.batch_size), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void Register() {
+  const bool smoke = Smoke();
+  const int presets = smoke ? 1 : 3;  // paper only where it fits: forward passes and one step
+  auto ms = [](benchmark::internal::Benchmark* b) { return b->Unit(benchmark::kMillisecond); };
+  for (int p = 0; p < presets; ++p) {
+    ms(benchmark::RegisterBenchmark("BM_UnetCall", BM_UnetCall))->Args({p});
+    for (int n : {1, 2, 4, 8, 10, 16}) {
+      if (smoke && n > 2) break;
+      ms(benchmark::RegisterBenchmark("BM_FlowEuler", BM_FlowEuler))->Args({p, n});
+    }
+    ms(benchmark::RegisterBenchmark("BM_Ddpm100", BM_Ddpm100))->Args({p});
+    ms(benchmark::RegisterBenchmark("BM_Ddim10", BM_Ddim10))->Args({p});
+    for (int b : {2, 64}) {
+      if (smoke && b > 2) break;
+      for (int cl : {0, 1}) {
+        for (int mk : {1, 0}) {
+          ms(benchmark::RegisterBenchmark("BM_Encoder", BM_Encoder))->Args({p, b, cl, mk});
+        }
+      }
+    }
+    for (int policy : {0, 1}) {
+      ms(benchmark::RegisterBenchmark("BM_TrainStep", BM_TrainStep))->Args({policy, p});
+    }
+  }
+}
+
+}  // namespace
+}  // namespace mtp::policy
+
+int main(int argc, char** argv) {
+  mtp::policy::Register();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# CLI checks of `mtpbench train` ($1 = the mtpbench binary): --help lists every registered policy
+# and variant; bad input exits 2 with one line "error: ..." naming the problem, and writes nothing.
+set -u
+bin="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+help=$("$bin" train --help) || fail "train --help exited non-zero"
+for p in dp fp dp_single_obs fp_single_obs dp_multi_obs fp_multi_obs; do
+  grep -qw "$p" <<<"$help" || fail "train --help does not list $p"
+done
+for p in paper cpu quick; do grep -qw "$p" <<<"$help" || fail "train --help does not list preset $p"; done
+
+# expect_error RC_PATTERN SUBSTRING ARGS...
+expect_error() {
+  local rcs="$1" want="$2"
+  shift 2
+  local out rc
+  out=$("$bin" "$@" 2>&1 >/dev/null)
+  rc=$?
+  [[ "$rc" =~ ^($rcs)$ ]] || fail "exit $rc (want $rcs) for: $* -> $out"
+  [ "$(wc -l <<<"$out")" -eq 1 ] || fail "more than one line for: $* -> $out"
+  grep -q -- "$want" <<<"$out" || fail "error for: $* lacks '$want': $out"
+}
+common=(--task PushCube --out "$tmp/a.ckpt")
+expect_error 2 "unknown policy 'xx'" train --policy xx --data "$tmp" "${common[@]}"
+expect_error 2 "unknown preset 'fast'" train --policy dp --preset fast --data "$tmp" "${common[@]}"
+expect_error 2 "holds no trajectory" train --policy dp --data "$tmp" "${common[@]}"
+expect_error 2 "does not exist" train --policy dp --data "$tmp/none" "${common[@]}"
+printf 'train: {lrate: 1}\n' >"$tmp/bad.yaml"
+expect_error 2 "train.lrate" train --policy dp --config "$tmp/bad.yaml" --data "$tmp" "${common[@]}"
+printf 'unet: {down_dims: [64, 100]}\n' >"$tmp/bad2.yaml"
+expect_error 2 "unet.down_dims" train --policy dp --config "$tmp/bad2.yaml" --data "$tmp" "${common[@]}"
+expect_error 2 "device" train --policy dp --device tpu --data "$tmp" "${common[@]}"
+# A corrupt dataset file is reported naming the file (InputError or SystemError from the reader).
+echo "not hdf5" >"$tmp/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+expect_error "2|3" "trajectory.rgb.pd_ee_delta_pos.bullet.h5" train --policy dp --data "$tmp" "${common[@]}"
+[ ! -e "$tmp/a.ckpt" ] || fail "a checkpoint was written after bad input"
+echo "train CLI: ok"
