@@ -2,8 +2,8 @@
 // segmentation and ground-truth optical flow to the next control step.
 //
 //   mtpbench render --task PushCube --seed 3 --condition red_light --out img.png
-//   mtpbench render --scene default --seed 0 --camera human --out img.png --depth d.png \
-//       --seg s.png --flow-gt f.flo --flow-png f.png --at-step 10
+//   mtpbench render --scene default --seed 0 --camera human --out img.png --depth d.png
+//       --seg s.png --flow-gt f.flo --flow-png f.png --flow-mask mask.png --at-step 10
 //
 // Outputs: img.png (RGB), d.png (16-bit, millimetres along the camera axis, 0 = nothing),
 // s.png (16-bit segmentation ids, 0 = background), f.flo (Middlebury .flo from the frame at

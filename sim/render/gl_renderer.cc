@@ -236,7 +236,11 @@ class GlRenderer final : public Renderer {
   }
 
   ~GlRenderer() override {
-    ctx_.MakeCurrent();
+    try {
+      ctx_.MakeCurrent();
+    } catch (const SystemError&) {
+      return;  // the context is gone: its objects went with it
+    }
     for (const Program& p : programs_)
       if (p.id) glDeleteProgram(p.id);
     glDeleteProgram(shadow_program_);

@@ -84,7 +84,9 @@ TEST(Mesh, ProjectMeshesLoadWithMaterialsAndAreClosed) {
       light |= c.minCoeff() > 0.5f;
     }
     EXPECT_TRUE(light) << link;  // white links or grey hand
-    if (std::string(link) == "panda_link1") EXPECT_TRUE(dark) << "joint caps are dark";
+    if (std::string(link) == "panda_link1") {
+      EXPECT_TRUE(dark) << "joint caps are dark";
+    }
   }
   // The mug is open at the top: it must not be culled (its inside would vanish).
   EXPECT_FALSE(LoadMeshFile("distractors/mug.obj").cullable);

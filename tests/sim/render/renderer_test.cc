@@ -64,7 +64,7 @@ std::array<double, 3> CompareCubeMask(const ExampleScene& ex, const Camera& cam,
 }
 
 TEST(Renderer, CubeIsBlueAndItsMaskMatchesThePinholeProjection) {
-  for (const Eigen::Vector2d xy : {Eigen::Vector2d(0.05, 0.05), Eigen::Vector2d(-0.1, -0.08),
+  for (const Eigen::Vector2d& xy : {Eigen::Vector2d(0.05, 0.05), Eigen::Vector2d(-0.1, -0.08),
                                    Eigen::Vector2d(0.1, 0.1)}) {
     const ExampleScene ex = MakeExampleScene(xy, {xy.x() + 0.2, xy.y()});
     const Camera cam;  // PushCube's policy camera: (0.3, 0, 0.6) -> (-0.1, 0, 0.1), 128 x 128
@@ -253,8 +253,9 @@ TEST(Renderer, SurfacelessFallbackRendersTheSameImage) {
   r->Render(ex.poses, Camera{}, Lights{}, {}, &a);
   const RenderOutput b = RenderAll(ex, Camera{});
   // Same software rasteriser behind both platforms when the device is Mesa's.
-  if (SharedRenderer().device_description().find("Mesa software") != std::string::npos)
+  if (SharedRenderer().device_description().find("Mesa software") != std::string::npos) {
     EXPECT_EQ(cv::norm(a.rgb, b.rgb, cv::NORM_INF), 0.0);
+  }
 }
 
 TEST(Renderer, PandaMeshesRenderWithTheirOwnIds) {
