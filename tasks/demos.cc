@@ -154,8 +154,12 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   return stats;
 }
 
-std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path) {
+std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path,
+                                         const std::string& expect_task,
+                                         const std::string& expect_control_mode) {
   ReadOptions opt;
+  opt.expect_task = expect_task;
+  opt.expect_control_mode = expect_control_mode;
   opt.load_rgb = false;
   opt.load_env_states = true;
   const Dataset d = ReadDataset(h5_path, opt);

@@ -62,6 +62,9 @@ struct ReplayEpisode {
   bool stored_success = false;
   bool replayed_success = false;
 };
-std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path);
+// `expect_task` / `expect_control_mode` ("" = any) reject a dataset of another task or mode.
+std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path,
+                                         const std::string& expect_task = "",
+                                         const std::string& expect_control_mode = "");
 
 }  // namespace mtp::tasks

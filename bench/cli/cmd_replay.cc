@@ -10,17 +10,23 @@
 #include "bench/cli/commands.h"
 #include "common/error.h"
 #include "tasks/demos.h"
+#include "tasks/registry.h"
 
 namespace mtp::cli {
 
 void AddReplayCommand(CLI::App& app) {
   auto file = std::make_shared<std::string>();
   auto verbose = std::make_shared<bool>(false);
+  auto task = std::make_shared<std::string>();
+  auto mode = std::make_shared<std::string>();
   auto* cmd = app.add_subcommand("replay", "re-simulate a demonstration dataset and compare");
   cmd->add_option("file", *file, "trajectory .h5 file")->required();
   cmd->add_flag("--per-episode", *verbose, "print one JSON line per episode");
-  cmd->callback([file, verbose] {
-    const auto eps = tasks::ReplayDataset(*file);
+  cmd->add_option("--task", *task, "refuse a dataset of another task");
+  cmd->add_option("--control-mode", *mode, "refuse a dataset of another control mode");
+  cmd->callback([file, verbose, task, mode] {
+    if (!task->empty()) tasks::MakeTask(*task);  // unknown name: error listing known tasks
+    const auto eps = tasks::ReplayDataset(*file, *task, *mode);
     double max_dev = 0;
     int reproduced = 0;
     std::vector<int> not_reproduced;

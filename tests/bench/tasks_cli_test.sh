@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# CLI checks of `mtpbench demos` / `mtpbench replay`: exit codes and one-line errors.
+# Usage: tasks_cli_test.sh /path/to/mtpbench
+set -u
+BIN="$1"
+TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
+fail=0
+
+# expect_error CODE NEEDLE CMD...: the command exits with CODE and prints one stderr line
+# containing NEEDLE.
+expect_error() {
+  local code="$1" needle="$2"; shift 2
+  "$@" >"$TMP/out" 2>"$TMP/err"
+  local rc=$?
+  local lines; lines=$(grep -c . "$TMP/err")
+  if [[ $rc -ne $code ]] || ! grep -q -- "$needle" "$TMP/err" || [[ $lines -ne 1 ]]; then
+    echo "FAIL: '$*' -> rc $rc (want $code), $lines stderr lines, want '$needle':"; cat "$TMP/err"
+    fail=1
+  fi
+}
+
+# Unknown task: one line naming the known tasks.
+expect_error 2 "known tasks: PushCube, PullCube, PokeCube, LiftPegUpright, RollBall" \
+  "$BIN" demos --task PushCubes --episodes 1 --out "$TMP/x" --no-rgb
+expect_error 2 "seed-start" "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --seed-start 10000 --no-rgb
+
+# A small dataset (no images, so no EGL needed), then replay it.
+if ! "$BIN" demos --task PushCube --episodes 2 --out "$TMP/d" --no-rgb >"$TMP/out" 2>"$TMP/err"; then
+  echo "FAIL: demos"; cat "$TMP/err"; fail=1
+fi
+H5="$TMP/d/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+[[ -f "$H5" && -f "${H5%.h5}.json" ]] || { echo "FAIL: dataset files missing"; fail=1; }
+ls -a "$TMP/d" | grep -q tmp && { echo "FAIL: temporary file left behind"; fail=1; }
+if ! "$BIN" replay "$H5" >"$TMP/out" 2>"$TMP/err"; then echo "FAIL: replay"; cat "$TMP/err"; fail=1; fi
+grep -q '"max_state_deviation":0.0' "$TMP/out" || { echo "FAIL: replay deviation"; cat "$TMP/out"; fail=1; }
+grep -q '"success_reproduced":2' "$TMP/out" || { echo "FAIL: replay success"; cat "$TMP/out"; fail=1; }
+
+# Existing output folder: never overwritten without --force.
+before=$(md5sum "$H5")
+expect_error 2 "use --force" "$BIN" demos --task PushCube --episodes 1 --out "$TMP/d" --no-rgb
+[[ "$(md5sum "$H5")" == "$before" ]] || { echo "FAIL: dataset changed without --force"; fail=1; }
+"$BIN" demos --task PushCube --episodes 1 --out "$TMP/d" --no-rgb --force >/dev/null 2>&1 \
+  || { echo "FAIL: --force"; fail=1; }
+
+# Dataset of another task / control mode.
+expect_error 2 "task 'PushCube', expected 'PullCube'" "$BIN" replay "$H5" --task PullCube
+expect_error 2 "control mode 'pd_ee_delta_pos', expected 'pd_ee_delta_pose'" \
+  "$BIN" replay "$H5" --control-mode pd_ee_delta_pose
+expect_error 2 "unknown task" "$BIN" replay "$H5" --task Nope
+
+# Truncated and corrupt files.
+mkdir -p "$TMP/t"
+cp "${H5%.h5}.json" "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.json"
+head -c 3000 "$H5" >"$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+expect_error 2 "dataset '$TMP/t/" "$BIN" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+head -c 4096 /dev/urandom >"$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+expect_error 2 "not an HDF5 file" "$BIN" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+expect_error 3 "no such file" "$BIN" replay "$TMP/none.h5"
+
+[[ $fail -eq 0 ]] && echo "tasks CLI tests passed"
+exit $fail
