@@ -2,6 +2,12 @@
 // loading of the project's OBJ assets with their material colours. No GL context needed.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
 #include "common/error.h"
 #include "sim/render/example_scene.h"
 #include "sim/render/mesh.h"
@@ -91,6 +97,66 @@ TEST(Mesh, ProjectMeshesLoadWithMaterialsAndAreClosed) {
   // The mug is open at the top: it must not be culled (its inside would vanish).
   EXPECT_FALSE(LoadMeshFile("distractors/mug.obj").cullable);
   EXPECT_THROW(LoadMeshFile("distractors/no_such_mesh.obj"), SystemError);
+}
+
+// Base64 of little-endian floats (for a glTF data URI).
+std::string Base64(const std::vector<float>& v) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  const auto* b = reinterpret_cast<const unsigned char*>(v.data());
+  const size_t n = v.size() * sizeof(float);
+  std::string out;
+  for (size_t i = 0; i < n; i += 3) {
+    const unsigned x = (b[i] << 16) | ((i + 1 < n ? b[i + 1] : 0) << 8) | (i + 2 < n ? b[i + 2] : 0);
+    out += k[(x >> 18) & 63];
+    out += k[(x >> 12) & 63];
+    out += i + 1 < n ? k[(x >> 6) & 63] : '=';
+    out += i + 2 < n ? k[x & 63] : '=';
+  }
+  return out;
+}
+
+TEST(Mesh, LoadsStlAndGltfWithBaseColour) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("mtp_mesh_test_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  {  // ASCII STL tetrahedron, scaled by the shape size when built
+    std::ofstream f(dir / "tet.stl");
+    f << "solid t\n";
+    const float p[4][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    const int faces[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    for (const auto& t : faces) {
+      f << "facet normal 0 0 0\nouter loop\n";
+      for (int k : t) f << "vertex " << p[k][0] << " " << p[k][1] << " " << p[k][2] << "\n";
+      f << "endloop\nendfacet\n";
+    }
+    f << "endsolid t\n";
+  }
+  Shape stl{ShapeType::kMesh, Eigen::Vector3d(0.1, 0.2, 0.3), (dir / "tet.stl").string()};
+  const MeshData m = BuildShapeMesh(stl);
+  EXPECT_EQ(m.indices.size(), 12u);
+  Eigen::Vector3f lo, hi;
+  m.Bounds(&lo, &hi);
+  EXPECT_TRUE(hi.isApprox(Eigen::Vector3f(0.1f, 0.2f, 0.3f), 1e-5f)) << hi.transpose();
+  EXPECT_TRUE(LoadMeshFile(stl.mesh_path).cullable);  // closed, consistently wound
+
+  {  // glTF 2.0: one triangle with a red base colour, buffer embedded as a data URI
+    const std::vector<float> pos = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    std::ofstream f(dir / "tri.gltf");
+    f << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
+      << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"material":0}]}],)"
+      << R"("materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.9,0.1,0.2,1]}}],)"
+      << R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)" << Base64(pos)
+      << R"("}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
+      << R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
+      << R"("min":[0,0,0],"max":[1,1,0]}]})";
+  }
+  const MeshData& g = LoadMeshFile((dir / "tri.gltf").string());
+  ASSERT_EQ(g.indices.size(), 3u);
+  EXPECT_NEAR(g.colors[0].x(), 0.9f, 1e-5f);
+  EXPECT_NEAR(g.colors[0].y(), 0.1f, 1e-5f);
+  EXPECT_NEAR(g.colors[0].z(), 0.2f, 1e-5f);
+  EXPECT_FALSE(g.cullable);  // a single open triangle
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
