@@ -11,23 +11,21 @@ namespace {
 using namespace synthetic;  // NOLINT
 using OverfitTest = TempDirTest;
 
-TEST_F(OverfitTest, DpAndFpOverfitOneDemonstration) {
+// DP first memorises the chunks unconditionally and only later ties them to the observation, so it
+// gets more steps than FP to reproduce the right chunk.
+void OverfitOneDemonstration(const std::string& name, int iterations, const TempDirTest& dir) {
   auto ds = MakeDataset(1, 24);
-  for (const std::string name : {"dp", "fp"}) {
-    SCOPED_TRACE(name);
+  {
     auto c = TinyConfig(name);
-    // Per-step cost is op overhead here, so a large batch is nearly free and converges faster.
-    // DP first memorises the chunks unconditionally and only later ties them to the observation,
-    // so it needs more steps than FP to reproduce the right chunk.
-    c.train.iterations = name == "dp" ? 700 : 500;
-    c.train.batch_size = 64;
+    c.train.iterations = iterations;
+    c.train.batch_size = 32;
     c.train.lr = 3e-3;
     c.train.warmup_steps = 20;
     c.train.log_every = 20;
-    const auto summary = Train(c, ds, Options(name + ".ckpt"));
+    const auto summary = Train(c, ds, dir.Options(name + ".ckpt"));
     EXPECT_GT(summary.first_loss, 10.0 * summary.last_loss)
         << summary.first_loss << " -> " << summary.last_loss;
-    auto policy = LoadPolicy(Path(name + ".ckpt"), at::kCPU);
+    auto policy = LoadPolicy(dir.Path(name + ".ckpt"), at::kCPU);
     ResolveDims(ds, &c);
     TrainingData data(ds, c);
     const double err = ChunkError(*policy, ds, data);
@@ -35,12 +33,16 @@ TEST_F(OverfitTest, DpAndFpOverfitOneDemonstration) {
                 summary.last_loss, err);
     EXPECT_LT(err, 0.1);
     // The run recorded its expanded config and its loss log.
-    const auto cfg = ConfigFromYamlText(ReadAll(Path(name + ".ckpt.config.yaml")), "config");
+    const auto cfg = ConfigFromYamlText(ReadAll(dir.Path(name + ".ckpt.config.yaml")), "config");
     EXPECT_EQ(cfg.action_dim, kA);
     EXPECT_EQ(cfg.train.iterations, c.train.iterations);
-    EXPECT_NE(ReadAll(Path(name + ".ckpt.log.csv")).find(Msg("\n", c.train.iterations, ",")), std::string::npos);
+    EXPECT_NE(ReadAll(dir.Path(name + ".ckpt.log.csv")).find(Msg("\n", iterations, ",")),
+              std::string::npos);
   }
 }
+
+TEST_F(OverfitTest, DpOverfitsOneDemonstration) { OverfitOneDemonstration("dp", 600, *this); }
+TEST_F(OverfitTest, FpOverfitsOneDemonstration) { OverfitOneDemonstration("fp", 450, *this); }
 
 }  // namespace
 }  // namespace mtp::policy

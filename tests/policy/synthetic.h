@@ -87,7 +87,7 @@ inline PolicyConfig TinyConfig(const std::string& policy) {
 }
 
 class TempDirTest : public ::testing::Test {
- protected:
+ public:
   void SetUp() override {
     dir_ = std::filesystem::temp_directory_path() /
            ("mtp_policy_test_" + std::to_string(::getpid()) + "_" +
