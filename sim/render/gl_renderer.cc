@@ -271,7 +271,10 @@ class GlRenderer final : public Renderer {
         GpuGeom gg;
         gg.body = static_cast<int>(b);
         gg.local = g.local.ToIsometry().matrix().cast<float>();
-        gg.color = Eigen::Vector3f(g.color.r, g.color.g, g.color.b);
+        // The target's ring colours are its identity (tasks.md): a geom colour would tint the
+        // white rings, so it is ignored there.
+        gg.color = g.shape.type == ShapeType::kTarget ? Eigen::Vector3f::Ones()
+                                                      : Eigen::Vector3f(g.color.r, g.color.g, g.color.b);
         gg.texture = TextureId(g.texture, body.name);
         gg.seg = body.segmentation_id;
         MeshData m;

@@ -76,7 +76,8 @@ class Renderer {
   // colour alpha 0 are skipped; other alpha values are ignored (everything is opaque).
   // Lighting: colour = albedo * (ambient + sum_i max(0, n.l_i) c_i / pi) + a small Blinn-Phong
   // highlight, clipped to [0, 1]; albedo = VisualGeom colour * mesh material colour * texture
-  // (textures "wood" and "ground" modulate the brightness of the base colour).
+  // (textures "wood" and "ground" modulate the brightness of the base colour). The goal target
+  // (ShapeType::kTarget) always shows its own red/white rings: its geom colour is ignored.
   virtual void SetScene(const SceneDescription& scene) = 0;
   // Draws one frame of the scene with body poses `poses` (same order as the scene's bodies).
   // Throws InputError for a pose count that does not match the scene or a bad camera.

@@ -152,6 +152,8 @@ TEST(Renderer, KeptFramesAreNotOverwritten) {
 
 TEST(Renderer, TargetRingsAreRedAndWhite) {
   ExampleScene ex = MakeExampleScene({0.2, 0.3}, {-0.1, 0.0});
+  // A task may give the goal actor a red colour: the rings stay red and white regardless.
+  ex.scene.bodies[ex.goal_body].geoms[0].color = {194.f / 255, 19.f / 255, 22.f / 255, 1};
   Camera top;  // straight above the goal, looking down
   top.eye = Eigen::Vector3d(-0.1, 0.0, 0.3);
   top.target = Eigen::Vector3d(-0.1, 0.0, 0.0);
