@@ -65,7 +65,8 @@ void ReadFarneback(const YAML::Node& n, const std::string& w, FarnebackConfig* c
 void ReadFast(const YAML::Node& n, const std::string& w, FastConfig* c) {
   RejectUnknownKeys(n, w,
                     {"tau", "lambda", "theta", "scales", "scale_step", "min_size", "warps",
-                     "iterations", "epsilon", "check_every", "median_filtering", "bicubic"});
+                     "iterations", "epsilon", "check_every", "median_filtering", "bicubic",
+                     "upsample_dual"});
   ReadKey(n, w, "tau", &c->tau);
   ReadKey(n, w, "lambda", &c->lambda);
   ReadKey(n, w, "theta", &c->theta);
@@ -78,6 +79,7 @@ void ReadFast(const YAML::Node& n, const std::string& w, FastConfig* c) {
   ReadKey(n, w, "check_every", &c->check_every);
   ReadKey(n, w, "median_filtering", &c->median_filtering);
   ReadKey(n, w, "bicubic", &c->bicubic);
+  ReadKey(n, w, "upsample_dual", &c->upsample_dual);
 }
 
 // Appends "key=value;" with a round-trip exact number format.
@@ -311,6 +313,7 @@ std::string CanonicalFlowParams(const FlowConfig& c) {
     Put(&s, "check_every", f.check_every);
     Put(&s, "median_filtering", f.median_filtering);
     Put(&s, "bicubic", f.bicubic);
+    Put(&s, "upsample_dual", f.upsample_dual);
   }
   return s;
 }

@@ -72,12 +72,13 @@ struct FastConfig {
   int scales = 5;              // pyramid levels at most (fewer if a side would drop below min_size)
   double scale_step = 0.6;     // pyramid down-scaling factor (< 1)
   int min_size = 32;           // smallest pyramid side, px (coarser levels alias on thin stripes)
-  int warps = 3;               // warpings per level
-  int iterations = 25;         // maximum dual/primal iterations per warping
+  int warps = 4;               // warpings per level
+  int iterations = 30;         // maximum dual/primal iterations per warping
   double epsilon = 0.01;       // early stop: RMS change of u per iteration below this (px)
-  int check_every = 5;         // how often (iterations) the stopping test runs
+  int check_every = 10;        // how often (iterations) the stopping test runs
   int median_filtering = 3;    // median kernel after each warping (1 = off, 3 or 5)
   bool bicubic = true;         // bicubic (else bilinear) warping of the second image
+  bool upsample_dual = true;   // warm-start the dual variables from the coarser level (else 0)
 };
 
 // Which estimator and the parameters of each (only the chosen method's block is used).

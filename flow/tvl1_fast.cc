@@ -538,6 +538,45 @@ void FastTvl1::ResetDual(const Level& L) {
     std::fill(p->data - s - 1, p->data + (L.h) * s, 0.0f);
 }
 
+// Warm start of the dual variables from the coarser level (bilinear, unscaled: p is a unit-free
+// direction field with |p| <= 1). The boundary values OpenCV's scheme keeps at zero (p.1 in the
+// last column, p.2 in the last row, the guard row and column) are reset to zero.
+void FastTvl1::UpsampleDual(const Level& coarse, const Level& fine) {
+  const int s = stride_;
+  Plane* dual[4] = {&p11_, &p12_, &p21_, &p22_};
+  Plane* temp[4] = {&ix_, &iy_, &inv_grad_, &rho_c_};  // free between levels
+  const float rx = static_cast<float>(coarse.w) / fine.w;
+  const float ry = static_cast<float>(coarse.h) / fine.h;
+  for (int k = 0; k < 4; ++k) {
+    for (int y = 0; y < coarse.h; ++y)
+      std::memcpy(temp[k]->data + y * s, dual[k]->data + y * s, sizeof(float) * coarse.w);
+    ResetDual(fine);  // zero including guards (idempotent across k: rewritten below)
+  }
+  for (int k = 0; k < 4; ++k) {
+    for (int y = 0; y < fine.h; ++y) {
+      const float sy = std::clamp((y + 0.5f) * ry - 0.5f, 0.0f, coarse.h - 1.0f);
+      const int y0 = std::min(static_cast<int>(sy), coarse.h - 2);
+      const float fy = sy - y0;
+      const float* r = temp[k]->data + y0 * s;
+      float* out = dual[k]->data + y * s;
+      for (int x = 0; x < fine.w; ++x) {
+        const float sx = std::clamp((x + 0.5f) * rx - 0.5f, 0.0f, coarse.w - 1.0f);
+        const int x0 = std::min(static_cast<int>(sx), coarse.w - 2);
+        const float fx = sx - x0;
+        const float t = r[x0] + fx * (r[x0 + 1] - r[x0]);
+        const float b = r[x0 + s] + fx * (r[x0 + s + 1] - r[x0 + s]);
+        out[x] = t + fy * (b - t);
+      }
+    }
+    const bool first_component = (k % 2) == 0;  // p11, p21: x components
+    if (first_component) {
+      for (int y = 0; y < fine.h; ++y) dual[k]->data[y * s + fine.w - 1] = 0.0f;
+    } else {
+      std::fill(dual[k]->data + (fine.h - 1) * s, dual[k]->data + (fine.h - 1) * s + fine.w, 0.0f);
+    }
+  }
+}
+
 void FastTvl1::Compute(const cv::Mat& prev, const cv::Mat& next, cv::Mat* flow) {
   Allocate(prev.cols, prev.rows);
   const int s = stride_;
@@ -565,7 +604,11 @@ void FastTvl1::Compute(const cv::Mat& prev, const cv::Mat& next, cv::Mat* flow) 
     } else {
       Upsample(levels_[l + 1], &L);
     }
-    ResetDual(L);
+    if (l == n - 1 || !config_.upsample_dual) {
+      ResetDual(L);
+    } else {
+      UpsampleDual(levels_[l + 1], L);
+    }
     // Early stop when the mean squared update per pixel drops below epsilon^2 (OpenCV's test).
     const float stop = static_cast<float>(config_.epsilon * config_.epsilon * L.w * L.h);
     int iters = 0;

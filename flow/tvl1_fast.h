@@ -60,6 +60,7 @@ class FastTvl1 {
   void Warp(const Level& level);
   void Median(Level* level);
   void ResetDual(const Level& level);
+  void UpsampleDual(const Level& coarse, const Level& fine);
 
   FastConfig config_;
   int width_ = 0, height_ = 0, stride_ = 0;

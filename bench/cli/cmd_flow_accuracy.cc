@@ -45,20 +45,29 @@ struct Pair {
 };
 
 struct Result {
-  double epe_all = 0, epe_valid = 0, ms = 0;
+  double epe_all = 0, epe_valid = 0, ms = 0, cpu_ms = 0;
 };
+
+// CPU time of the whole process (all threads, so OpenCV's workers count), ms.
+double ProcessCpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
 
 struct Args {
   std::string out = "results/flow_accuracy.md";
   std::vector<std::string> methods = flow::FlowMethods();
   int size = 128;
   int seeds = 2;
-  int pairs_per_task = 6;
-  int stride = 6;
+  int episodes = 2;            // expert episodes per task (seeds seed*1000+1, +2, ...)
+  int pairs_per_episode = 10;
+  int stride = 4;
   std::uint64_t seed = 0;
   bool rollouts = true;
   std::string write_test_data;
   int test_pairs_per_task = 1;
+  int repeat = 3;
   std::string command;
 };
 
@@ -101,30 +110,34 @@ std::vector<Pair> RolloutPairs(const Args& a, std::string* device) {
     tasks::EnvConfig ec;
     ec.task = task;
     tasks::Env env(ec, renderer.get());
-    const std::uint64_t seed = a.seed * 1000 + 1;
-    tasks::Observation obs = env.Reset(seed);
-    auto expert = env.task().MakeExpert();
-    std::mt19937_64 rng(seed);
-    expert->Reset(env.world(), rng);
-    const sim::Camera camera = env.task().policy_camera();
-    sim::ScenePoses poses0, poses1;
     int kept = 0;
-    for (int t = 0; t < env.max_episode_steps() && kept < a.pairs_per_task; ++t) {
-      env.world().ScenePosesInto(&poses0);
-      const Eigen::VectorXd action = expert->Act(env.world());
-      tasks::StepResult r = env.Step(action);
-      if (t % a.stride == a.stride / 2) {
-        env.world().ScenePosesInto(&poses1);
-        const sim::GtFlow gt =
-            sim::RenderGtFlow(*renderer, env.world().scene(), poses0, poses1, camera);
-        pairs.push_back({task, task + " step " + std::to_string(t), obs.rgb.clone(),
-                         r.obs.rgb.clone(), gt.flow, gt.valid});
-        ++kept;
+    for (int e = 0; e < a.episodes; ++e) {
+      const std::uint64_t seed = a.seed * 1000 + 1 + e;
+      tasks::Observation obs = env.Reset(seed);
+      auto expert = env.task().MakeExpert();
+      std::mt19937_64 rng(seed);
+      expert->Reset(env.world(), rng);
+      const sim::Camera camera = env.task().policy_camera();
+      sim::ScenePoses poses0, poses1;
+      int in_episode = 0;
+      for (int t = 0; t < env.max_episode_steps() && in_episode < a.pairs_per_episode; ++t) {
+        env.world().ScenePosesInto(&poses0);
+        const Eigen::VectorXd action = expert->Act(env.world());
+        tasks::StepResult r = env.Step(action);
+        if (t % a.stride == a.stride / 2) {
+          env.world().ScenePosesInto(&poses1);
+          const sim::GtFlow gt =
+              sim::RenderGtFlow(*renderer, env.world().scene(), poses0, poses1, camera);
+          pairs.push_back({task, task + " seed " + std::to_string(seed) + " step " + std::to_string(t),
+                           obs.rgb.clone(), r.obs.rgb.clone(), gt.flow, gt.valid});
+          ++in_episode;
+        }
+        obs = r.obs;
+        if (r.truncated) break;
       }
-      obs = r.obs;
-      if (r.truncated) break;
+      kept += in_episode;
     }
-    spdlog::info("flow-accuracy: {} pairs from a {} rollout", kept, task);
+    spdlog::info("flow-accuracy: {} pairs from {} {} rollouts", kept, a.episodes, task);
   }
   return pairs;
 }
@@ -191,12 +204,18 @@ void Run(const Args& a) {
     auto est = flow::MakeFlowEstimator(m);
     est->Compute(pairs[0].prev, pairs[0].next);  // warm-up: allocation, thread pool start
     for (const Pair& p : pairs) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const cv::Mat f = est->Compute(p.prev, p.next);
-      const double ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      cv::Mat f;
+      double ms = INFINITY, cpu = INFINITY;
+      for (int r = 0; r < a.repeat; ++r) {
+        const double c0 = ProcessCpuMs();
+        const auto t0 = std::chrono::steady_clock::now();
+        f = est->Compute(p.prev, p.next);
+        ms = std::min(ms, std::chrono::duration<double, std::milli>(
+                              std::chrono::steady_clock::now() - t0).count());
+        cpu = std::min(cpu, ProcessCpuMs() - c0);
+      }
       results[m].push_back({flow::MeanEndPointError(f, p.truth),
-                            flow::MeanEndPointError(f, p.truth, p.valid), ms});
+                            flow::MeanEndPointError(f, p.truth, p.valid), ms, cpu});
     }
     spdlog::info("flow-accuracy: {} done", m);
   }
@@ -248,24 +267,35 @@ void Run(const Args& a) {
      << " seeds, exact analytic truth)";
   if (have_rollouts)
     md << ", " << collect(a.methods[0], "", true, &Result::ms).size()
-       << " rollout pairs (scripted expert, seed " << a.seed * 1000 + 1 << ", every " << a.stride
-       << "th step, up to " << a.pairs_per_task << " per task; renderer: " << device << ")";
+       << " rollout pairs (scripted experts, " << a.episodes << " episodes per task from seed "
+       << a.seed * 1000 + 1 << ", every " << a.stride << "th step, up to "
+       << a.pairs_per_episode << " per episode; renderer: " << device << ")";
   md << "\n";
   if (!rollout_note.empty()) md << "- " << rollout_note << "\n";
-  md << "- times: one Compute per pair after one warm-up call, wall clock, on a machine shared "
-        "with other jobs (medians are more robust than means).\n\n";
+  {
+    std::ifstream la("/proc/loadavg");
+    std::string l1;
+    la >> l1;
+    md << "- times: wall clock of one Compute per pair, the fastest of " << a.repeat
+       << " runs, after one warm-up call; the machine is shared with other jobs (load average "
+       << l1 << " when the report was written), so compare methods within this report.\n\n";
+  }
 
   md << "## Summary\n\n| method | synthetic EPE valid | rollout EPE valid | rollout EPE all | "
-        "median ms / pair | mean ms / pair | speed-up vs tvl1 |\n|---|---|---|---|---|---|---|\n";
-  const double tvl1_ms = has_tvl1 ? Median(collect("tvl1", "", false, &Result::ms)) : NAN;
+        "median wall ms / pair | median CPU ms / pair (all threads) | speed-up vs tvl1 (wall) "
+        "|\n|---|---|---|---|---|---|---|\n";
+  auto all_of = [&](const std::string& m, double Result::*field) {
+    std::vector<double> v;
+    for (const auto& r : results[m]) v.push_back(r.*field);
+    return v;
+  };
+  const double tvl1_ms = has_tvl1 ? Median(all_of("tvl1", &Result::ms)) : NAN;
   for (const std::string& m : a.methods) {
-    std::vector<double> all_ms;
-    for (const auto& r : results[m]) all_ms.push_back(r.ms);
-    const double med = Median(all_ms);
+    const double med = Median(all_of(m, &Result::ms));
     md << "| " << m << " | " << F(Mean(collect(m, "synthetic", false, &Result::epe_valid)))
        << " | " << (have_rollouts ? F(Mean(collect(m, "", true, &Result::epe_valid))) : "n/a")
        << " | " << (have_rollouts ? F(Mean(collect(m, "", true, &Result::epe_all))) : "n/a")
-       << " | " << F(med, 2) << " | " << F(Mean(all_ms), 2) << " | "
+       << " | " << F(med, 2) << " | " << F(Median(all_of(m, &Result::cpu_ms)), 2) << " | "
        << (has_tvl1 ? F(tvl1_ms / med, 1) + "x" : "n/a")
        << " |\n";
   }
@@ -275,12 +305,13 @@ void Run(const Args& a) {
                                      : Mean(collect("tvl1", "synthetic", false, &Result::epe_valid));
     const double our = have_rollouts ? Mean(collect("fast", "", true, &Result::epe_valid))
                                      : Mean(collect("fast", "synthetic", false, &Result::epe_valid));
-    std::vector<double> fast_ms;
-    for (const auto& r : results["fast"]) fast_ms.push_back(r.ms);
-    const double speedup = tvl1_ms / Median(fast_ms);
+    const double speedup = tvl1_ms / Median(all_of("fast", &Result::ms));
+    const double cpu_speedup =
+        Median(all_of("tvl1", &Result::cpu_ms)) / Median(all_of("fast", &Result::cpu_ms));
     md << "\n**Target** (issue 5): fast >= 20x faster than tvl1 at 128 px with EPE <= 1.1x "
           "tvl1's on the rollout pairs. Measured here: "
-       << F(speedup, 1) << "x faster, EPE ratio " << F(our / ref, 3) << " on the " << basis
+       << F(speedup, 1) << "x faster by wall clock (" << F(cpu_speedup, 1)
+       << "x less CPU time), EPE ratio " << F(our / ref, 3) << " on the " << basis
        << " pairs (valid pixels) -> "
        << ((speedup >= 20 && our <= 1.1 * ref) ? "**met**" : "**not met**") << ".\n";
   }
@@ -342,7 +373,9 @@ void AddFlowAccuracyCommand(CLI::App& app) {
       ->check(CLI::IsMember(flow::FlowMethods()));
   cmd->add_option("--size", args->size, "synthetic image side, px")->check(CLI::Range(16, 1024));
   cmd->add_option("--seeds", args->seeds, "synthetic textures per motion")->check(CLI::Range(1, 100));
-  cmd->add_option("--pairs-per-task", args->pairs_per_task, "rollout pairs per task")
+  cmd->add_option("--episodes", args->episodes, "expert rollouts per task")
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--pairs-per-episode", args->pairs_per_episode, "frame pairs kept per rollout")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--stride", args->stride, "keep every stride-th step of a rollout")
       ->check(CLI::Range(1, 1000));
@@ -352,12 +385,15 @@ void AddFlowAccuracyCommand(CLI::App& app) {
                   "also write the first rollout pair(s) of each task to this folder (the fixed "
                   "pairs of tests/data/flow)");
   cmd->add_option("--test-pairs-per-task", args->test_pairs_per_task, "pairs per task written");
+  cmd->add_option("--repeat", args->repeat, "timed runs per pair (the fastest counts)")
+      ->check(CLI::Range(1, 100));
   cmd->callback([args] {
     Args a = *args;
     std::ostringstream c;
     c << "mtpbench flow-accuracy --out " << a.out << " --size " << a.size << " --seeds "
-      << a.seeds << " --pairs-per-task " << a.pairs_per_task << " --stride " << a.stride
-      << " --seed " << a.seed << (a.rollouts ? "" : " --no-rollouts");
+      << a.seeds << " --episodes " << a.episodes << " --pairs-per-episode "
+      << a.pairs_per_episode << " --stride " << a.stride
+      << " --seed " << a.seed << " --repeat " << a.repeat << (a.rollouts ? "" : " --no-rollouts");
     if (a.methods != flow::FlowMethods()) {
       c << " --methods";
       for (const auto& m : a.methods) c << " " << m;
