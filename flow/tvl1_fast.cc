@@ -547,11 +547,10 @@ void FastTvl1::UpsampleDual(const Level& coarse, const Level& fine) {
   Plane* temp[4] = {&ix_, &iy_, &inv_grad_, &rho_c_};  // free between levels
   const float rx = static_cast<float>(coarse.w) / fine.w;
   const float ry = static_cast<float>(coarse.h) / fine.h;
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 4; ++k)
     for (int y = 0; y < coarse.h; ++y)
       std::memcpy(temp[k]->data + y * s, dual[k]->data + y * s, sizeof(float) * coarse.w);
-    ResetDual(fine);  // zero including guards (idempotent across k: rewritten below)
-  }
+  ResetDual(fine);  // zero, guards included; the interior is rewritten below
   for (int k = 0; k < 4; ++k) {
     for (int y = 0; y < fine.h; ++y) {
       const float sy = std::clamp((y + 0.5f) * ry - 0.5f, 0.0f, coarse.h - 1.0f);
