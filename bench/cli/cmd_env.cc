@@ -4,8 +4,13 @@
 //   mtpbench env --scene default --seed 3 --actions acts.csv --json
 //
 // Scenes: "default" = the Panda at its rest pose (+ N(0, 0.02) arm noise from the seed) and one
-// blue 2 cm cube on the table at a seeded position. The tasks issue adds --task; the scene set-up
-// (MakeDefaultScene) and the JSON line (StepJson) are separate functions so it can plug in.
+// blue 2 cm cube on the table at a seeded position. Or a task:
+//
+//   mtpbench env --task PushCube --seed 3 --actions acts.csv --json
+//
+// resets the task from the seed (its default control mode unless --control-mode is given) and
+// adds to every JSON line: success, reward, normalized_reward, flags (name -> bool or number)
+// and goal (where the task has one).
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -18,12 +23,16 @@
 #include "common/error.h"
 #include "sim/controller.h"
 #include "sim/world.h"
+#include "tasks/env.h"
+#include "tasks/registry.h"
 
 namespace mtp::cli {
 namespace {
 
 struct EnvOptions {
   std::string scene = "default";
+  std::string task;               // "" = use the scene
+  bool control_mode_given = false;
   uint64_t seed = 0;
   std::string actions_file;
   int steps = -1;  // -1: number of action lines, or 20 without an actions file
@@ -108,7 +117,62 @@ nlohmann::json StepJson(int step, const sim::World& world) {
   return j;
 }
 
+// `mtpbench env --task NAME`: the same stepping through tasks::Env, with the task's flags.
+void RunTaskEnv(const EnvOptions& o) {
+  tasks::EnvConfig cfg;
+  cfg.task = o.task;
+  if (o.control_mode_given) cfg.control_mode = o.control_mode;
+  cfg.world.robot_urdf = o.urdf;
+  tasks::Env env(cfg, nullptr);  // validates task (listing the known ones) and control mode
+  const int dim = env.action_dim();
+  std::vector<Eigen::VectorXd> actions;
+  if (!o.actions_file.empty()) actions = ReadActions(o.actions_file, dim);
+  int steps = o.steps;
+  if (steps < 0) steps = o.actions_file.empty() ? 20 : static_cast<int>(actions.size());
+  if (!o.actions_file.empty() && steps > static_cast<int>(actions.size()))
+    throw InputError(Msg("--steps ", steps, " exceeds the ", actions.size(), " actions in '",
+                         o.actions_file, "'"));
+  env.Reset(o.seed);
+  Eigen::VectorXd hold = Eigen::VectorXd::Zero(dim);
+  if (env.control_mode() == "pd_joint_pos") hold.head<7>() = env.world().robot().qpos().head<7>();
+  hold[dim - 1] = 1;  // gripper open
+  auto emit = [&](int step, const tasks::Flags& flags, double reward) {
+    if (o.json) {
+      nlohmann::json j = StepJson(step, env.world());
+      j["task"] = env.task().name();
+      j["control_mode"] = env.control_mode();
+      j["success"] = flags.success();
+      j["reward"] = reward;
+      j["normalized_reward"] = reward / env.task().max_reward();
+      j["flags"] = flags.ToJson();
+      if (const auto g = env.task().Goal(env.world())) j["goal"] = {g->x(), g->y(), g->z()};
+      std::cout << j.dump() << "\n";
+    } else {
+      const auto tcp = env.world().robot().tcp_pose().p;
+      std::cout << "step " << step << " tcp " << tcp.x() << " " << tcp.y() << " " << tcp.z()
+                << " success " << flags.success() << " reward " << reward << "\n";
+    }
+  };
+  const tasks::Flags f0 = env.Evaluate();
+  emit(0, f0, env.task().DenseReward(env.world(), f0));
+  for (int s = 0; s < steps; ++s) {
+    const Eigen::VectorXd& a = actions.empty() ? hold : actions[s];
+    tasks::StepResult r;
+    try {
+      r = env.Step(a);
+    } catch (const InputError& e) {
+      throw InputError(Msg("step ", s + 1, ": ", e.what()));
+    }
+    emit(s + 1, r.flags, r.reward);
+  }
+  std::cout.flush();
+}
+
 void RunEnv(const EnvOptions& o) {
+  if (!o.task.empty()) {
+    RunTaskEnv(o);
+    return;
+  }
   if (o.scene != "default") throw InputError(Msg("unknown scene '", o.scene, "' (known: default)"));
   auto controller = sim::MakeController(o.control_mode);  // validates the mode first
   std::vector<Eigen::VectorXd> actions;
@@ -151,16 +215,23 @@ void RunEnv(const EnvOptions& o) {
 void AddEnvCommand(CLI::App& app) {
   auto opts = std::make_shared<EnvOptions>();
   auto* cmd = app.add_subcommand("env", "Reset a scene, apply actions, print the state per control step");
-  cmd->add_option("--scene", opts->scene, "scene name (default: the robot and one cube)");
+  auto* scene = cmd->add_option("--scene", opts->scene, "scene name (default: the robot and one cube)");
+  std::string known;
+  for (const auto& n : tasks::TaskNames()) known += (known.empty() ? "" : ", ") + n;
+  cmd->add_option("--task", opts->task, "a task instead of a scene: " + known)->excludes(scene);
   cmd->add_option("--seed", opts->seed, "seed for the reset randomisation");
   cmd->add_option("--actions", opts->actions_file, "file with one comma-separated action per line");
   cmd->add_option("--steps", opts->steps, "control steps (default: all actions, or 20)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--control-mode", opts->control_mode,
-                  "pd_ee_delta_pos, pd_ee_delta_pose, pd_joint_delta_pos, pd_joint_pos");
+  auto* mode = cmd->add_option("--control-mode", opts->control_mode,
+                  "pd_ee_delta_pos, pd_ee_delta_pose, pd_joint_delta_pos, pd_joint_pos "
+                  "(default: pd_ee_delta_pos, or the task's default mode)");
   cmd->add_option("--urdf", opts->urdf, "robot URDF (default assets/robots/panda/panda.urdf)");
   cmd->add_flag("--json", opts->json, "one JSON object per control step");
-  cmd->callback([opts] { RunEnv(*opts); });
+  cmd->callback([opts, mode] {
+    opts->control_mode_given = mode->count() > 0;
+    RunEnv(*opts);
+  });
 }
 
 }  // namespace mtp::cli

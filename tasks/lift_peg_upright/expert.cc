@@ -5,9 +5,10 @@
 namespace mtp::tasks {
 
 namespace {
-// Largest pivot x (m) over which the arm can still stand the peg up (measured: the TCP then
-// sits at x ~ 0.17, z ~ 0.21, the edge of the Panda's reach with the hand pointing down).
-constexpr double kMaxPivotX = 0.11;
+// Largest pivot x (m) the expert tilts about; beyond it the peg is dragged back first (the arm
+// stalls standing the peg up above x ~ 0.12; the margin leaves room for the pivot sliding; the
+// TCP then sits at x ~ 0.17, z ~ 0.21, the edge of the Panda's reach pointing down).
+constexpr double kMaxPivotX = 0.05;
 // How far past vertical the TCP's circle aims (rad).
 constexpr double kOvershoot = 0.3;
 }  // namespace

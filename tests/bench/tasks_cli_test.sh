@@ -58,5 +58,16 @@ head -c 4096 /dev/urandom >"$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
 expect_error 2 "not an HDF5 file" "$BIN" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
 expect_error 3 "no such file" "$BIN" replay "$TMP/none.h5"
 
+# mtpbench env --task: JSON lines carry success, reward, normalized_reward, flags, goal.
+if "$BIN" env --task PullCube --seed 2 --steps 2 --json >"$TMP/env.jsonl" 2>"$TMP/err"; then
+  [[ $(wc -l <"$TMP/env.jsonl") -eq 3 ]] || { echo "FAIL: env --task line count"; fail=1; }
+  for key in '"success":' '"reward":' '"normalized_reward":' '"flags":{' '"goal":[' '"cube_to_goal_dist":'; do
+    grep -qF -- "$key" "$TMP/env.jsonl" || { echo "FAIL: env --task lacks $key"; fail=1; }
+  done
+else
+  echo "FAIL: env --task"; cat "$TMP/err"; fail=1
+fi
+expect_error 2 "known tasks: PushCube" "$BIN" env --task Pushcube --steps 1
+
 [[ $fail -eq 0 ]] && echo "tasks CLI tests passed"
 exit $fail
