@@ -127,7 +127,9 @@ ImplicitPdDrive::ImplicitPdDrive(btMultiBody* body, int link, double stiffness, 
                             MULTIBODY_CONSTRAINT_1DOF_JOINT_MOTOR),
       stiffness_(stiffness),
       damping_(damping),
-      force_limit_(force_limit) {}
+      force_limit_(force_limit) {
+  finalizeMultiDof();  // allocates the row data (the warm-start impulse lives there)
+}
 
 void ImplicitPdDrive::finalizeMultiDof() {
   allocateJacobiansMultiDof();
@@ -168,7 +170,18 @@ void ImplicitPdDrive::createConstraintRows(btMultiBodyConstraintArray& rows,
   row.m_cfm = s * row.m_jacDiagABInv;
   row.m_orgConstraint = this;
   row.m_orgDofIndex = 0;
-  last_force_ = getAppliedImpulse(0) / h;  // of the previous solve (written back by the solver)
+  // Warm start from the previous step's impulse (part of WorldState). A soft row converges in
+  // Gauss-Seidel at rate ~ s / (J M^-1 J^T + s), hundreds of iterations for a 15 g finger, so a
+  // blocked finger would otherwise squeeze with a fraction of k (q* - q).
+  const double warm = std::clamp(getAppliedImpulse(0), -max_impulse, max_impulse);
+  last_force_ = warm / h;
+  if (warm != 0) {
+    row.m_appliedImpulse = warm;
+    const int ndof = m_bodyA->getNumDofs() + 6;
+    const double* unit = &data.m_deltaVelocitiesUnitImpulse[row.m_jacAindex];
+    for (int i = 0; i < ndof; ++i) data.m_deltaVelocities[row.m_deltaVelAindex + i] += unit[i] * warm;
+    m_bodyA->applyDeltaVeeMultiDof2(unit, warm);
+  }
 }
 
 SpeculativeJointLimit::SpeculativeJointLimit(btMultiBody* body, int link, double lower, double upper,

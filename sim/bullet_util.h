@@ -60,6 +60,9 @@ class ImplicitPdDrive : public btMultiBodyConstraint {
   double target() const { return target_; }
   // Drive force (N m or N) of the last solve.
   double last_force() const { return last_force_; }
+  // The impulse of the last solve, used to warm-start the next one (N s; state for exact restore).
+  double warm_impulse() const { return const_cast<ImplicitPdDrive*>(this)->getAppliedImpulse(0); }
+  void set_warm_impulse(double impulse) { internalSetAppliedImpulse(0, impulse); }
 
   void finalizeMultiDof() override;
   int getIslandIdA() const override;

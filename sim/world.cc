@@ -250,16 +250,18 @@ class PandaRobot : public Robot {
       mb_->setJointPos(dof_mb_link_[d], q[d]);
       mb_->setJointVel(dof_mb_link_[d], 0);
       drives_[d]->SetTarget(q[d]);
+      drives_[d]->set_warm_impulse(0);  // a teleport starts the drives cold, like a fresh world
     }
     UpdateKinematics();
     dispatcher_->RequestClear();
   }
   // Exact restore of positions, velocities and targets (WorldState).
-  void SetJointState(const double* q, const double* v, const double* targets) {
+  void SetJointState(const double* q, const double* v, const double* targets, const double* impulses) {
     for (int d = 0; d < kDof; ++d) {
       mb_->setJointPos(dof_mb_link_[d], q[d]);
       mb_->setJointVel(dof_mb_link_[d], v[d]);
       drives_[d]->SetTarget(targets[d]);
+      drives_[d]->set_warm_impulse(impulses[d]);
     }
     mb_->clearForcesAndTorques();
     UpdateKinematics();
@@ -281,6 +283,11 @@ class PandaRobot : public Robot {
   Eigen::VectorXd drive_targets() const override {
     Eigen::VectorXd t(kDof);
     for (int d = 0; d < kDof; ++d) t[d] = drives_[d]->target();
+    return t;
+  }
+  Eigen::VectorXd drive_impulses() const {
+    Eigen::VectorXd t(kDof);
+    for (int d = 0; d < kDof; ++d) t[d] = drives_[d]->warm_impulse();
     return t;
   }
   Eigen::VectorXd lower_limits() const override { return lower_; }
@@ -624,10 +631,12 @@ WorldState World::GetState() const {
   for (int i = 0; i < 7; ++i) s.robot[i] = base_arr[i];
   for (int i = 7; i < 13; ++i) s.robot[i] = 0;  // fixed base
   Eigen::VectorXd q = w.robot->qpos(), v = w.robot->qvel(), t = w.robot->drive_targets();
+  Eigen::VectorXd imp = w.robot->drive_impulses();
   for (int i = 0; i < 9; ++i) {
     s.robot[13 + i] = q[i];
     s.robot[22 + i] = v[i];
     s.drive_targets[i] = t[i];
+    s.drive_impulses[i] = imp[i];
   }
   return s;
 }
@@ -643,8 +652,8 @@ void World::SetState(const WorldState& s) {
   for (int k = 0; k < 31; ++k)
     if (!std::isfinite(s.robot[k])) throw InputError(Msg("world state robot value ", k, " is ", s.robot[k]));
   for (int k = 0; k < 9; ++k)
-    if (!std::isfinite(s.drive_targets[k]))
-      throw InputError(Msg("world state drive target ", k, " is ", s.drive_targets[k]));
+    if (!std::isfinite(s.drive_targets[k]) || !std::isfinite(s.drive_impulses[k]))
+      throw InputError(Msg("world state drive target/impulse ", k, " is not finite"));
   for (size_t i = 0; i < s.actors.size(); ++i) {
     ActorRecord& a = w.actors[i];
     const auto& v = s.actors[i];
@@ -660,7 +669,7 @@ void World::SetState(const WorldState& s) {
   const Pose base{Eigen::Vector3d(s.robot[0], s.robot[1], s.robot[2]),
                   Eigen::Quaterniond(s.robot[3], s.robot[4], s.robot[5], s.robot[6])};
   w.robot->SetBasePose(base);
-  w.robot->SetJointState(&s.robot[13], &s.robot[22], s.drive_targets.data());
+  w.robot->SetJointState(&s.robot[13], &s.robot[22], s.drive_targets.data(), s.drive_impulses.data());
   // Contact caches (persistent points, warm-start impulses) are dropped, so the restored world
   // steps exactly like a freshly built world in this state.
   w.dispatcher->ClearNow(w.world->getBroadphase()->getOverlappingPairCache());

@@ -24,7 +24,7 @@ struct WorldConfig {
   double sim_freq = 100.0;         // Hz, physics step
   int control_substeps = 5;        // physics steps per control step (20 Hz control)
   int internal_substeps = 1;       // Bullet substeps inside one physics step, if contacts need it
-  int solver_iterations = 30;
+  int solver_iterations = 50;
   double contact_margin = 0.001;   // m, collision margin for convex shapes
   double gravity = -9.81;
   double default_friction = 0.3;
@@ -71,8 +71,12 @@ struct WorldState {
   std::vector<std::array<double, 13>> actors;  // in ActorId order
   std::array<double, 31> robot{};
   std::array<double, 9> drive_targets{};
+  // Added by sim/: the drives' last impulses (N s), which warm-start the next solve. Zero (as in
+  // a state rebuilt from ManiSkill's layout) means a cold start; exact replay needs the values.
+  std::array<double, 9> drive_impulses{};
   bool operator==(const WorldState& o) const {
-    return actors == o.actors && robot == o.robot && drive_targets == o.drive_targets;
+    return actors == o.actors && robot == o.robot && drive_targets == o.drive_targets &&
+           drive_impulses == o.drive_impulses;
   }
 };
 

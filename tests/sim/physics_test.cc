@@ -93,6 +93,38 @@ TEST(Physics, GripperPushesCube) {
   EXPECT_GT(end.p.x(), robot.tcp_pose().p.x());  // did not pass through the fingers
 }
 
+// Grasp contacts: lower the open gripper over a cube and close it (target -0.01 squeezes): both
+// finger pads report contacts with normal forces. (Lifting a 2 cm cube is not tested: see
+// docs/physics.md "Known limitations", the squeeze does not converge at 50 solver iterations.)
+TEST(Physics, GraspContactsReportNormalForces) {
+  World world;
+  Robot& robot = world.robot();
+  ActorId c = world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  auto ctrl = MakeController("pd_ee_delta_pos");
+  const Pose base = robot.base_pose();
+  auto go_to = [&](const Eigen::Vector3d& goal_world, double gripper, int steps) {
+    for (int i = 0; i < steps; ++i) {
+      Eigen::VectorXd a(4);
+      a.head<3>() = (base.Inverse().ToIsometry() * goal_world - (base.Inverse() * robot.tcp_pose()).p) / 0.1;
+      a[3] = gripper;
+      ctrl->SetAction(a, robot);
+      world.StepControl();
+    }
+  };
+  go_to(Eigen::Vector3d(0, 0, 0.06), 1, 10);
+  go_to(Eigen::Vector3d(0, 0, 0.012), 1, 15);
+  go_to(Eigen::Vector3d(0, 0, 0.012), -1, 10);  // close
+  const auto left = world.ContactsActorLink(c, robot.left_finger_link());
+  const auto right = world.ContactsActorLink(c, robot.right_finger_link());
+  ASSERT_FALSE(left.empty());
+  ASSERT_FALSE(right.empty());
+  double squeeze = 0;
+  for (const auto& p : left) squeeze += p.normal_force;
+  EXPECT_GT(squeeze, 2.0);   // N; the drive pushes with up to k * (q - q*) = 10 N
+  EXPECT_LT(squeeze, 30.0);
+  EXPECT_TRUE(world.ActorTouchesRobot(c));
+}
+
 TEST(Physics, FastCubeDoesNotTunnelThroughTable) {
   World world;
   ActorId c = world.AddActor(Cube("cube", {0.0, -0.3, 0.3}));
