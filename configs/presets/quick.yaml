@@ -31,3 +31,7 @@ train:
   checkpoint_every: 200
   log_every: 10
   seed: 42
+  # One intra-op thread: measured 0.16 s/step with 1 thread vs 2.4 s/step with 2 on the shared,
+  # loaded 2-core box (OpenMP barriers stall when another process holds a core); the main job
+  # runs beside other work. Set 0 (all cores) on an idle machine.
+  num_threads: 1
