@@ -3,7 +3,7 @@
 // The energy and scheme are those of OpenCV's DualTVL1OpticalFlow (Zach, Pock and Bischof 2007,
 // as written up by Sanchez, Meinhardt-Llopis and Facciolo, IPOL 2013): a coarse-to-fine image
 // pyramid; at each level a few warpings of the second image (bicubic or bilinear), each followed
-// by a 5x5 median filter of the flow and the thresholding step + dual/primal iterations.
+// by a median filter of the flow and the thresholding step + dual/primal iterations.
 // What differs is the engineering, not the mathematics:
 //   - every buffer (pyramid, flow, dual variables, warped gradients) lives in one arena that is
 //     allocated when the image size changes and reused afterwards: no allocation per call;
@@ -11,8 +11,9 @@
 //     ONE sweep over the image, the dual update lagging one row behind the primal one, so the
 //     13 arrays it touches stay in L1/L2 and no intermediate (v, div p, grad u) is stored;
 //   - the loops are contiguous, branch-free float loops the compiler vectorises;
-//   - a tuned schedule for 64-256 px: pyramid step 0.5, 3 warpings, at most 30 iterations each,
-//     an early stop on the RMS update, and a vectorised sorting-network median;
+//   - a tuned schedule for 64-256 px (FastConfig): pyramid step 0.6 down to 32 px, 4
+//     warpings of at most 30 iterations with an early stop on the RMS update, a 3x3
+//     sorting-network median, and the dual variables warm-started from the coarser level;
 //   - no threads (a 128 px flow is too small to amortise a thread pool's wake-up).
 // Pixels whose warped position leaves the image contribute no data term (as OpenCV's zero
 // border does); the TV term fills them in.
