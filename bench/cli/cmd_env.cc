@@ -94,10 +94,10 @@ void MakeDefaultScene(sim::World& world, uint64_t seed) {
   sim::ActorSpec cube;
   cube.name = "cube";
   cube.shape.type = sim::ShapeType::kBox;
-  cube.shape.size = Eigen::Vector3d::Constant(0.01);
+  cube.shape.size = Eigen::Vector3d::Constant(0.02);
   cube.color = sim::Color{0.1f, 0.3f, 0.9f, 1};
   const double x = xy(rng), y = xy(rng);
-  cube.pose.p = Eigen::Vector3d(x, y, 0.01);
+  cube.pose.p = Eigen::Vector3d(x, y, 0.02);
   world.AddActor(cube);
 }
 

@@ -1,5 +1,5 @@
-// Contact behaviour of 2 cm cubes, robot stability under random actions, determinism and exact
-// save/restore, bad input.
+// Contact behaviour of the spec's cube (half size 0.02 m, 0.064 kg), robot stability under random
+// actions, determinism and exact save/restore, bad input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,11 +12,13 @@
 namespace mtp::sim {
 namespace {
 
+constexpr double kHalf = 0.02;  // tasks.md: cube half size 0.02 (rests at z = 0.02)
+
 ActorSpec Cube(const std::string& name, const Eigen::Vector3d& p) {
   ActorSpec s;
   s.name = name;
   s.shape.type = ShapeType::kBox;
-  s.shape.size = Eigen::Vector3d::Constant(0.01);
+  s.shape.size = Eigen::Vector3d::Constant(kHalf);
   s.color = Color{0, 0, 1, 1};
   s.pose.p = p;
   return s;
@@ -24,8 +26,8 @@ ActorSpec Cube(const std::string& name, const Eigen::Vector3d& p) {
 
 TEST(Physics, CubeMassFromDensity) {
   World world;
-  ActorId c = world.AddActor(Cube("cube", {0.1, 0, 0.01}));
-  EXPECT_NEAR(world.actor_mass(c), 0.008, 1e-12);  // 1000 kg/m^3 * (0.02 m)^3
+  ActorId c = world.AddActor(Cube("cube", {0.1, 0, kHalf}));
+  EXPECT_NEAR(world.actor_mass(c), 0.064, 1e-12);  // 1000 kg/m^3 * (0.04 m)^3
 }
 
 TEST(Physics, DroppedCubeRestsWithoutDrift) {
@@ -33,10 +35,12 @@ TEST(Physics, DroppedCubeRestsWithoutDrift) {
   ActorId c = world.AddActor(Cube("cube", {0.1, 0.05, 0.07}));  // bottom 5 cm above the table
   for (int i = 0; i < 200; ++i) world.StepPhysics();              // 2 s to settle
   const Pose settled = world.ActorPose(c);
-  EXPECT_NEAR(settled.p.z(), 0.02 / 2, 0.0005);
+  EXPECT_NEAR(settled.p.z(), kHalf, 0.0005);
   for (int i = 0; i < 1000; ++i) world.StepPhysics();  // 10 s more
   const Pose later = world.ActorPose(c);
-  EXPECT_NEAR(later.p.z(), 0.01, 0.0005);
+  RecordProperty("rest_z_m", std::to_string(settled.p.z()));
+  RecordProperty("drift_10s_m", std::to_string((later.p - settled.p).norm()));
+  EXPECT_NEAR(later.p.z(), kHalf, 0.0005);
   EXPECT_LT((later.p - settled.p).norm(), 1e-4) << "drift";
   EXPECT_LT(later.q.angularDistance(settled.q), 1e-3);
   EXPECT_LT(world.ActorLinearVelocity(c).norm(), 1e-3);
@@ -44,7 +48,7 @@ TEST(Physics, DroppedCubeRestsWithoutDrift) {
 
 TEST(Physics, SlidingCubeStopsAfterCoulombDistance) {
   World world;
-  ActorId c = world.AddActor(Cube("cube", {-0.3, 0.3, 0.01}));
+  ActorId c = world.AddActor(Cube("cube", {-0.3, 0.3, kHalf}));
   for (int i = 0; i < 50; ++i) world.StepPhysics();
   const Eigen::Vector3d start = world.ActorPose(c).p;
   const double v0 = 0.5, mu = 0.3, g = 9.81;
@@ -52,10 +56,11 @@ TEST(Physics, SlidingCubeStopsAfterCoulombDistance) {
   for (int i = 0; i < 100; ++i) world.StepPhysics();  // stops after v/(mu g) = 0.17 s
   const Eigen::Vector3d end = world.ActorPose(c).p;
   const double expected = v0 * v0 / (2 * mu * g);
+  RecordProperty("slide_distance_m", std::to_string(end.x() - start.x()));
   EXPECT_NEAR(end.x() - start.x(), expected, 0.15 * expected);
   EXPECT_LT(std::abs(end.y() - start.y()), 1e-3);
   EXPECT_LT(world.ActorLinearVelocity(c).norm(), 1e-3);
-  EXPECT_NEAR(end.z(), 0.01, 0.0005);
+  EXPECT_NEAR(end.z(), kHalf, 0.0005);
 }
 
 // The closed gripper, lowered behind a cube, pushes it along +x: the cube slides (stays on
@@ -63,7 +68,7 @@ TEST(Physics, SlidingCubeStopsAfterCoulombDistance) {
 TEST(Physics, GripperPushesCube) {
   World world;
   Robot& robot = world.robot();
-  ActorId c = world.AddActor(Cube("cube", {0.05, 0.0, 0.01}));
+  ActorId c = world.AddActor(Cube("cube", {0.05, 0.0, kHalf}));
   auto ctrl = MakeController("pd_ee_delta_pos");
   const Pose base = robot.base_pose();
   auto go_to = [&](const Eigen::Vector3d& goal, int steps) {
@@ -88,8 +93,8 @@ TEST(Physics, GripperPushesCube) {
   const Pose end = world.ActorPose(c);
   EXPECT_GT(end.p.x() - x0, 0.025);  // fingers travel 6 cm before touching, then push
   EXPECT_LT(std::abs(end.p.y()), 0.01);
-  EXPECT_GT(z_min, 0.01 - 0.001);  // pressed by the finger edge while pushed
-  EXPECT_LT(z_max, 0.01 + 0.002);
+  EXPECT_GT(z_min, kHalf - 0.001);  // pressed by the finger edge while pushed
+  EXPECT_LT(z_max, kHalf + 0.002);
   EXPECT_GT(end.p.x(), robot.tcp_pose().p.x());  // did not pass through the fingers
 }
 
@@ -99,7 +104,7 @@ TEST(Physics, GripperPushesCube) {
 TEST(Physics, GraspContactsReportNormalForces) {
   World world;
   Robot& robot = world.robot();
-  ActorId c = world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  ActorId c = world.AddActor(Cube("cube", {0.0, 0.0, kHalf}));
   auto ctrl = MakeController("pd_ee_delta_pos");
   const Pose base = robot.base_pose();
   auto go_to = [&](const Eigen::Vector3d& goal_world, double gripper, int steps) {
@@ -130,12 +135,12 @@ TEST(Physics, FastCubeDoesNotTunnelThroughTable) {
   ActorId c = world.AddActor(Cube("cube", {0.0, -0.3, 0.3}));
   world.SetActorVelocity(c, Eigen::Vector3d(0, 0, -5.0), Eigen::Vector3d::Zero());
   for (int i = 0; i < 200; ++i) world.StepPhysics();
-  EXPECT_NEAR(world.ActorPose(c).p.z(), 0.01, 0.001);
+  EXPECT_NEAR(world.ActorPose(c).p.z(), kHalf, 0.001);
 }
 
 TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
   World world;
-  ActorId c = world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  ActorId c = world.AddActor(Cube("cube", {0.0, 0.0, kHalf}));
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-1, 1);
   const std::vector<std::string> modes = ControllerModes();
@@ -159,7 +164,7 @@ TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
     }
     const Pose p = world.ActorPose(c);
     ASSERT_TRUE(p.p.allFinite());
-    ASSERT_GT(p.p.z(), 0.01 - 0.001) << "cube below the table at step " << step;
+    ASSERT_GT(p.p.z(), kHalf - 0.001) << "cube below the table at step " << step;
     // The table ends 11 cm behind the base, so the arm may legitimately reach below z = 0
     // there; over the table (5 cm inside its edges) no link frame may be below its surface by
     // more than 2 cm (link frames sit inside the geometry; primitives have >= 2 cm radius).
@@ -169,7 +174,7 @@ TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
       ASSERT_GT(lp.z(), -0.02) << robot.link_name(l) << " step " << step << " mode " << ctrl->name() << " q " << q.transpose();
     }
     if (std::abs(p.p.x()) > 0.4 || std::abs(p.p.y()) > 0.5 || p.p.z() > 0.3)
-      world.SetActorPose(c, Pose{Eigen::Vector3d(0, 0, 0.01), Eigen::Quaterniond::Identity()});
+      world.SetActorPose(c, Pose{Eigen::Vector3d(0, 0, kHalf), Eigen::Quaterniond::Identity()});
   }
 }
 
@@ -192,8 +197,8 @@ std::vector<WorldState> RunRandom(World& world, uint64_t seed, int steps) {
 
 TEST(Physics, SameSeedSameActionsBitIdentical) {
   World a, b;
-  a.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
-  b.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  a.AddActor(Cube("cube", {0.0, 0.0, kHalf}));
+  b.AddActor(Cube("cube", {0.0, 0.0, kHalf}));
   const auto sa = RunRandom(a, 11, 60), sb = RunRandom(b, 11, 60);
   ASSERT_EQ(sa.size(), sb.size());
   for (size_t i = 0; i < sa.size(); ++i) ASSERT_TRUE(sa[i] == sb[i]) << "step " << i;
@@ -201,7 +206,7 @@ TEST(Physics, SameSeedSameActionsBitIdentical) {
 
 TEST(Physics, SaveRestoreReplaysBitIdentically) {
   World world;
-  world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  world.AddActor(Cube("cube", {0.0, 0.0, kHalf}));
   RunRandom(world, 5, 20);  // history: contacts, velocities
   const WorldState saved = world.GetState();
   const auto first = RunRandom(world, 9, 40);  // the original continuation
@@ -213,7 +218,7 @@ TEST(Physics, SaveRestoreReplaysBitIdentically) {
   // A fresh world (other history: the cube elsewhere, a few steps) put in the saved state
   // behaves the same: SetState leaves no trace of what came before.
   World fresh;
-  fresh.AddActor(Cube("cube", {0.3, 0.3, 0.01}));
+  fresh.AddActor(Cube("cube", {0.3, 0.3, kHalf}));
   for (int i = 0; i < 7; ++i) fresh.StepPhysics();
   fresh.SetState(saved);
   const auto third = RunRandom(fresh, 9, 40);
@@ -226,7 +231,7 @@ TEST(Physics, SaveRestoreReplaysBitIdentically) {
 
 TEST(Physics, StateLayoutIsManiSkills) {
   World world;
-  world.AddActor(Cube("cube", {0.05, -0.02, 0.01}));
+  world.AddActor(Cube("cube", {0.05, -0.02, kHalf}));
   const WorldState s = world.GetState();
   ASSERT_EQ(s.actors.size(), 1u);
   EXPECT_DOUBLE_EQ(s.actors[0][0], 0.05);
@@ -248,7 +253,7 @@ TEST(Physics, VisualOnlyActorHasNoPhysics) {
   ActorId g = world.AddActor(goal);
   ActorId c = world.AddActor(Cube("cube", {0.05, 0.0, 0.03}));
   for (int i = 0; i < 100; ++i) world.StepPhysics();
-  EXPECT_NEAR(world.ActorPose(c).p.z(), 0.01, 0.0005);  // fell through the disc
+  EXPECT_NEAR(world.ActorPose(c).p.z(), kHalf, 0.0005);  // fell through the disc
   EXPECT_DOUBLE_EQ(world.ActorPose(g).p.z(), 0.001);
   bool found = false;
   for (const auto& b : world.scene().bodies) found |= b.name == "goal";
@@ -257,7 +262,7 @@ TEST(Physics, VisualOnlyActorHasNoPhysics) {
 
 TEST(Physics, SceneHasTableGroundRobotAndActors) {
   World world;
-  world.AddActor(Cube("cube", {0.0, 0.0, 0.01}));
+  world.AddActor(Cube("cube", {0.0, 0.0, kHalf}));
   const SceneDescription& scene = world.scene();
   ScenePoses poses;
   world.ScenePosesInto(&poses);
@@ -273,7 +278,7 @@ TEST(Physics, SceneHasTableGroundRobotAndActors) {
   }
   EXPECT_GE(robot_bodies, 10);
   EXPECT_EQ(scene.bodies.back().name, "cube");
-  EXPECT_NEAR(poses.back().p.z(), 0.01, 1e-12);
+  EXPECT_NEAR(poses.back().p.z(), kHalf, 1e-12);
 }
 
 TEST(Physics, BadInputIsRejected) {
@@ -292,9 +297,9 @@ TEST(Physics, BadInputIsRejected) {
   EXPECT_THROW(ctrl->SetAction(Eigen::VectorXd::Zero(7), world.robot()), InputError);
   EXPECT_THROW(MakeController("pd_banana"), InputError);
   EXPECT_THROW(world.AddActor(Cube("", {0, 0, 0})), InputError);
-  world.AddActor(Cube("cube", {0, 0, 0.01}));
-  EXPECT_THROW(world.AddActor(Cube("cube", {0, 0, 0.01})), InputError);
-  ActorSpec bad = Cube("bad", {0, 0, 0.01});
+  world.AddActor(Cube("cube", {0, 0, kHalf}));
+  EXPECT_THROW(world.AddActor(Cube("cube", {0, 0, kHalf})), InputError);
+  ActorSpec bad = Cube("bad", {0, 0, kHalf});
   bad.shape.size.x() = -1;
   EXPECT_THROW(world.AddActor(bad), InputError);
   WorldConfig cfg;
