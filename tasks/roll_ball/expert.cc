@@ -12,14 +12,19 @@ constexpr double kFingerHalfThickness = 0.01;
 // Below this angle between face normal and strike direction the face centre is used.
 constexpr double kMinEdgeAngle = 0.02;
 constexpr double kAimGain = 0.5;
+
 // The run-up start keeps at least this xy distance from the robot base (m): closer, the arm's
 // IK stalls at table height.
 constexpr double kMinBaseDistance = 0.3;
+// Run-up starts closer than this to the base (m) are reached by the detour at strike height.
+constexpr double kDetourBaseDistance = 0.34;
 }  // namespace
 
 void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
+  detour_ = false;
+  around_done_ = false;
   run_up_ = Uniform(rng, 0.04, 0.06);
   approach_height_ = Uniform(rng, 0.08, 0.085);
   strike_z_ = Uniform(rng, 0.038, 0.045);
@@ -72,12 +77,41 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
   switch (phase_) {
     case Phase::kAbove: {
       // Just above the ball's top (the arm cannot reach high points this close to its base).
-      const Eigen::Vector3d target(start.x(), start.y(), approach_height_);
+      Eigen::Vector3d target(start.x(), start.y(), approach_height_);
+      const Eigen::Vector2d base = world.robot().base_pose().p.head<2>();
+      const Eigen::Vector3d ball = world.ActorPose(task_.ball()).p;
+      const Eigen::Vector2d side(-strike_dir_.y(), strike_dir_.x());
+      const double s = side.dot(start - ball.head<2>()) >= 0 ? 1.0 : -1.0;
+      // Near the base the TCP stalls above z ~ 0.06 (measured: within ~0.32 m of the base), so
+      // there it goes down beside the ball, further from the base, and comes round at strike
+      // height through a point beside and behind the ball.
+      detour_ = (start - base).norm() < kDetourBaseDistance;
+      if (detour_) {
+        const Eigen::Vector2d beside = ball.head<2>() + s * side * 0.1 + strike_dir_ * 0.03;
+        target = Eigen::Vector3d(beside.x(), beside.y(), approach_height_);
+        waypoint_ = ball.head<2>() + s * side * 0.09 - strike_dir_ * 0.07;
+      }
       arm = MoveToward(world, target, 0.1);
       if ((tcp - target).head<2>().norm() < 0.01) next(Phase::kDescend);
       break;
     }
+    case Phase::kAround: {
+      const Eigen::Vector3d target(waypoint_.x(), waypoint_.y(), strike_z_);
+      arm = DeltaPosAction(world, 1.5 * (target - tcp), 0.1);
+      if ((tcp - target).norm() < 0.01) next(Phase::kDescend);
+      break;
+    }
     case Phase::kDescend: {
+      if (detour_ && !around_done_) {
+        // Straight down beside the ball, then round it.
+        const Eigen::Vector3d down(tcp.x(), tcp.y(), strike_z_);
+        arm = DeltaPosAction(world, 1.5 * (down - tcp), 0.1);
+        if (std::abs(tcp.z() - strike_z_) < 0.006) {
+          around_done_ = true;
+          next(Phase::kAround);
+        }
+        break;
+      }
       const Eigen::Vector3d target(start.x(), start.y(), strike_z_);
       arm = DeltaPosAction(world, 1.5 * (target - tcp), 0.1);
       if ((tcp - target).norm() < 0.004) next(Phase::kStrike);

@@ -1,6 +1,7 @@
-// RollBall's scripted expert (pd_ee_delta_pos, gripper closed): lift, go above a run-up point
-// behind the ball on the goal-ball line, lower to ball height, then strike through the ball
-// towards the goal and stop.
+// RollBall's scripted expert (pd_ee_delta_pos, gripper closed): go just above a run-up point
+// behind the ball on the goal-ball line (or, where that point is too near the robot base for
+// the arm to reach it from above, go down beside the ball and come round behind it at strike
+// height), lower to ball height, then strike through the ball towards the goal and stop.
 //
 // The closed fingers present a flat front face whose normal is fixed (the orientation is
 // held), and a sphere leaves a flat face along the face normal. To send the ball along any
@@ -20,7 +21,7 @@ class RollBallExpert : public Expert {
   Eigen::VectorXd Act(const sim::World& world) override;
 
  private:
-  enum class Phase { kAbove, kDescend, kStrike, kStop };
+  enum class Phase { kAbove, kDescend, kAround, kStrike, kStop };
   // TCP xy at the moment of contact and the strike direction (unit, world xy).
   void StrikeGeometry(const sim::World& world, Eigen::Vector2d* contact_tcp,
                       Eigen::Vector2d* dir) const;
@@ -33,6 +34,9 @@ class RollBallExpert : public Expert {
   double strike_speed_ = 0.1;  // m per control step commanded during the strike
   Eigen::Vector2d strike_dir_ = Eigen::Vector2d::UnitX();
   Eigen::Vector2d contact_tcp_ = Eigen::Vector2d::Zero();
+  bool detour_ = false;        // run-up start too near the base: come round at strike height
+  bool around_done_ = false;
+  Eigen::Vector2d waypoint_ = Eigen::Vector2d::Zero();
 };
 
 }  // namespace mtp::tasks
