@@ -12,4 +12,4 @@ endif()
 # tvl1_fast.cc), picked at load time, so the binary stays portable to any x86-64 machine.
 target_compile_options(mtp_flow PRIVATE $<$<CONFIG:Release>:-O3>)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/tvl1_fast.cc PROPERTIES COMPILE_OPTIONS
-  "-fno-math-errno;-fno-trapping-math;-fassociative-math;-fno-signed-zeros;-ffp-contract=fast")
+  "-fno-math-errno;-fno-trapping-math;-fassociative-math;-fno-signed-zeros;-ffp-contract=fast;-Wno-psabi")
