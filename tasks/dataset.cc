@@ -2,6 +2,7 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -196,7 +197,9 @@ void DatasetWriter::Add(const EpisodeRecord& e) {
       WriteArray(extra.get(), "goal_pos", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {t1, 3},
                  e.goal_pos.data());
   }
-  const bool success = !e.success.empty() && e.success.back() != 0;
+  // "Success at any step", the protocol's metric (RollBall's ball may roll on out of the goal
+  // in the steps recorded after the first success).
+  const bool success = std::any_of(e.success.begin(), e.success.end(), [](auto v) { return v != 0; });
   impl_->episodes.push_back({{"episode_id", e.episode_id},
                              {"episode_seed", e.seed},
                              {"reset_kwargs", {{"seed", e.seed}}},

@@ -15,7 +15,7 @@ namespace mtp::tasks {
 struct EpisodeData {
   int episode_id = 0;
   std::uint64_t seed = 0;
-  bool success = false;
+  bool success = false;              // success at any step of the episode
   int num_steps = 0;                 // T
   std::vector<float> actions;        // [T, action_dim]
   std::vector<std::uint8_t> rgb;     // [T + 1, height, width, 3]
