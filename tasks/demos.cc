@@ -44,7 +44,7 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
     record->seed = seed;
     record->action_dim = env.action_dim();
     record->actor_states.resize(env.world().num_actors());
-    AppendState(env.world().GetState(), record);
+    AppendState(env.reset_state(), record);
     AppendObs(obs, record);
   }
   ExpertEpisode ep;

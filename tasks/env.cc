@@ -60,7 +60,8 @@ Observation Env::Reset(std::uint64_t seed, int episode) {
   if (renderer_ != nullptr) PreparePerturbation(episode);
   // Canonicalise: a state restored by SetState() must continue bit-identically to this one, so
   // the episode starts from exactly such a restored state (contact caches cleared).
-  world_->SetState(world_->GetState());
+  reset_state_ = world_->GetState();
+  world_->SetState(reset_state_);
   controller_->Reset(world_->robot());
   elapsed_steps_ = 0;
   return Observe();

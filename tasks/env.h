@@ -83,6 +83,9 @@ class Env {
   Flags Evaluate() const;
 
   EnvState GetState() const;
+  // The world state the current episode started from, exactly as it was set at Reset() (a
+  // GetState() read-back can differ in the last bit of a quaternion, so datasets store this).
+  const sim::WorldState& reset_state() const { return reset_state_; }
   // Restores a state saved by GetState() (same task); the controller is re-initialised.
   void SetState(const EnvState& state);
 
@@ -114,6 +117,7 @@ class Env {
   sim::ScenePoses poses_;
   int elapsed_steps_ = 0;
   std::uint64_t seed_ = 0;
+  sim::WorldState reset_state_;
 };
 
 }  // namespace mtp::tasks

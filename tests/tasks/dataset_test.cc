@@ -120,7 +120,7 @@ TEST_F(DatasetTest, RoundTripKeepsEverything) {
 
 TEST_F(DatasetTest, ReplayReproducesStatesAndSuccess) {
   std::vector<EpisodeRecord> recs;
-  for (const char* task : {"PushCube", "RollBall"}) {
+  for (const char* task : {"PushCube", "PokeCube", "RollBall"}) {  // PokeCube: a yawed cube
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     recs.clear();
