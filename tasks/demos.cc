@@ -14,6 +14,11 @@ namespace fs = std::filesystem;
 namespace {
 // Seeds the expert's own variation apart from the task's randomisation stream.
 constexpr std::uint64_t kExpertSeedSalt = 0x9E3779B97F4A7C15ull;
+}  // namespace
+
+std::mt19937_64 ExpertRng(std::uint64_t seed) { return std::mt19937_64(seed ^ kExpertSeedSalt); }
+
+namespace {
 
 void AppendState(const sim::WorldState& s, EpisodeRecord* r) {
   for (size_t a = 0; a < s.actors.size(); ++a)
@@ -37,7 +42,7 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
                                EpisodeRecord* record) {
   Observation obs = env.Reset(seed);
   auto expert = env.task().MakeExpert();
-  std::mt19937_64 rng(seed ^ kExpertSeedSalt);
+  std::mt19937_64 rng = ExpertRng(seed);
   expert->Reset(env.world(), rng);
   if (record != nullptr) {
     *record = EpisodeRecord();

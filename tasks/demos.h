@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -16,8 +17,13 @@ namespace mtp::tasks {
 // Demonstration seeds stay below this; evaluation seeds start here (protocol.md).
 inline constexpr std::uint64_t kFirstEvalSeed = 10000;
 
-// One expert episode on `seed`, optionally recorded. The expert draws its own variation from a
-// generator derived from the seed. The episode ends `extra_steps` after the first success or
+// The generator of the expert's own variation in the episode of `seed`, apart from the task's
+// randomisation stream. Every tool that re-runs an expert episode (demos, render, video) uses it,
+// so an episode of a seed is the same everywhere.
+std::mt19937_64 ExpertRng(std::uint64_t seed);
+
+// One expert episode on `seed`, optionally recorded. The expert draws its own variation from
+// ExpertRng(seed). The episode ends `extra_steps` after the first success or
 // at max_episode_steps.
 struct ExpertEpisode {
   bool success = false;

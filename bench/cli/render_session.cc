@@ -3,6 +3,7 @@
 #include <random>
 
 #include "common/error.h"
+#include "tasks/demos.h"
 
 namespace mtp::cli {
 
@@ -12,9 +13,6 @@ void MakeDefaultScene(sim::World& world, uint64_t seed);
 
 namespace {
 
-// tasks/demos.cc derives the expert's generator as mt19937_64(seed ^ this salt); the same here,
-// so a rendered episode is the dataset's episode of that seed.
-constexpr uint64_t kExpertSeedSalt = 0x9E3779B97F4A7C15ull;
 constexpr int kSceneSteps = 50;  // episode length of the bare physics scene
 
 }  // namespace
@@ -33,7 +31,7 @@ RenderSession::RenderSession(const RenderSessionOptions& o) : options_(o) {
     env_ = std::make_unique<tasks::Env>(cfg, nullptr);  // pixels come from this session
     env_->Reset(o.seed);
     expert_ = env_->task().MakeExpert();
-    std::mt19937_64 rng(o.seed ^ kExpertSeedSalt);
+    std::mt19937_64 rng = tasks::ExpertRng(o.seed);  // the dataset's episode of this seed
     expert_->Reset(env_->world(), rng);
     max_steps_ = env_->max_episode_steps();
   } else {
