@@ -11,7 +11,16 @@ constexpr double kFingerHalfWidth = 0.015;
 constexpr double kFingerHalfThickness = 0.01;
 // Below this angle between face normal and strike direction the face centre is used.
 constexpr double kMinEdgeAngle = 0.02;
-constexpr double kAimGain = 0.5;
+// Outgoing ball angle / contact-normal angle, measured over 200 seeds with the lateral
+// tracking below: ~1.1 (1.0-1.25 by angle), so the contact normal is aimed at 0.9 of the goal
+// angle.
+constexpr double kAimGain = 0.9;
+// Lateral tracking during the run-up (per step, of the lateral error and of its running sum).
+// Moving at full speed the arm drifts 2-4 mm sideways (depending on where it is), which
+// proportional correction alone does not remove; 1 mm of lateral error at contact turns the
+// ball by ~0.02 rad.
+constexpr double kLateralGain = 2.0;
+constexpr double kLateralIntegralGain = 2.0;
 
 // The run-up start keeps at least this xy distance from the robot base (m): closer, the arm's
 // IK stalls at table height.
@@ -25,7 +34,11 @@ void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_steps_ = 0;
   detour_ = false;
   around_done_ = false;
-  run_up_ = Uniform(rng, 0.04, 0.06);
+  side_ = 0;
+  lateral_sum_.setZero();
+  // The finger reaches ~0.035-0.04 m per step after 2-3 steps: shorter run-ups push the ball
+  // while still accelerating and scatter its direction (measured: 0.05 -> 70%, 0.08 -> 90%).
+  run_up_ = Uniform(rng, 0.075, 0.085);
   approach_height_ = Uniform(rng, 0.08, 0.085);
   strike_z_ = Uniform(rng, 0.038, 0.045);
   strike_speed_ = Uniform(rng, 0.09, 0.1);
@@ -41,9 +54,8 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   Eigen::Vector2d n = hx.head<2>().normalized();
   if (n.dot(to_goal) < 0) n = -n;
   const Eigen::Vector2d t(-n.y(), n.x());
-  // The ball leaves an edge hit deflected further than the contact normal (the finger drags
-  // it sideways by friction): measured, the deflection is ~1.6-2x the planned angle, so aim at
-  // kAimGain of the angle.
+  // The ball leaves an edge hit deflected a little further than the contact normal (the finger
+  // drags it sideways by friction): aim at kAimGain of the angle.
   const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
   const double theta = kAimGain * theta_goal;
   const Eigen::Vector2d d = std::cos(theta) * n + std::sin(theta) * t;
@@ -81,7 +93,9 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       const Eigen::Vector2d base = world.robot().base_pose().p.head<2>();
       const Eigen::Vector3d ball = world.ActorPose(task_.ball()).p;
       const Eigen::Vector2d side(-strike_dir_.y(), strike_dir_.x());
-      const double s = side.dot(start - ball.head<2>()) >= 0 ? 1.0 : -1.0;
+      // The side is chosen once: recomputed each step it can flip for balls straight ahead.
+      if (side_ == 0) side_ = side.dot(start - ball.head<2>()) >= 0 ? 1.0 : -1.0;
+      const double s = side_;
       // Near the base the TCP stalls above z ~ 0.06 (measured: within ~0.32 m of the base), so
       // there it goes down beside the ball, further from the base, and comes round at strike
       // height through a point beside and behind the ball.
@@ -118,11 +132,13 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       break;
     }
     case Phase::kStrike: {
-      // Along the line: commanded advance; across it: correct the lateral error.
+      // Along the line: commanded advance; across it: correct the lateral error (PI).
       const Eigen::Vector2d rel = tcp.head<2>() - contact_tcp_;
       const double along = rel.dot(strike_dir_);
       const Eigen::Vector2d lateral = rel - along * strike_dir_;
-      const Eigen::Vector2d step = strike_dir_ * strike_speed_ - lateral;
+      lateral_sum_ += lateral;
+      const Eigen::Vector2d step = strike_dir_ * strike_speed_ - kLateralGain * lateral -
+                                   kLateralIntegralGain * lateral_sum_;
       arm = DeltaPosAction(world, Eigen::Vector3d(step.x(), step.y(), strike_z_ - tcp.z()), 0.1);
       if (along > 0.03) next(Phase::kStop);
       break;
