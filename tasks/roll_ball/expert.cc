@@ -11,16 +11,27 @@ constexpr double kFingerHalfWidth = 0.015;
 constexpr double kFingerHalfThickness = 0.01;
 // Below this angle between face normal and strike direction the face centre is used.
 constexpr double kMinEdgeAngle = 0.02;
-// Outgoing ball angle / contact-normal angle, measured over 200 seeds with the lateral
-// tracking below: ~1.1 (1.0-1.25 by angle), so the contact normal is aimed at 0.9 of the goal
-// angle.
-constexpr double kAimGain = 0.9;
+// Outgoing ball angle vs contact-normal angle of an edge strike, fitted over 400 seeds with the
+// lateral tracking below: out = sign(theta) * kEdgeBias + kEdgeSlope * theta (residual sd
+// ~0.025 rad). The expert inverts it.
+constexpr double kEdgeBias = 0.017;
+constexpr double kEdgeSlope = 1.04;
 // Lateral tracking during the run-up (per step, of the lateral error and of its running sum).
 // Moving at full speed the arm drifts 2-4 mm sideways (depending on where it is), which
 // proportional correction alone does not remove; 1 mm of lateral error at contact turns the
 // ball by ~0.02 rad.
 constexpr double kLateralGain = 2.0;
 constexpr double kLateralIntegralGain = 2.0;
+// The first strike step, from rest, kicks the TCP 4-6 mm sideways at full command; at 0.6 of
+// it the kick is small enough for the short run-ups near the base (measured: 89% -> 94% on
+// seeds 1000..1199).
+constexpr double kFirstStepSpeed = 0.6;
+// Approach: gain on the remaining distance, and the tolerances that end the moves (m).
+constexpr double kAboveGain = 1.5;
+constexpr double kAboveTol = 0.02;
+constexpr double kAroundTol = 0.02;
+constexpr double kStartAlongTol = 0.015;
+constexpr double kStartLatTol = 0.004;
 
 // The run-up start keeps at least this xy distance from the robot base (m): closer, the arm's
 // IK stalls at table height.
@@ -55,9 +66,9 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   if (n.dot(to_goal) < 0) n = -n;
   const Eigen::Vector2d t(-n.y(), n.x());
   // The ball leaves an edge hit deflected a little further than the contact normal (the finger
-  // drags it sideways by friction): aim at kAimGain of the angle.
+  // drags it sideways by friction): aim through the inverse of the measured map.
   const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
-  const double theta = kAimGain * theta_goal;
+  const double theta = std::copysign(std::max(std::abs(theta_goal) - kEdgeBias, 0.0) / kEdgeSlope, theta_goal);
   const Eigen::Vector2d d = std::cos(theta) * n + std::sin(theta) * t;
   const double r = RollBall::kRadius;
   if (std::abs(theta) < kMinEdgeAngle) {
@@ -105,14 +116,14 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
         target = Eigen::Vector3d(beside.x(), beside.y(), approach_height_);
         waypoint_ = ball.head<2>() + s * side * 0.09 - strike_dir_ * 0.07;
       }
-      arm = MoveToward(world, target, 0.1);
-      if ((tcp - target).head<2>().norm() < 0.01) next(Phase::kDescend);
+      arm = DeltaPosAction(world, kAboveGain * (target - tcp), 0.1);
+      if ((tcp - target).head<2>().norm() < kAboveTol) next(Phase::kDescend);
       break;
     }
     case Phase::kAround: {
       const Eigen::Vector3d target(waypoint_.x(), waypoint_.y(), strike_z_);
       arm = DeltaPosAction(world, 1.5 * (target - tcp), 0.1);
-      if ((tcp - target).norm() < 0.01) next(Phase::kDescend);
+      if ((tcp - target).norm() < kAroundTol) next(Phase::kDescend);
       break;
     }
     case Phase::kDescend: {
@@ -128,7 +139,13 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       }
       const Eigen::Vector3d target(start.x(), start.y(), strike_z_);
       arm = DeltaPosAction(world, 1.5 * (target - tcp), 0.1);
-      if ((tcp - target).norm() < 0.004) next(Phase::kStrike);
+      // The run-up's PI tracking removes the lateral error; what counts here is height and a
+      // small lateral error.
+      const Eigen::Vector3d e = tcp - target;
+      const double e_along = e.head<2>().dot(strike_dir_);
+      const double e_lat = (e.head<2>() - e_along * strike_dir_).norm();
+      if (std::abs(e_along) < kStartAlongTol && e_lat < kStartLatTol && std::abs(e.z()) < 0.004)
+        next(Phase::kStrike);
       break;
     }
     case Phase::kStrike: {
@@ -137,7 +154,8 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       const double along = rel.dot(strike_dir_);
       const Eigen::Vector2d lateral = rel - along * strike_dir_;
       lateral_sum_ += lateral;
-      const Eigen::Vector2d step = strike_dir_ * strike_speed_ - kLateralGain * lateral -
+      const double speed = (phase_steps_ == 1 ? kFirstStepSpeed : 1.0) * strike_speed_;
+      const Eigen::Vector2d step = strike_dir_ * speed - kLateralGain * lateral -
                                    kLateralIntegralGain * lateral_sum_;
       arm = DeltaPosAction(world, Eigen::Vector3d(step.x(), step.y(), strike_z_ - tcp.z()), 0.1);
       if (along > 0.03) next(Phase::kStop);
