@@ -6,11 +6,11 @@ namespace mtp::tasks {
 
 namespace {
 // Largest pivot x (m) the expert tilts about; beyond it the peg is dragged back first (the arm
-// stalls standing the peg up above x ~ 0.12; the margin leaves room for the pivot sliding; the
-// TCP then sits at x ~ 0.17, z ~ 0.21, the edge of the Panda's reach pointing down).
-constexpr double kMaxPivotX = 0.05;
-// How far past vertical the TCP's circle aims (rad).
-constexpr double kOvershoot = 0.3;
+// stalls standing the peg up above x ~ 0.12, the TCP at x ~ 0.17, z ~ 0.21, the edge of the
+// Panda's reach pointing down). The far end slides +x by several cm while the peg turns and
+// the TCP's circle follows it, so the tilt starts with that end at x <= 0 (at 0.02-0.03 about
+// 2-5% of the pegs end up out of reach).
+constexpr double kMaxPivotX = 0.0;
 }  // namespace
 
 void LiftPegUprightExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
@@ -20,6 +20,7 @@ void LiftPegUprightExpert::Reset(const sim::World& world, std::mt19937_64& rng) 
   speed_ = Uniform(rng, 0.09, 0.1);
   grasp_offset_ = Uniform(rng, 0.08, 0.095);
   tilt_rate_ = Uniform(rng, 0.5, 0.6);
+  overshoot_ = Uniform(rng, 0.22, 0.35);
 }
 
 Eigen::VectorXd LiftPegUprightExpert::Act(const sim::World& world) {
@@ -73,25 +74,36 @@ Eigen::VectorXd LiftPegUprightExpert::Act(const sim::World& world) {
       break;
     }
     case Phase::kTilt: {
-      // Elevation of the grasped end above the far end, and the far end (the pivot) itself.
       const Eigen::Vector3d u = -axis;  // far end -> grasped end
-      const double elevation = std::atan2(u.z(), u.head<2>().norm());
+      const Eigen::Vector2d& d = tilt_dir_;
+      // Elevation of the grasped end above the far end, signed past vertical (beyond it the
+      // grasped end lies on the far side, against d).
+      const double elevation = std::atan2(u.z(), u.head<2>().dot(d));
       // Aim past vertical: the grip holds some torque, so the peg lags behind the TCP's circle.
-      const double next_elev = std::min(elevation + tilt_rate_, M_PI / 2 + kOvershoot);
-      const double r = LiftPegUpright::kHalfLength + grasp_offset_;
-      // The far end stays where it was at the grasp (it pivots on the table).
-      const Eigen::Vector3d target(pivot_.x() + r * std::cos(next_elev) * tilt_dir_.x(),
-                                   pivot_.y() + r * std::cos(next_elev) * tilt_dir_.y(),
-                                   r * std::sin(next_elev));
+      const double next_elev = std::min(elevation + tilt_rate_, M_PI / 2 + overshoot_);
+      // The circle's centre is the far end's edge on the table as it is now, not where it was
+      // at the grasp: the far end slides away (+x) a few cm while the peg turns, and a circle
+      // about the old spot then stops short of vertical (the peg stalls at ~84 degrees).
+      // Followed along the tilt direction only: sideways the TCP keeps the grasp's line.
+      const Eigen::Vector3d end = peg.p + LiftPegUpright::kHalfLength * axis;
+      const Eigen::Vector2d edge =
+          end.head<2>() + LiftPegUpright::kHalfWidth * std::sin(elevation) * d;
+      const Eigen::Vector2d centre = pivot_ + (edge - pivot_).dot(d) * d;
+      // The grasp point sits on the peg's axis, half a width above the edge's line.
+      const double along = LiftPegUpright::kHalfLength + grasp_offset_;
+      const double r = std::hypot(along, LiftPegUpright::kHalfWidth);
+      const double phi = next_elev + std::atan2(LiftPegUpright::kHalfWidth, along);
+      Eigen::Vector3d target(centre.x() + r * std::cos(phi) * d.x(),
+                             centre.y() + r * std::cos(phi) * d.y(), r * std::sin(phi));
       // Keep the pivot end on the table: if the grip turned the whole peg off the table, push
       // the TCP down by the peg's lowest point's height.
       const Eigen::Matrix3d rm = peg.q.toRotationMatrix();
       const double lowest = peg.p.z() - std::abs(rm(2, 0)) * LiftPegUpright::kHalfLength -
                             (std::abs(rm(2, 1)) + std::abs(rm(2, 2))) * LiftPegUpright::kHalfWidth;
-      Eigen::Vector3d t2 = target;
-      t2.z() -= 1.5 * std::max(0.0, lowest - 0.001);
-      pos = MoveToward(world, t2, 0.1);
-      if (std::abs(elevation - M_PI / 2) < 0.04 && std::abs(peg.p.z() - LiftPegUpright::kHalfLength) < 0.004)
+      target.z() -= 1.5 * std::max(0.0, lowest - 0.001);
+      pos = MoveToward(world, target, 0.1);
+      if (std::abs(elevation - M_PI / 2) < 0.04 &&
+          std::abs(peg.p.z() - LiftPegUpright::kHalfLength) < 0.004)
         next(Phase::kRelease);
       break;
     }

@@ -1,9 +1,10 @@
 // LiftPegUpright's scripted expert (pd_ee_delta_pose, the hand kept pointing down): grasp the
 // lying peg near its -x end (dragging it back towards the robot if its far end lies beyond the
 // arm's comfortable reach), then tilt it up about its far (+x) end, which stays on the table
-// as a pivot: the TCP follows a circle around that end, the peg turning freely in the grasp
-// about the fingers' closing axis, until the peg stands vertical on its far end; then open the
-// gripper and withdraw upwards.
+// as a pivot: the TCP follows a circle around that end's edge on the table (re-measured every
+// step, as the end slides), the peg turning freely in the grasp about the fingers' closing
+// axis, until the peg stands vertical on its far end; then open the gripper and withdraw
+// upwards.
 //
 // Why not rotate the hand by 90 degrees: in this controller a rotation step is only about a
 // third achieved per control step (PD lag), so a 90 degree turn alone needs more than the
@@ -30,9 +31,10 @@ class LiftPegUprightExpert : public Expert {
   double speed_ = 0.08;          // m per step commanded while moving freely
   double grasp_offset_ = 0.09;   // m from the peg centre towards its -x end
   double tilt_rate_ = 0.5;       // rad of elevation commanded ahead per step
+  double overshoot_ = 0.3;       // rad past vertical that the TCP's circle aims at most
   double drag_to_x_ = 0.0;       // peg centre x to drag the peg back to before tilting
   Eigen::Vector2d tilt_dir_ = Eigen::Vector2d(-1, 0);  // horizontal, far end -> grasped end
-  Eigen::Vector2d pivot_ = Eigen::Vector2d::Zero();     // far end on the table (xy)
+  Eigen::Vector2d pivot_ = Eigen::Vector2d::Zero();     // far end at the grasp (xy)
 };
 
 }  // namespace mtp::tasks
