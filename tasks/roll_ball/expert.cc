@@ -16,6 +16,13 @@ constexpr double kMinEdgeAngle = 0.02;
 // ~0.025 rad). The expert inverts it.
 constexpr double kEdgeBias = 0.017;
 constexpr double kEdgeSlope = 1.04;
+// A finger that is still accelerating when it meets the ball scatters its direction most
+// (measured residual sd by run-up: 0.02 rad for >= 7.5 cm, 0.015 for pushes that start within
+// 2 cm, 0.047 rad for 4-6 cm). Run-ups the base shortens below kMinRunUp become pushes from
+// kPushGap behind the contact point, whose map is out = kPushSlope * theta.
+constexpr double kMinRunUp = 0.065;
+constexpr double kPushGap = 0.01;
+constexpr double kPushSlope = 1.08;
 // Lateral tracking during the run-up (per step, of the lateral error and of its running sum).
 // Moving at full speed the arm drifts 2-4 mm sideways (depending on where it is), which
 // proportional correction alone does not remove; 1 mm of lateral error at contact turns the
@@ -46,6 +53,7 @@ void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   detour_ = false;
   around_done_ = false;
   side_ = 0;
+  push_ = false;
   lateral_sum_.setZero();
   // The finger reaches ~0.035-0.04 m per step after 2-3 steps: shorter run-ups push the ball
   // while still accelerating and scatter its direction (measured: 0.05 -> 70%, 0.08 -> 90%).
@@ -68,7 +76,9 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   // The ball leaves an edge hit deflected a little further than the contact normal (the finger
   // drags it sideways by friction): aim through the inverse of the measured map.
   const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
-  const double theta = std::copysign(std::max(std::abs(theta_goal) - kEdgeBias, 0.0) / kEdgeSlope, theta_goal);
+  const double theta =
+      push_ ? theta_goal / kPushSlope
+            : std::copysign(std::max(std::abs(theta_goal) - kEdgeBias, 0.0) / kEdgeSlope, theta_goal);
   const Eigen::Vector2d d = std::cos(theta) * n + std::sin(theta) * t;
   const double r = RollBall::kRadius;
   if (std::abs(theta) < kMinEdgeAngle) {
@@ -94,8 +104,13 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
   Eigen::Vector2d start = contact_tcp_ - strike_dir_ * run_up_;
   {
     const Eigen::Vector2d base = world.robot().base_pose().p.head<2>();
-    for (double r = run_up_; r > 0.005 && (start - base).norm() < kMinBaseDistance; r -= 0.005)
+    double r = run_up_;
+    for (; r > 0.005 && (start - base).norm() < kMinBaseDistance; r -= 0.005)
       start = contact_tcp_ - strike_dir_ * r;
+    // A run-up the base cuts short of kMinRunUp becomes a push from just behind the ball
+    // (latched, so that the aim map does not switch back and forth).
+    if (phase_ != Phase::kStrike && phase_ != Phase::kStop && r < kMinRunUp) push_ = true;
+    if (push_) start = contact_tcp_ - strike_dir_ * std::min(r, kPushGap);
   }
   switch (phase_) {
     case Phase::kAbove: {

@@ -36,6 +36,7 @@ class RollBallExpert : public Expert {
   Eigen::Vector2d contact_tcp_ = Eigen::Vector2d::Zero();
   bool detour_ = false;        // run-up start too near the base: come round at strike height
   bool around_done_ = false;
+  bool push_ = false;          // run-up cut short by the base: push from just behind the ball
   double side_ = 0;            // detour side (+1 / -1 across the strike line), latched
   Eigen::Vector2d lateral_sum_ = Eigen::Vector2d::Zero();  // strike: sum of lateral errors
   Eigen::Vector2d waypoint_ = Eigen::Vector2d::Zero();
