@@ -8,8 +8,8 @@ namespace {
 // Largest pivot x (m) the expert tilts about; beyond it the peg is dragged back first (the arm
 // stalls standing the peg up above x ~ 0.12, the TCP at x ~ 0.17, z ~ 0.21, the edge of the
 // Panda's reach pointing down). The far end slides +x by several cm while the peg turns and
-// the TCP's circle follows it, so the tilt starts with that end at x <= 0 (at 0.02-0.03 about
-// 2-5% of the pegs end up out of reach).
+// the TCP's circle follows it, so the tilt starts with that end at x <= 0 (from x = 0.02,
+// 2-5% of the pegs end up out of reach; from 0.03, 7-9%).
 constexpr double kMaxPivotX = 0.0;
 }  // namespace
 
