@@ -82,7 +82,10 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   const Eigen::Vector2d d = std::cos(theta) * n + std::sin(theta) * t;
   const double r = RollBall::kRadius;
   if (std::abs(theta) < kMinEdgeAngle) {
-    *contact_tcp = ball - n * (r + kFingerHalfThickness);
+    // The face, at a point that slides from the centre to the edge as |theta| grows (a jump
+    // between the two would make the target flip when theta hovers near the threshold).
+    *contact_tcp = ball - n * (r + kFingerHalfThickness) -
+                   (theta / kMinEdgeAngle) * kFingerHalfWidth * t;
   } else {
     const Eigen::Vector2d edge = ball - d * r;
     const double side = theta > 0 ? 1.0 : -1.0;
