@@ -123,7 +123,12 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       const Eigen::Vector3d ball = world.ActorPose(task_.ball()).p;
       const Eigen::Vector2d side(-strike_dir_.y(), strike_dir_.x());
       // The side is chosen once: recomputed each step it can flip for balls straight ahead.
-      if (side_ == 0) side_ = side.dot(start - ball.head<2>()) >= 0 ? 1.0 : -1.0;
+      if (side_ == 0) {
+        // The side whose way round stays further from the base.
+        const Eigen::Vector2d w = ball.head<2>() + side * 0.09 - strike_dir_ * 0.07;
+        const Eigen::Vector2d w2 = ball.head<2>() - side * 0.09 - strike_dir_ * 0.07;
+        side_ = (w - base).norm() >= (w2 - base).norm() ? 1.0 : -1.0;
+      }
       const double s = side_;
       // Near the base the TCP stalls above z ~ 0.06 (measured: within ~0.32 m of the base), so
       // there it goes down beside the ball, further from the base, and comes round at strike
