@@ -10,9 +10,9 @@ namespace mtp::tasks {
 namespace {
 
 // Successes required out of 20. The spec asks >= 95% (19/20) of every expert; RollBall's
-// expert currently reaches ~75-80% over 200 seeds (docs/tasks.md), so its bar is lower until it
-// improves. A new task gets the 19/20 bar by default.
-int RequiredOf20(const std::string& task) { return task == "RollBall" ? 12 : 19; }
+// expert reaches ~97% over 200 seeds (docs/tasks.md) and 20/20 on these. A new task gets the
+// 19/20 bar by default.
+int RequiredOf20(const std::string& /*task*/) { return 19; }
 
 class ExpertTest : public ::testing::TestWithParam<std::string> {};
 
