@@ -8,6 +8,11 @@
 // goal direction the expert therefore hits it with the vertical edge of that face, placed on
 // the goal-ball line: the contact normal then runs from the edge through the ball centre,
 // i.e. along the strike direction.
+//
+// The run-up tracks its line with a PI correction (the arm drifts sideways at speed) and the
+// aim inverts measured outgoing-angle maps; where the base leaves too short a run-up the
+// expert pushes from just behind the ball instead (a finger still accelerating at contact
+// scatters the direction most).
 #pragma once
 
 #include "tasks/roll_ball/roll_ball.h"
