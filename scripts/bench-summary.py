@@ -38,8 +38,9 @@ def main(paths):
             counters = ", ".join(f"{k} {v:.4g}" for k, v in b.items()
                                  if k not in skip and isinstance(v, (int, float)))
             name = b["name"].removesuffix("_median")
-            if b.get("label"):
-                name += f" ({b['label']})"
+            label = b.get("label", "")
+            if label:
+                name += f" ({label if len(label) <= 48 else label[:45] + '...'})"
             unit = b.get("time_unit", "ns")
             print(f"| {name} | {fmt_time(b['real_time'], unit)} | "
                   f"{fmt_time(b['cpu_time'], unit)} | {counters} |")

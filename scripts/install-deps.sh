@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config git ccache
+  build-essential cmake ninja-build pkg-config git ccache python3
   libeigen3-dev libbullet-dev
   liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev
   libopencv-dev libopencv-contrib-dev
