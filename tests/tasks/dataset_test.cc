@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
@@ -25,8 +26,10 @@ class DatasetTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  // Writes `n` expert episodes of `task` (images: a deterministic pattern, no renderer).
-  std::string Write(const std::string& task, int n, std::vector<EpisodeRecord>* records) {
+  // Writes `n` expert episodes of `task` from seeds seed_start, seed_start + 1, ... (images: a
+  // deterministic pattern, no renderer).
+  std::string Write(const std::string& task, int n, std::vector<EpisodeRecord>* records,
+                    std::uint64_t seed_start = 100) {
     EnvConfig cfg;
     cfg.task = task;
     Env env(cfg);
@@ -42,7 +45,7 @@ class DatasetTest : public ::testing::Test {
     DatasetWriter writer(dir_.string(), info);
     for (int i = 0; i < n; ++i) {
       EpisodeRecord r;
-      RunExpertEpisode(env, 100 + i, 2, &r);
+      RunExpertEpisode(env, seed_start + i, 2, &r);
       r.episode_id = i;
       r.rgb.resize(static_cast<size_t>(r.num_steps + 1) * 8 * 8 * 3);
       for (size_t k = 0; k < r.rgb.size(); ++k) r.rgb[k] = static_cast<std::uint8_t>((k * 7 + i) % 251);
@@ -120,11 +123,16 @@ TEST_F(DatasetTest, RoundTripKeepsEverything) {
 
 TEST_F(DatasetTest, ReplayReproducesStatesAndSuccess) {
   std::vector<EpisodeRecord> recs;
-  for (const char* task : {"PushCube", "PokeCube", "RollBall"}) {  // PokeCube: a yawed cube
+  // PokeCube seeds 5 and 6: yawed cubes whose state read back after Reset() differs from the
+  // state Reset() set in the last bits (a dataset that stored the read-back replayed with
+  // deviations of ~2e-12 / 5e-12 m there; the first env_state must be the state set).
+  const std::pair<const char*, std::uint64_t> cases[] = {
+      {"PushCube", 100}, {"PokeCube", 5}, {"RollBall", 100}};
+  for (const auto& [task, seed_start] : cases) {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     recs.clear();
-    const std::string path = Write(task, 2, &recs);
+    const std::string path = Write(task, 2, &recs, seed_start);
     const auto rep = ReplayDataset(path);
     ASSERT_EQ(rep.size(), 2u);
     for (const auto& e : rep) {
