@@ -7,6 +7,11 @@ Rows: benchmark, median wall time, median CPU time, and any user counters (e.g. 
 import json
 import sys
 
+# Keys of a Google Benchmark JSON row that are not user counters.
+NOT_COUNTERS = {"name", "family_index", "per_family_instance_index", "run_name", "run_type",
+                "repetitions", "repetition_index", "threads", "iterations", "real_time",
+                "cpu_time", "time_unit", "aggregate_name", "aggregate_unit", "label"}
+
 
 def fmt_time(value, unit):
     scale = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}[unit]
@@ -32,11 +37,8 @@ def main(paths):
             # With repetitions, only the median aggregate; without, every run.
             if has_aggregates and b.get("aggregate_name") != "median":
                 continue
-            skip = {"name", "family_index", "per_family_instance_index", "run_name", "run_type",
-                    "repetitions", "repetition_index", "threads", "iterations", "real_time",
-                    "cpu_time", "time_unit", "aggregate_name", "aggregate_unit", "label"}
             counters = ", ".join(f"{k} {v:.4g}" for k, v in b.items()
-                                 if k not in skip and isinstance(v, (int, float)))
+                                 if k not in NOT_COUNTERS and isinstance(v, (int, float)))
             name = b["name"].removesuffix("_median")
             label = b.get("label", "")
             if label:

@@ -11,12 +11,10 @@ namespace mtp::tasks {
 
 namespace fs = std::filesystem;
 
-namespace {
-// Seeds the expert's own variation apart from the task's randomisation stream.
-constexpr std::uint64_t kExpertSeedSalt = 0x9E3779B97F4A7C15ull;
-}  // namespace
-
-std::mt19937_64 ExpertRng(std::uint64_t seed) { return std::mt19937_64(seed ^ kExpertSeedSalt); }
+std::mt19937_64 ExpertRng(std::uint64_t seed) {
+  constexpr std::uint64_t kSalt = 0x9E3779B97F4A7C15ull;  // apart from the task's stream
+  return std::mt19937_64(seed ^ kSalt);
+}
 
 namespace {
 

@@ -122,13 +122,14 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       const Eigen::Vector2d base = world.robot().base_pose().p.head<2>();
       const Eigen::Vector3d ball = world.ActorPose(task_.ball()).p;
       const Eigen::Vector2d side(-strike_dir_.y(), strike_dir_.x());
-      // The side is chosen once: recomputed each step it can flip for balls straight ahead.
-      if (side_ == 0) {
-        // The side whose way round stays further from the base.
-        const Eigen::Vector2d w = ball.head<2>() + side * 0.09 - strike_dir_ * 0.07;
-        const Eigen::Vector2d w2 = ball.head<2>() - side * 0.09 - strike_dir_ * 0.07;
-        side_ = (w - base).norm() >= (w2 - base).norm() ? 1.0 : -1.0;
-      }
+      // The detour's way-round point beside and behind the ball, on side s (+1 / -1).
+      auto way_round = [&](double s) {
+        return Eigen::Vector2d(ball.head<2>() + s * side * 0.09 - strike_dir_ * 0.07);
+      };
+      // The side is chosen once (recomputed each step it can flip for balls straight ahead):
+      // the one whose way round stays further from the base.
+      if (side_ == 0)
+        side_ = (way_round(1) - base).norm() >= (way_round(-1) - base).norm() ? 1.0 : -1.0;
       const double s = side_;
       // Near the base the TCP stalls above z ~ 0.06 (measured: within ~0.32 m of the base), so
       // there it goes down beside the ball, further from the base, and comes round at strike
@@ -137,7 +138,7 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       if (detour_) {
         const Eigen::Vector2d beside = ball.head<2>() + s * side * 0.1 + strike_dir_ * 0.03;
         target = Eigen::Vector3d(beside.x(), beside.y(), approach_height_);
-        waypoint_ = ball.head<2>() + s * side * 0.09 - strike_dir_ * 0.07;
+        waypoint_ = way_round(s);
       }
       arm = DeltaPosAction(world, kAboveGain * (target - tcp), 0.1);
       if ((tcp - target).head<2>().norm() < kAboveTol) next(Phase::kDescend);

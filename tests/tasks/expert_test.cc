@@ -9,10 +9,9 @@
 namespace mtp::tasks {
 namespace {
 
-// Successes required out of 20. The spec asks >= 95% (19/20) of every expert; RollBall's
-// expert reaches ~97% over 200 seeds (docs/tasks.md) and 20/20 on these. A new task gets the
-// 19/20 bar by default.
-int RequiredOf20(const std::string& /*task*/) { return 19; }
+// Successes required out of 20: the spec asks >= 95% of every expert (200-seed rates in
+// docs/tasks.md).
+constexpr int kRequiredOf20 = 19;
 
 class ExpertTest : public ::testing::TestWithParam<std::string> {};
 
@@ -29,7 +28,7 @@ TEST_P(ExpertTest, SucceedsOnTwentySeeds) {
       EXPECT_EQ(ep.steps, ep.first_success_step);  // extra_steps = 0: stops at success
     }
   }
-  EXPECT_GE(ok, RequiredOf20(GetParam())) << GetParam() << ": " << ok << "/20";
+  EXPECT_GE(ok, kRequiredOf20) << GetParam() << ": " << ok << "/20";
 }
 
 TEST_P(ExpertTest, ExpertVariesWithItsSeedAndIsDeterministic) {
