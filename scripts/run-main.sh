@@ -2,7 +2,7 @@
 # The main job on its built-in default: builds mtpbench, then runs the quick end-to-end pipeline
 # on PushCube: scripted-expert demonstrations -> replay check -> flow accuracy -> FP training on
 # the quick preset -> microbenchmarks (JSON, plus a Markdown table of their medians). Everything
-# lands in runs/main/ (override: $1). About 10 minutes on 2 cores after the build.
+# lands in runs/main/ (override: $1). About 8 minutes on 2 cores after the build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/main}
@@ -19,13 +19,10 @@ set -x
 "$bin/mtpbench" train --policy fp --task "$task" --preset quick --data "$out/demos/$task" \
   --out "$out/fp_quick_$task.ckpt"
 # The paper preset's policy benchmarks take ~20 min on 2 cores (batch-128 ResNet18 train
-# steps, no-oneDNN encoders): the main job runs the quick and cpu presets; run bench_policy
-# without a filter for all of them.
-policy_filter='^(BM_TrainStep/[01]/[01]|BM_(UnetCall|FlowEuler|Ddpm100|Ddim10|Encoder)/[01])(/|$)'
+# steps, encoders without oneDNN): the main job runs quick and cpu unless MTP_BENCH_PRESETS is
+# set (empty: all three).
 for b in bench_physics bench_render bench_flow bench_policy bench_tasks; do
-  filter=.
-  [[ $b == bench_policy ]] && filter=$policy_filter
-  MTP_ROOT=$PWD "$bin/$b" --benchmark_filter="$filter" --benchmark_out_format=json \
+  MTP_ROOT=$PWD MTP_BENCH_PRESETS=${MTP_BENCH_PRESETS-quick,cpu} "$bin/$b" --benchmark_out_format=json \
     --benchmark_out="$out/$b.json" --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 done
 python3 scripts/bench-summary.py "$out"/bench_*.json > "$out/bench_summary.md"

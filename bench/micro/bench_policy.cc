@@ -4,15 +4,19 @@
 //   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
 //   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
 //   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
-// Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_SMOKE=1 registers only the quick preset with tiny
-// batches (the test suite runs each benchmark once that way).
+// Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_PRESETS=quick,cpu registers only the named ones
+// (the paper preset alone takes ~20 min on 2 cores). MTP_BENCH_SMOKE=1 registers only the quick
+// preset with tiny batches (the test suite runs each benchmark once that way).
 #include <ATen/Context.h>
 #include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>
 #include <torch/optim/adamw.h>
 
 #include <cstdlib>
+#include <iostream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "common/error.h"
 #include "policy/config.h"
@@ -27,6 +31,24 @@ const char* kPresets[] = {"quick", "cpu", "paper"};
 bool Smoke() {
   const char* s = std::getenv("MTP_BENCH_SMOKE");
   return s && std::string(s) == "1";
+}
+
+// Indices into kPresets of the presets to benchmark.
+std::vector<int> SelectedPresets() {
+  if (Smoke()) return {0};
+  const char* env = std::getenv("MTP_BENCH_PRESETS");
+  if (env == nullptr || *env == '\0') return {0, 1, 2};
+  std::vector<int> selected;
+  std::stringstream list(env);
+  for (std::string name; std::getline(list, name, ',');) {
+    int index = -1;
+    for (int p = 0; p < 3; ++p)
+      if (name == kPresets[p]) index = p;
+    if (index < 0)
+      throw InputError(Msg("MTP_BENCH_PRESETS: unknown preset '", name, "' (known: quick, cpu, paper)"));
+    selected.push_back(index);
+  }
+  return selected;
 }
 
 PolicyConfig Preset(int index, const std::string& policy) {
@@ -146,9 +168,8 @@ void BM_TrainStep(benchmark::State& state) {
 
 void Register() {
   const bool smoke = Smoke();
-  const int presets = smoke ? 1 : 3;  // paper only where it fits: forward passes and one step
   auto ms = [](benchmark::internal::Benchmark* b) { return b->Unit(benchmark::kMillisecond); };
-  for (int p = 0; p < presets; ++p) {
+  for (int p : SelectedPresets()) {
     ms(benchmark::RegisterBenchmark("BM_UnetCall", BM_UnetCall))->Args({p});
     for (int n : {1, 2, 4, 8, 10, 16}) {
       if (smoke && n > 2) break;
@@ -174,7 +195,12 @@ void Register() {
 }  // namespace mtp::policy
 
 int main(int argc, char** argv) {
-  mtp::policy::Register();
+  try {
+    mtp::policy::Register();
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
