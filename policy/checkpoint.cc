@@ -1,4 +1,5 @@
 #include "policy/checkpoint.h"
+#include "common/config_fields.h"
 
 #include <torch/optim/optimizer.h>
 #include <torch/serialize/input-archive.h>
@@ -62,7 +63,7 @@ CheckpointMeta OpenArchive(const std::string& path, InputArchive* archive) {
     what = what.substr(0, what.find('\n'));
     throw InputError(Msg("checkpoint '", path, "' is corrupt or truncated (", what, ")"));
   }
-  meta.config = ConfigFromYamlText(config_text, Msg("checkpoint '", path, "'"));
+  meta.config = FromYamlText<PolicyConfig>(config_text, Msg("checkpoint '", path, "'"));
   return meta;
 }
 

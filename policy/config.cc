@@ -1,96 +1,21 @@
 #include "policy/config.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <functional>
-#include <set>
 
 #include "common/config.h"
+#include "common/config_fields.h"
 #include "common/error.h"
+#include "policy/registry.h"
 
 namespace mtp::policy {
-namespace {
 
-// One config field: where it lives, how to read it from YAML and how to write it back. A single
-// table keeps reading, writing and comparing in step: a field added here is covered by all three.
-struct Field {
-  std::string section;  // "" = top level
-  std::string key;
-  std::function<void(const YAML::Node& section_node, const std::string& where)> read;
-  std::function<YAML::Node()> write;
-};
-
-template <typename T>
-void Add(std::vector<Field>* fields, const std::string& section, const std::string& key, T* ptr) {
-  fields->push_back(Field{
-      section, key,
-      [key, ptr](const YAML::Node& node, const std::string& where) {
-        ReadKey(node, where, key, ptr);
-      },
-      [ptr] {
-        YAML::Node n(*ptr);
-        if constexpr (!std::is_arithmetic_v<T> && !std::is_same_v<T, std::string>) {
-          n.SetStyle(YAML::EmitterStyle::Flow);
-        }
-        return n;
-      }});
-}
-
-std::vector<Field> Fields(PolicyConfig* c) {
-  std::vector<Field> f;
-  Add(&f, "", "policy", &c->policy);
-  Add(&f, "", "task", &c->task);
-  Add(&f, "", "action_dim", &c->action_dim);
-  Add(&f, "", "state_dim", &c->state_dim);
-  Add(&f, "obs", "n_obs_steps", &c->obs.n_obs_steps);
-  Add(&f, "obs", "pred_horizon", &c->obs.pred_horizon);
-  Add(&f, "obs", "act_horizon", &c->obs.act_horizon);
-  Add(&f, "obs", "image_size", &c->obs.image_size);
-  Add(&f, "obs", "crop_fraction", &c->obs.crop_fraction);
-  Add(&f, "encoder", "type", &c->encoder.type);
-  Add(&f, "encoder", "in_channels", &c->encoder.in_channels);
-  Add(&f, "encoder", "feature_dim", &c->encoder.feature_dim);
-  Add(&f, "encoder", "num_keypoints", &c->encoder.num_keypoints);
-  Add(&f, "encoder", "channels", &c->encoder.channels);
-  Add(&f, "unet", "down_dims", &c->unet.down_dims);
-  Add(&f, "unet", "kernel_size", &c->unet.kernel_size);
-  Add(&f, "unet", "n_groups", &c->unet.n_groups);
-  Add(&f, "unet", "time_embed_dim", &c->unet.time_embed_dim);
-  Add(&f, "diffusion", "train_steps", &c->diffusion.train_steps);
-  Add(&f, "diffusion", "sampler", &c->diffusion.sampler);
-  Add(&f, "diffusion", "ddim_steps", &c->diffusion.ddim_steps);
-  Add(&f, "diffusion", "ddim_eta", &c->diffusion.ddim_eta);
-  Add(&f, "diffusion", "clip_sample", &c->diffusion.clip_sample);
-  Add(&f, "flow", "n_steps", &c->flow.n_steps);
-  Add(&f, "flow", "time_scale", &c->flow.time_scale);
-  Add(&f, "train", "iterations", &c->train.iterations);
-  Add(&f, "train", "batch_size", &c->train.batch_size);
-  Add(&f, "train", "lr", &c->train.lr);
-  Add(&f, "train", "beta1", &c->train.beta1);
-  Add(&f, "train", "beta2", &c->train.beta2);
-  Add(&f, "train", "weight_decay", &c->train.weight_decay);
-  Add(&f, "train", "warmup_steps", &c->train.warmup_steps);
-  Add(&f, "train", "ema_power", &c->train.ema_power);
-  Add(&f, "train", "ema_max_decay", &c->train.ema_max_decay);
-  Add(&f, "train", "grad_clip_norm", &c->train.grad_clip_norm);
-  Add(&f, "train", "checkpoint_every", &c->train.checkpoint_every);
-  Add(&f, "train", "log_every", &c->train.log_every);
-  Add(&f, "train", "seed", &c->train.seed);
-  Add(&f, "train", "num_threads", &c->train.num_threads);
-  Add(&f, "train", "channels_last", &c->train.channels_last);
-  return f;
-}
-
-std::string Join(const std::vector<int>& v) {
+std::string JoinInts(const std::vector<int>& v) {
   std::string s = "[";
   for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
   return s + "]";
 }
-
-}  // namespace
 
 int ObsConfig::CropSize() const {
   return std::max(1, static_cast<int>(std::lround(image_size * crop_fraction)));
@@ -108,11 +33,6 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(obs.act_horizon >= 1, "obs.act_horizon", ">= 1", obs.act_horizon);
   Require(obs.pred_horizon >= obs.n_obs_steps - 1 + obs.act_horizon, "obs.pred_horizon",
           ">= n_obs_steps - 1 + act_horizon", obs.pred_horizon);
-  const int levels = static_cast<int>(unet.down_dims.size());
-  Require(levels >= 1, "unet.down_dims", "a non-empty list", Join(unet.down_dims));
-  // Every level but the last halves the horizon; the skip connections need exact halving.
-  Require(obs.pred_horizon % (1 << (levels - 1)) == 0, "obs.pred_horizon",
-          Msg("divisible by 2^(levels-1) = ", 1 << (levels - 1)).c_str(), obs.pred_horizon);
   Require(obs.image_size >= 16, "obs.image_size", ">= 16", obs.image_size);
   Require(obs.crop_fraction > 0.0 && obs.crop_fraction <= 1.0, "obs.crop_fraction", "in (0, 1]",
           obs.crop_fraction);
@@ -126,27 +46,9 @@ void PolicyConfig::Validate(bool need_dims) const {
     for (int ch : encoder.channels) {
       // GroupNorm uses channels/16 groups (policies.md), so channels must be multiples of 16.
       Require(ch >= 16 && ch % 16 == 0, "encoder.channels", "multiples of 16",
-              Join(encoder.channels));
+              JoinInts(encoder.channels));
     }
   }
-  for (int d : unet.down_dims) {
-    Require(d >= unet.n_groups && d % unet.n_groups == 0, "unet.down_dims",
-            Msg("multiples of unet.n_groups = ", unet.n_groups).c_str(), Join(unet.down_dims));
-  }
-  Require(unet.kernel_size >= 1 && unet.kernel_size % 2 == 1, "unet.kernel_size", "odd and >= 1",
-          unet.kernel_size);
-  Require(unet.n_groups >= 1, "unet.n_groups", ">= 1", unet.n_groups);
-  Require(unet.time_embed_dim >= 4 && unet.time_embed_dim % 2 == 0, "unet.time_embed_dim",
-          "even and >= 4", unet.time_embed_dim);
-  Require(diffusion.train_steps >= 2, "diffusion.train_steps", ">= 2", diffusion.train_steps);
-  Require(diffusion.sampler == "ddpm" || diffusion.sampler == "ddim", "diffusion.sampler",
-          "'ddpm' or 'ddim'", diffusion.sampler);
-  Require(diffusion.ddim_steps >= 1 && diffusion.ddim_steps <= diffusion.train_steps,
-          "diffusion.ddim_steps", "in [1, train_steps]", diffusion.ddim_steps);
-  Require(diffusion.ddim_eta >= 0.0 && diffusion.ddim_eta <= 1.0, "diffusion.ddim_eta",
-          "in [0, 1]", diffusion.ddim_eta);
-  Require(flow.n_steps >= 1, "flow.n_steps", ">= 1", flow.n_steps);
-  Require(flow.time_scale > 0.0, "flow.time_scale", "> 0", flow.time_scale);
   Require(train.iterations >= 1, "train.iterations", ">= 1", train.iterations);
   Require(train.batch_size >= 1, "train.batch_size", ">= 1", train.batch_size);
   Require(train.lr > 0.0 && std::isfinite(train.lr), "train.lr", "> 0", train.lr);
@@ -162,82 +64,91 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(train.checkpoint_every >= 1, "train.checkpoint_every", ">= 1", train.checkpoint_every);
   Require(train.log_every >= 1, "train.log_every", ">= 1", train.log_every);
   Require(train.num_threads >= 0, "train.num_threads", ">= 0 (0 = all cores)", train.num_threads);
+  const auto& family_checks = FindPolicy(policy).validate;
+  if (family_checks) family_checks(*this);
 }
 
-void ApplyYaml(const YAML::Node& node, PolicyConfig* config) {
-  if (!node || node.IsNull()) return;
-  if (!node.IsMap()) throw InputError("policy config must be a YAML map of keys");
-  auto fields = Fields(config);
-  std::map<std::string, std::set<std::string>> known;
-  for (const auto& f : fields) known[f.section].insert(f.key);
-  std::set<std::string> top = known[""];
-  for (const auto& [section, keys] : known) {
-    if (!section.empty()) top.insert(section);
-  }
-  RejectUnknownKeys(node, "", top);
-  for (const auto& [section, keys] : known) {
-    if (section.empty()) continue;
-    if (node[section] && !node[section].IsMap() && !node[section].IsNull()) {
-      throw InputError(Msg("config key '", section, "' must be a map of keys"));
-    }
-    RejectUnknownKeys(node[section], section, keys);
-  }
-  for (const auto& f : fields) {
-    if (f.section.empty()) {
-      f.read(node, "");
-    } else if (node[f.section]) {
-      f.read(node[f.section], f.section);
-    }
-  }
+void ObsConfig::Describe(ConfigFields* f) {
+  f->Add("n_obs_steps", &n_obs_steps);
+  f->Add("pred_horizon", &pred_horizon);
+  f->Add("act_horizon", &act_horizon);
+  f->Add("image_size", &image_size);
+  f->Add("crop_fraction", &crop_fraction);
 }
 
-void ApplyYamlFile(const std::string& path, PolicyConfig* config) {
-  const YAML::Node node = LoadYamlFile(path);
-  try {
-    ApplyYaml(node, config);
-  } catch (const InputError& e) {
-    throw InputError(Msg("config '", path, "': ", e.what()));
-  }
+void EncoderConfig::Describe(ConfigFields* f) {
+  f->Add("type", &type);
+  f->Add("in_channels", &in_channels);
+  f->Add("feature_dim", &feature_dim);
+  f->Add("num_keypoints", &num_keypoints);
+  f->Add("channels", &channels);
 }
 
-PolicyConfig ConfigFromYamlText(const std::string& text, const std::string& where) {
+void UnetConfig::Describe(ConfigFields* f) {
+  f->Add("down_dims", &down_dims);
+  f->Add("kernel_size", &kernel_size);
+  f->Add("n_groups", &n_groups);
+  f->Add("time_embed_dim", &time_embed_dim);
+}
+
+void DiffusionConfig::Describe(ConfigFields* f) {
+  f->Add("train_steps", &train_steps);
+  f->Add("sampler", &sampler);
+  f->Add("ddim_steps", &ddim_steps);
+  f->Add("ddim_eta", &ddim_eta);
+  f->Add("clip_sample", &clip_sample);
+}
+
+void FlowMatchingConfig::Describe(ConfigFields* f) {
+  f->Add("n_steps", &n_steps);
+  f->Add("time_scale", &time_scale);
+}
+
+void TrainConfig::Describe(ConfigFields* f) {
+  f->Add("iterations", &iterations);
+  f->Add("batch_size", &batch_size);
+  f->Add("lr", &lr);
+  f->Add("beta1", &beta1);
+  f->Add("beta2", &beta2);
+  f->Add("weight_decay", &weight_decay);
+  f->Add("warmup_steps", &warmup_steps);
+  f->Add("ema_power", &ema_power);
+  f->Add("ema_max_decay", &ema_max_decay);
+  f->Add("grad_clip_norm", &grad_clip_norm);
+  f->Add("checkpoint_every", &checkpoint_every);
+  f->Add("log_every", &log_every);
+  f->Add("seed", &seed);
+  f->Add("num_threads", &num_threads);
+  f->Add("channels_last", &channels_last);
+}
+
+void PolicyConfig::Describe(ConfigFields* f) {
+  f->Add("policy", &policy);
+  f->Add("task", &task);
+  f->Add("action_dim", &action_dim);
+  f->Add("state_dim", &state_dim);
+  f->Section("obs", &obs);
+  f->Section("encoder", &encoder);
+  f->Section("unet", &unet);
+  f->Section("diffusion", &diffusion);
+  f->Section("flow_matching", &flow_matching);
+  f->Section("train", &train);
+}
+
+PolicyConfig BuildConfig(const ConfigLayers& layers) {
+  FindPolicy(layers.policy);  // a bad name fails before any file is read
   PolicyConfig config;
-  try {
-    ApplyYaml(YAML::Load(text), &config);
-  } catch (const YAML::Exception& e) {
-    throw InputError(Msg(where, ": stored config is not valid YAML: ", e.what()));
-  } catch (const InputError& e) {
-    throw InputError(Msg(where, ": ", e.what()));
+  ApplyYamlFile(PresetPath(layers.preset), &config);
+  ApplyPolicyVariant(layers.policy, &config);
+  if (!layers.config_file.empty()) ApplyYamlFile(layers.config_file, &config);
+  if (!layers.overrides_yaml.empty()) {
+    ApplyYaml(ParseYamlText(layers.overrides_yaml, "config overrides"), &config,
+              "config overrides");
   }
+  if (layers.iterations > 0) config.train.iterations = layers.iterations;
+  config.task = layers.task;
+  config.Validate();
   return config;
-}
-
-std::string ToYamlText(const PolicyConfig& config) {
-  PolicyConfig copy = config;
-  YAML::Node root(YAML::NodeType::Map);
-  for (const auto& f : Fields(&copy)) {
-    if (f.section.empty()) {
-      root[f.key] = f.write();
-    } else {
-      root[f.section][f.key] = f.write();
-    }
-  }
-  YAML::Emitter out;
-  out.SetDoublePrecision(15);  // decimal inputs of <= 15 digits round-trip exactly
-  out << root;
-  return std::string(out.c_str()) + "\n";
-}
-
-std::map<std::string, std::string> FlattenConfig(const PolicyConfig& config) {
-  PolicyConfig copy = config;
-  std::map<std::string, std::string> flat;
-  for (const auto& f : Fields(&copy)) {
-    YAML::Emitter out;
-    out.SetDoublePrecision(15);
-    out << f.write();
-    flat[f.section.empty() ? f.key : f.section + "." + f.key] = out.c_str();
-  }
-  return flat;
 }
 
 std::vector<std::string> PresetNames() {
@@ -254,9 +165,7 @@ std::vector<std::string> PresetNames() {
 std::string PresetPath(const std::string& name) {
   const std::string path = ProjectRoot() + "/configs/presets/" + name + ".yaml";
   if (!std::filesystem::exists(path)) {
-    std::string list;
-    for (const auto& n : PresetNames()) list += (list.empty() ? "" : ", ") + n;
-    throw InputError(Msg("unknown preset '", name, "' (known: ", list, ")"));
+    throw InputError(Msg("unknown preset '", name, "' (known: ", JoinNames(PresetNames()), ")"));
   }
   return path;
 }

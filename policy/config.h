@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-namespace YAML {
-class Node;
+namespace mtp {
+class ConfigFields;
 }
 
 namespace mtp::policy {
@@ -24,15 +24,17 @@ struct ObsConfig {
   double crop_fraction = 0.9;  // random crop (train) / centre crop (eval) to this fraction
   // Side of the cropped square the encoder sees, in pixels.
   int CropSize() const;
+  void Describe(ConfigFields* f);
 };
 
 // Image encoder (policies.md "image encoder resnet18" / "small").
 struct EncoderConfig {
-  std::string type = "resnet18";          // "resnet18" | "small"
-  int in_channels = 3;                    // 3 for RGB, 2 for optical flow
-  int feature_dim = 64;                   // width of the linear head after the spatial softmax
-  int num_keypoints = 32;                 // spatial-softmax keypoints (2 coordinates each)
+  std::string type = "resnet18";              // "resnet18" | "small"
+  int in_channels = 3;                        // 3 for RGB, 2 for optical flow
+  int feature_dim = 64;                       // width of the linear head after the spatial softmax
+  int num_keypoints = 32;                     // spatial-softmax keypoints (2 coordinates each)
   std::vector<int> channels = {32, 64, 128};  // "small" only: one stride-2 conv per entry
+  void Describe(ConfigFields* f);
 };
 
 // Diffusion Policy's ConditionalUnet1D (policies.md "conditional 1-D U-Net").
@@ -41,6 +43,7 @@ struct UnetConfig {
   int kernel_size = 5;
   int n_groups = 8;
   int time_embed_dim = 128;  // diffusion_step_embed_dim of Diffusion Policy
+  void Describe(ConfigFields* f);
 };
 
 // DDPM/DDIM (DP).
@@ -50,12 +53,14 @@ struct DiffusionConfig {
   int ddim_steps = 10;
   double ddim_eta = 0.0;
   bool clip_sample = true;  // clip the predicted x0 to [-1, 1]
+  void Describe(ConfigFields* f);
 };
 
 // Conditional flow matching (FP, MTP).
 struct FlowMatchingConfig {
   int n_steps = 10;          // Euler steps from t=0 (noise) to t=1
   double time_scale = 20.0;  // t is multiplied by this before the sinusoidal embedding
+  void Describe(ConfigFields* f);
 };
 
 // Optimiser, schedule, EMA and the loop (policies.md "optimiser", "training seed").
@@ -67,14 +72,15 @@ struct TrainConfig {
   double beta2 = 0.999;
   double weight_decay = 1e-6;
   int warmup_steps = 500;
-  double ema_power = 0.75;        // EMA decay = 1 - (1 + step)^-ema_power
+  double ema_power = 0.75;  // EMA decay = 1 - (1 + step)^-ema_power
   double ema_max_decay = 0.9999;
-  double grad_clip_norm = 1.0;    // max global L2 norm of the gradient; 0 = off
-  int checkpoint_every = 1000;    // steps between checkpoints (the last step always saves)
-  int log_every = 10;             // steps between CSV log rows
+  double grad_clip_norm = 1.0;  // max global L2 norm of the gradient; 0 = off
+  int checkpoint_every = 1000;  // steps between checkpoints (the last step always saves)
+  int log_every = 10;           // steps between CSV log rows
   std::uint64_t seed = 42;
-  int num_threads = 0;            // torch intra-op threads; 0 = all cores
-  bool channels_last = false;     // NHWC images and conv weights for the encoder
+  int num_threads = 0;         // torch intra-op threads; 0 = all cores
+  bool channels_last = false;  // NHWC images and conv weights for the encoder
+  void Describe(ConfigFields* f);
 };
 
 // Everything a policy and its training run depend on.
@@ -87,27 +93,34 @@ struct PolicyConfig {
   EncoderConfig encoder;
   UnetConfig unet;
   DiffusionConfig diffusion;
-  FlowMatchingConfig flow;
+  FlowMatchingConfig flow_matching;
   TrainConfig train;
+
+  // The field table (common/config_fields.h): YAML read/write, flattening, unknown-key errors.
+  void Describe(ConfigFields* f);
 
   // Throws InputError naming the first bad field and its value. With `need_dims`, action_dim
   // and state_dim must already be known (> 0).
   void Validate(bool need_dims = false) const;
 };
 
-// Overlays the keys of `node` onto `*config` (unknown keys -> InputError naming the key path).
-void ApplyYaml(const YAML::Node& node, PolicyConfig* config);
-// Overlays a YAML file onto `*config`; errors name the file.
-void ApplyYamlFile(const std::string& path, PolicyConfig* config);
-// Parses YAML text (e.g. the copy stored in a checkpoint) over the defaults; `where` names the
-// source in errors.
-PolicyConfig ConfigFromYamlText(const std::string& text, const std::string& where);
-// The fully expanded config as YAML text (every field, defaults included).
-std::string ToYamlText(const PolicyConfig& config);
-// Every field as "section.key" -> value text, for comparing two configs.
-std::map<std::string, std::string> FlattenConfig(const PolicyConfig& config);
+// What a run's config is built from, lowest precedence first (see BuildConfig).
+struct ConfigLayers {
+  std::string policy;            // a registered policy or variant name (required)
+  std::string preset = "quick";  // configs/presets/<preset>.yaml
+  std::string config_file;       // optional YAML overrides ("" = none)
+  std::string overrides_yaml;    // optional YAML text of overrides, e.g. "{train: {iterations: 5}}"
+  int iterations = 0;            // > 0 overrides train.iterations
+  std::string task;              // recorded in the config
+};
+// The one layering of every command and benchmark: defaults < preset < the variant's values <
+// config file < overrides. Validated; InputError names the bad layer and key.
+PolicyConfig BuildConfig(const ConfigLayers& layers);
+
 // configs/presets/<name>.yaml under ProjectRoot(); InputError listing the presets if missing.
 std::string PresetPath(const std::string& name);
+// "[1, 2, 3]" for error messages.
+std::string JoinInts(const std::vector<int>& v);
 // Names of the preset files in configs/presets (sorted).
 std::vector<std::string> PresetNames();
 

@@ -19,26 +19,48 @@ void Policy::set_normalizer(const MinMaxNormalizer& normalizer) {
   normalizer_ = normalizer.To(device_);
 }
 
-void Policy::Reset() {
+void Policy::Reset(int batch) {
+  MTP_CHECK(batch >= 1, "Reset with batch ", batch);
+  batch_ = batch;
+  chunks_ = 0;
   rgb_history_.clear();
   state_history_.clear();
   action_queue_.clear();
 }
 
+at::Tensor Policy::PredictChunk(const at::Tensor& rgb, const at::Tensor& state,
+                                at::Generator& gen) {
+  Generators gens{gen};
+  return PredictChunk(ObsWindow{rgb, state, {}}, gens);
+}
+
 at::Tensor Policy::SelectAction(const Observation& obs, at::Generator& gen) {
+  MTP_CHECK(batch_ == 1, "SelectAction on a policy reset for a batch of ", batch_);
+  Generators gens{gen};
+  return SelectActions({obs}, gens)[0];
+}
+
+at::Tensor Policy::SelectActions(const std::vector<Observation>& obs, Generators& gens) {
   const int n_obs = config_.obs.n_obs_steps;
-  auto rgb = HwcToChw(obs.rgb).contiguous();
-  auto state = obs.state.to(at::kFloat).reshape({-1});
-  if (state.size(0) != config_.state_dim) {
-    throw InputError(Msg("observation state has ", state.size(0), " values, the policy expects ",
-                         config_.state_dim));
+  if (static_cast<int>(obs.size()) != batch_) {
+    throw InputError(Msg("SelectActions got ", obs.size(), " observations for ", batch_,
+                         " episodes (Reset(batch) sets the batch)"));
   }
-  if (rgb_history_.empty()) {
-    for (int i = 0; i < n_obs; ++i) {  // history before t=0 repeats the first observation
-      rgb_history_.push_back(rgb);
-      state_history_.push_back(state);
+  MTP_CHECK(gens.size() == 1 || static_cast<int>(gens.size()) == batch_, gens.size(),
+            " generators for ", batch_, " episodes");
+  std::vector<at::Tensor> rgbs, states;
+  for (const auto& o : obs) {
+    auto state = o.state.to(at::kFloat).reshape({-1});
+    if (state.size(0) != config_.state_dim) {
+      throw InputError(Msg("observation state has ", state.size(0), " values, the policy expects ",
+                           config_.state_dim));
     }
-  } else {
+    rgbs.push_back(HwcToChw(o.rgb).contiguous());
+    states.push_back(state);
+  }
+  auto rgb = at::stack(rgbs), state = at::stack(states);
+  const int repeat = rgb_history_.empty() ? n_obs : 1;  // history before t=0 repeats t=0
+  for (int i = 0; i < repeat; ++i) {
     rgb_history_.push_back(rgb);
     state_history_.push_back(state);
   }
@@ -46,14 +68,17 @@ at::Tensor Policy::SelectAction(const Observation& obs, at::Generator& gen) {
     rgb_history_.pop_front();
     state_history_.pop_front();
   }
+  Observe(obs);
   if (action_queue_.empty()) {
-    auto rgb_window = at::stack(std::vector<at::Tensor>(rgb_history_.begin(), rgb_history_.end()))
-                          .unsqueeze(0);
-    auto state_window =
-        at::stack(std::vector<at::Tensor>(state_history_.begin(), state_history_.end()))
-            .unsqueeze(0);
-    auto chunk = PredictChunk(rgb_window, state_window, gen)[0].to(at::kCPU);
-    for (int i = 0; i < config_.obs.act_horizon; ++i) action_queue_.push_back(chunk[n_obs - 1 + i]);
+    ObsWindow window;
+    window.rgb = at::stack(std::vector<at::Tensor>(rgb_history_.begin(), rgb_history_.end()), 1);
+    window.state =
+        at::stack(std::vector<at::Tensor>(state_history_.begin(), state_history_.end()), 1);
+    auto chunk = PredictFromHistory(window, gens).to(at::kCPU);
+    ++chunks_;
+    for (int i = 0; i < config_.obs.act_horizon; ++i) {
+      action_queue_.push_back(chunk.select(1, n_obs - 1 + i).contiguous());
+    }
   }
   auto action = action_queue_.front();
   action_queue_.pop_front();
@@ -93,68 +118,6 @@ at::Tensor Policy::PrepareEvalImages(const at::Tensor& rgb) const {
   auto frames = ResizeFrames(rgb.flatten(0, 1).to(device_).contiguous(), config_.obs.image_size);
   frames = CentreCrop(frames, config_.obs.CropSize());
   return ImagesToFloat(frames).contiguous().reshape({b, n, 3, frames.size(-2), frames.size(-1)});
-}
-
-// ---------------------------------------------------------------------------------------------
-
-UnetPolicy::UnetPolicy(const PolicyConfig& config, const at::Device& device, Objective objective)
-    : Policy(config, device), objective_(objective) {
-  net_ = ObsUnetNet(config_);
-  net_->encoder()->SetChannelsLast(config_.train.channels_last);
-  net_->to(device_);
-  schedule_ = DdpmSchedule::SquaredCosine(config_.diffusion.train_steps);
-}
-
-at::Tensor UnetPolicy::PredictChunk(const at::Tensor& rgb, const at::Tensor& state,
-                                    at::Generator& gen) {
-  MTP_CHECK(normalizer_.defined(), "PredictChunk before the normaliser was set");
-  at::NoGradGuard no_grad;
-  const int64_t b = rgb.size(0);
-  if (state.dim() != 3 || state.size(0) != b || state.size(1) != config_.obs.n_obs_steps ||
-      state.size(2) != config_.state_dim) {
-    throw InputError(Msg("observation window state has shape ", state.sizes(), ", expected [", b,
-                         ", ", config_.obs.n_obs_steps, ", ", config_.state_dim, "]"));
-  }
-  auto images = PrepareEvalImages(rgb);
-  auto obs = net_->EncodeObs(images, normalizer_.NormalizeState(state.to(device_, at::kFloat).contiguous()));
-  Denoiser denoiser = [&](const at::Tensor& x, const at::Tensor& t) {
-    return net_->forward(x, t, obs);
-  };
-  const std::vector<int64_t> shape = {b, config_.obs.pred_horizon, config_.action_dim};
-  const auto options = at::TensorOptions().device(device_).dtype(at::kFloat);
-  at::Tensor x;
-  if (objective_ == Objective::kFlowMatching) {
-    x = SampleFlowEuler(denoiser, shape, options, config_.flow.n_steps, config_.flow.time_scale,
-                        gen);
-  } else if (config_.diffusion.sampler == "ddim") {
-    x = SampleDdim(schedule_, denoiser, shape, options, config_.diffusion.ddim_steps,
-                   config_.diffusion.ddim_eta, gen, config_.diffusion.clip_sample);
-  } else {
-    x = SampleDdpm(schedule_, denoiser, shape, options, gen, config_.diffusion.clip_sample);
-  }
-  return normalizer_.UnnormalizeAction(x);
-}
-
-LossOutput UnetPolicy::ComputeLoss(const Batch& batch, at::Generator& gen) {
-  MTP_CHECK(normalizer_.defined(), "ComputeLoss before the normaliser was set");
-  CheckBatch(batch);
-  auto images = ImagesToFloat(batch.rgb.to(device_));
-  auto state = normalizer_.NormalizeState(batch.state.to(device_));
-  auto actions = normalizer_.NormalizeAction(batch.action.to(device_));
-  auto obs = net_->EncodeObs(images, state);
-  LossOutput out;
-  if (objective_ == Objective::kFlowMatching) {
-    auto pair = MakeFlowMatchingPair(actions, config_.flow.time_scale, gen);
-    out.loss = at::mse_loss(net_->forward(pair.z_t, pair.time, obs), pair.target);
-  } else {
-    auto noise = NoiseLike(actions, gen);
-    auto t = at::randint(0, schedule_.steps, {actions.size(0)}, gen,
-                         at::TensorOptions().dtype(at::kLong));
-    auto noisy = AddNoise(schedule_, actions, noise, t);
-    out.loss = at::mse_loss(net_->forward(noisy, t.to(device_, at::kFloat), obs), noise);
-  }
-  out.metrics["loss"] = out.loss.item<double>();
-  return out;
 }
 
 }  // namespace mtp::policy

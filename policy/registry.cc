@@ -2,24 +2,39 @@
 
 #include <ATen/Context.h>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "policy/policy.h"
+#include "policy/unet/unet_policy.h"
 
 namespace mtp::policy {
+
+namespace {
+
+template <UnetPolicy::Objective kObjective>
+std::unique_ptr<Policy> MakeUnet(const PolicyConfig& config, const at::Device& device) {
+  return std::make_unique<UnetPolicy>(config, device, kObjective);
+}
+constexpr auto kDp = MakeUnet<UnetPolicy::Objective::kDiffusion>;
+constexpr auto kFp = MakeUnet<UnetPolicy::Objective::kFlowMatching>;
+void NoChange(PolicyConfig*) {}
+constexpr auto kUnetChecks = ValidateUnetConfig;
+
+}  // namespace
 
 const std::vector<PolicyInfo>& RegisteredPolicies() {
   // n_obs_steps of the multi-obs variants is T+1 with T = 8 flow steps (policies.md).
   static const std::vector<PolicyInfo> kPolicies = {
-      {"dp", "dp", "Diffusion Policy: DDPM U-Net on 2 RGB + state steps", [](PolicyConfig*) {}},
-      {"fp", "fp", "Flow Matching Policy: CFM U-Net, Euler sampling", [](PolicyConfig*) {}},
-      {"dp_single_obs", "dp", "DP ablation: n_obs_steps = 1",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }},
-      {"fp_single_obs", "fp", "FP ablation: n_obs_steps = 1",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }},
-      {"dp_multi_obs", "dp", "DP ablation: n_obs_steps = T+1 = 9 RGB frames",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }},
-      {"fp_multi_obs", "fp", "FP ablation: n_obs_steps = T+1 = 9 RGB frames",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }},
+      {"dp", "Diffusion Policy: DDPM U-Net on 2 RGB + state steps", NoChange, kDp, kUnetChecks},
+      {"fp", "Flow Matching Policy: CFM U-Net, Euler sampling", NoChange, kFp, kUnetChecks},
+      {"dp_single_obs", "DP ablation: n_obs_steps = 1",
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kDp, kUnetChecks},
+      {"fp_single_obs", "FP ablation: n_obs_steps = 1",
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kFp, kUnetChecks},
+      {"dp_multi_obs", "DP ablation: n_obs_steps = T+1 = 9 RGB frames",
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kDp, kUnetChecks},
+      {"fp_multi_obs", "FP ablation: n_obs_steps = T+1 = 9 RGB frames",
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kFp, kUnetChecks},
   };
   return kPolicies;
 }
@@ -34,9 +49,7 @@ const PolicyInfo& FindPolicy(const std::string& name) {
   for (const auto& p : RegisteredPolicies()) {
     if (p.name == name) return p;
   }
-  std::string list;
-  for (const auto& n : PolicyNames()) list += (list.empty() ? "" : ", ") + n;
-  throw InputError(Msg("unknown policy '", name, "' (known: ", list, ")"));
+  throw InputError(Msg("unknown policy '", name, "' (known: ", JoinNames(PolicyNames()), ")"));
 }
 
 void ApplyPolicyVariant(const std::string& name, PolicyConfig* config) {
@@ -51,14 +64,7 @@ std::unique_ptr<Policy> MakePolicy(const PolicyConfig& config, const at::Device&
   // seeding it here makes the initial weights a function of the config alone (exact resume and
   // reproducible runs need that). Modules are built on the CPU, then moved to `device`.
   at::manual_seed(config.train.seed);
-  if (info.family == "dp") {
-    return std::make_unique<UnetPolicy>(config, device, UnetPolicy::Objective::kDiffusion);
-  }
-  if (info.family == "fp") {
-    return std::make_unique<UnetPolicy>(config, device, UnetPolicy::Objective::kFlowMatching);
-  }
-  MTP_CHECK(false, "policy family '", info.family, "' has no constructor");
-  return nullptr;
+  return info.make(config, device);
 }
 
 }  // namespace mtp::policy

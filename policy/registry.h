@@ -1,6 +1,7 @@
 // The policy registry (design.md: one explicit list, no static self-registration). Tests and
 // benchmarks loop over it, so a new policy or ablation variant is covered by adding one line in
-// registry.cc. Later entries (MTP and its ablations, ACT, DP/FP two-stream) join the same table.
+// registry.cc: a policy family is one folder (policy/unet/ for DP and FP, ...) holding its
+// modules and its class; each entry names its factory and the config values of its variant.
 #pragma once
 
 #include <ATen/core/TensorBody.h>
@@ -18,10 +19,14 @@ class Policy;
 
 struct PolicyInfo {
   std::string name;         // the value of PolicyConfig::policy, e.g. "dp_single_obs"
-  std::string family;       // the implementation: "dp" | "fp"
-  std::string description;  // one line for `train --help`
+  std::string description;  // one line for `train --list`
   // The variant's config values, applied over a preset (e.g. n_obs_steps = 1).
   std::function<void(PolicyConfig*)> apply;
+  // Builds the policy (its folder's class) from a validated config on a device.
+  std::function<std::unique_ptr<Policy>(const PolicyConfig&, const at::Device&)> make;
+  // The family's own checks of a config (InputError naming the field); PolicyConfig::Validate
+  // calls it after the checks every policy shares.
+  std::function<void(const PolicyConfig&)> validate;
 };
 
 // Every registered policy and variant, in display order.

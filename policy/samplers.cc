@@ -18,6 +18,19 @@ at::Tensor NoiseLike(const at::Tensor& like, at::Generator& gen) {
   return noise.to(like.device(), like.scalar_type());
 }
 
+at::Tensor NoiseLike(const at::Tensor& like, Generators& gens) {
+  MTP_CHECK(!gens.empty(), "no generator");
+  if (gens.size() == 1) return NoiseLike(like, gens[0]);
+  MTP_CHECK(like.dim() >= 1 && like.size(0) == static_cast<int64_t>(gens.size()), "batch of ",
+            like.size(0), " rows with ", gens.size(), " generators");
+  auto row = like.sizes().vec();
+  row[0] = 1;
+  std::vector<at::Tensor> rows;
+  rows.reserve(gens.size());
+  for (auto& g : gens) rows.push_back(at::randn(row, g, at::TensorOptions().dtype(at::kFloat)));
+  return at::cat(rows).to(like.device(), like.scalar_type());
+}
+
 DdpmSchedule DdpmSchedule::SquaredCosine(int steps, double max_beta) {
   MTP_CHECK(steps >= 1, "DDPM needs >= 1 step");
   auto alpha_bar = [](double s) {
@@ -28,9 +41,8 @@ DdpmSchedule DdpmSchedule::SquaredCosine(int steps, double max_beta) {
   s.steps = steps;
   double cumprod = 1.0;
   for (int i = 0; i < steps; ++i) {
-    const double beta =
-        std::min(1.0 - alpha_bar((i + 1.0) / steps) / alpha_bar(static_cast<double>(i) / steps),
-                 max_beta);
+    const double beta = std::min(
+        1.0 - alpha_bar((i + 1.0) / steps) / alpha_bar(static_cast<double>(i) / steps), max_beta);
     s.betas.push_back(beta);
     s.alphas.push_back(1.0 - beta);
     cumprod *= 1.0 - beta;
@@ -99,9 +111,8 @@ at::Tensor TimeTensor(double value, int64_t batch, const at::TensorOptions& opti
 }
 }  // namespace
 
-at::Tensor SampleDdpm(const DdpmSchedule& schedule, const Denoiser& denoiser,
-                      at::IntArrayRef shape, const at::TensorOptions& options, at::Generator& gen,
-                      bool clip_sample) {
+at::Tensor SampleDdpm(const DdpmSchedule& schedule, const Denoiser& denoiser, at::IntArrayRef shape,
+                      const at::TensorOptions& options, Generators& gen, bool clip_sample) {
   at::NoGradGuard no_grad;
   auto x = NoiseLike(at::empty(shape, options), gen);
   for (int t = schedule.steps - 1; t >= 0; --t) {
@@ -113,9 +124,9 @@ at::Tensor SampleDdpm(const DdpmSchedule& schedule, const Denoiser& denoiser,
   return x;
 }
 
-at::Tensor SampleDdim(const DdpmSchedule& schedule, const Denoiser& denoiser,
-                      at::IntArrayRef shape, const at::TensorOptions& options, int steps,
-                      double eta, at::Generator& gen, bool clip_sample) {
+at::Tensor SampleDdim(const DdpmSchedule& schedule, const Denoiser& denoiser, at::IntArrayRef shape,
+                      const at::TensorOptions& options, int steps, double eta, Generators& gen,
+                      bool clip_sample) {
   at::NoGradGuard no_grad;
   auto x = NoiseLike(at::empty(shape, options), gen);
   const auto ts = DdimTimesteps(schedule.steps, steps);
@@ -141,7 +152,7 @@ FlowMatchingPair MakeFlowMatchingPair(const at::Tensor& actions, double time_sca
 
 at::Tensor SampleFlowEuler(const Denoiser& velocity, at::IntArrayRef shape,
                            const at::TensorOptions& options, int n_steps, double time_scale,
-                           at::Generator& gen) {
+                           Generators& gen) {
   MTP_CHECK(n_steps >= 1, "Euler needs >= 1 step");
   at::NoGradGuard no_grad;
   auto x = NoiseLike(at::empty(shape, options), gen);

@@ -17,10 +17,18 @@ namespace mtp::policy {
 // already multiplied by the time scale) -> epsilon or velocity [B, T, A].
 using Denoiser = std::function<at::Tensor(const at::Tensor& x, const at::Tensor& time)>;
 
+// The random streams of a batch. Either one generator for the whole batch (training), or one per
+// batch row (evaluation: episode b draws all of its noise from gens[b], so its result does not
+// depend on which other episodes share the batch).
+using Generators = std::vector<at::Generator>;
+
 // A CPU generator seeded by the caller.
 at::Generator MakeGenerator(uint64_t seed);
 // Standard normal noise of `like`'s shape, drawn on the CPU from `gen`, on `like`'s device.
 at::Tensor NoiseLike(const at::Tensor& like, at::Generator& gen);
+// The same from a batch's streams: one generator draws the whole tensor; B generators (B =
+// like.size(0)) draw row b from gens[b]. One generator and a batch of one give the same numbers.
+at::Tensor NoiseLike(const at::Tensor& like, Generators& gens);
 
 // The DDPM noise schedule (diffusers' "squaredcos_cap_v2"): alpha_bar(s) = cos^2((s + 0.008) /
 // 1.008 * pi / 2), beta_i = min(1 - alpha_bar((i + 1) / N) / alpha_bar(i / N), max_beta).
@@ -48,14 +56,13 @@ at::Tensor DdimStep(const DdpmSchedule& schedule, const at::Tensor& eps, int t, 
 std::vector<int> DdimTimesteps(int train_steps, int steps);
 
 // Full DDPM sampling from N(0, I) of `shape` over all schedule.steps steps.
-at::Tensor SampleDdpm(const DdpmSchedule& schedule, const Denoiser& denoiser,
-                      at::IntArrayRef shape, const at::TensorOptions& options, at::Generator& gen,
-                      bool clip_sample = true);
+at::Tensor SampleDdpm(const DdpmSchedule& schedule, const Denoiser& denoiser, at::IntArrayRef shape,
+                      const at::TensorOptions& options, Generators& gens, bool clip_sample = true);
 
 // DDIM sampling with `steps` steps.
-at::Tensor SampleDdim(const DdpmSchedule& schedule, const Denoiser& denoiser,
-                      at::IntArrayRef shape, const at::TensorOptions& options, int steps,
-                      double eta, at::Generator& gen, bool clip_sample = true);
+at::Tensor SampleDdim(const DdpmSchedule& schedule, const Denoiser& denoiser, at::IntArrayRef shape,
+                      const at::TensorOptions& options, int steps, double eta, Generators& gens,
+                      bool clip_sample = true);
 
 // Conditional flow matching training pair for z_t = t a + (1 - t) e: the interpolant, the time
 // fed to the network (t * time_scale) and the target velocity a - e.
@@ -69,6 +76,6 @@ FlowMatchingPair MakeFlowMatchingPair(const at::Tensor& actions, double time_sca
 // Euler integration of the velocity field from t = 0 (noise) to t = 1 in n_steps equal steps.
 at::Tensor SampleFlowEuler(const Denoiser& velocity, at::IntArrayRef shape,
                            const at::TensorOptions& options, int n_steps, double time_scale,
-                           at::Generator& gen);
+                           Generators& gens);
 
 }  // namespace mtp::policy

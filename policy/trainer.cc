@@ -1,4 +1,5 @@
 #include "policy/trainer.h"
+#include "common/config_fields.h"
 
 #include <ATen/Parallel.h>
 #include <torch/cuda.h>

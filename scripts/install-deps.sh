@@ -12,6 +12,10 @@ PACKAGES=(
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libepoxy-dev
   libhdf5-dev
   libtorch-dev
+  # libtorch calls whatever libblas.so.3 the system provides; without OpenBLAS that is the
+  # reference BLAS (about 6 GFLOP/s: one quick U-Net call 4.99 ms instead of 0.93 ms).
+  libopenblas0-openmp
+  gnuplot-nox
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libbenchmark-dev libgtest-dev libgmock-dev
 )

@@ -65,14 +65,13 @@ std::string PolicyList() {
 }
 
 void RunTrain(const TrainArgs& a) {
-  policy::PolicyConfig config;
-  policy::FindPolicy(a.policy);  // a bad name fails before any file is read
-  policy::ApplyYamlFile(policy::PresetPath(a.preset), &config);
-  policy::ApplyPolicyVariant(a.policy, &config);
-  if (!a.config_file.empty()) policy::ApplyYamlFile(a.config_file, &config);
-  if (a.iterations > 0) config.train.iterations = a.iterations;
-  config.task = a.task;
-  config.Validate();
+  policy::ConfigLayers layers;
+  layers.policy = a.policy;
+  layers.preset = a.preset;
+  layers.config_file = a.config_file;
+  layers.iterations = a.iterations;
+  layers.task = a.task;
+  const policy::PolicyConfig config = policy::BuildConfig(layers);
   policy::CheckDevice(a.device);
 
   tasks::ReadOptions read;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/config_fields.h"
 #include "policy/config.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
@@ -52,9 +53,10 @@ std::vector<int> SelectedPresets() {
 }
 
 PolicyConfig Preset(int index, const std::string& policy) {
-  PolicyConfig c;
-  ApplyYamlFile(PresetPath(kPresets[index]), &c);
-  ApplyPolicyVariant(policy, &c);
+  ConfigLayers layers;
+  layers.policy = policy;
+  layers.preset = kPresets[index];
+  PolicyConfig c = BuildConfig(layers);
   c.action_dim = 4;  // pd_ee_delta_pos
   c.state_dim = 25;  // qpos 9, qvel 9, tcp pose 7
   return c;
@@ -99,7 +101,7 @@ void RunPredict(benchmark::State& state, PolicyConfig c) {
 
 void BM_FlowEuler(benchmark::State& state) {
   auto c = Preset(state.range(0), "fp");
-  c.flow.n_steps = static_cast<int>(state.range(1));
+  c.flow_matching.n_steps = static_cast<int>(state.range(1));
   state.SetLabel(kPresets[state.range(0)]);
   RunPredict(state, c);
 }

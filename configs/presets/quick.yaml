@@ -20,7 +20,7 @@ diffusion:
   train_steps: 100
   sampler: ddpm
   ddim_steps: 10
-flow:
+flow_matching:
   n_steps: 10
   time_scale: 20
 train:

@@ -1,4 +1,5 @@
 #include "policy/config.h"
+#include "common/config_fields.h"
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
@@ -66,7 +67,7 @@ TEST(ConfigTest, ExpandedYamlRoundTripsEveryField) {
   c.train.seed = 1234567890123ULL;
   c.diffusion.sampler = "ddim";
   const std::string text = ToYamlText(c);
-  const PolicyConfig back = ConfigFromYamlText(text, "test");
+  const PolicyConfig back = FromYamlText<PolicyConfig>(text, "test");
   EXPECT_EQ(FlattenConfig(back), FlattenConfig(c));
   EXPECT_EQ(back.train.lr, 3.3e-4);
   EXPECT_EQ(back.train.seed, 1234567890123ULL);

@@ -2,6 +2,7 @@
 // hand formula written here from the layer list (independently of the module code), and the
 // ResNet18 trunk against torchvision's published count.
 #include "policy/networks.h"
+#include "common/config_fields.h"
 
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>

@@ -61,16 +61,35 @@ TEST(SamplersTest, OneDdpmStepByHand) {
 TEST(SamplersTest, SamplersAreReproducibleFromTheGenerator) {
   Denoiser zero = [](const at::Tensor& x, const at::Tensor&) { return at::zeros_like(x); };
   const auto s = DdpmSchedule::SquaredCosine(100);
-  auto g1 = MakeGenerator(5), g2 = MakeGenerator(5), g3 = MakeGenerator(6);
+  Generators g1{MakeGenerator(5)}, g2{MakeGenerator(5)}, g3{MakeGenerator(6)};
   auto a = SampleDdim(s, zero, {2, 16, 3}, at::kFloat, 10, 1.0, g1);
   auto b = SampleDdim(s, zero, {2, 16, 3}, at::kFloat, 10, 1.0, g2);
   auto c = SampleDdim(s, zero, {2, 16, 3}, at::kFloat, 10, 1.0, g3);
   EXPECT_TRUE(at::equal(a, b));
   EXPECT_FALSE(at::equal(a, c));
   // A zero velocity field leaves the initial noise unchanged.
-  auto g4 = MakeGenerator(9), g5 = MakeGenerator(9);
+  Generators g4{MakeGenerator(9)};
+  auto g5 = MakeGenerator(9);
   auto v = SampleFlowEuler(zero, {4, 2}, at::kFloat, 7, 20.0, g4);
   EXPECT_TRUE(at::equal(v, at::randn({4, 2}, g5)));
+}
+
+TEST(SamplersTest, PerRowGeneratorsMakeEachRowIndependentOfItsBatch) {
+  // Episode b of a batch draws from gens[b] only: row 1 of a batch of three equals the same
+  // stream sampled alone, and a different stream beside it changes nothing.
+  Denoiser zero = [](const at::Tensor& x, const at::Tensor&) { return at::zeros_like(x); };
+  const auto s = DdpmSchedule::SquaredCosine(100);
+  Generators batch{MakeGenerator(1), MakeGenerator(2), MakeGenerator(3)};
+  Generators other{MakeGenerator(7), MakeGenerator(2), MakeGenerator(8)};
+  Generators alone{MakeGenerator(2)};
+  auto a = SampleDdpm(s, zero, {3, 16, 4}, at::kFloat, batch);
+  auto b = SampleDdpm(s, zero, {3, 16, 4}, at::kFloat, other);
+  auto c = SampleDdpm(s, zero, {1, 16, 4}, at::kFloat, alone);
+  EXPECT_TRUE(at::equal(a[1], c[0]));
+  EXPECT_TRUE(at::equal(a[1], b[1]));
+  EXPECT_FALSE(at::equal(a[0], b[0]));
+  Generators wrong{MakeGenerator(1), MakeGenerator(2)};
+  EXPECT_DEATH(SampleDdpm(s, zero, {3, 16, 4}, at::kFloat, wrong), "generators");
 }
 
 // A small MLP denoiser on 2-D points with a sinusoidal time embedding.
@@ -148,18 +167,18 @@ ToyNet TrainToy(Kind kind) {
 
 TEST(SamplersTest, FlowMatchingLearnsTwoModes) {
   auto net = TrainToy(Kind::kFlow);
-  auto gen = MakeGenerator(11);
+  Generators gen{MakeGenerator(11)};
   Denoiser v = [&](const at::Tensor& x, const at::Tensor& t) { return net->forward(x, t); };
   ExpectTwoModes(SampleFlowEuler(v, {3000, 2}, at::kFloat, 16, 20.0, gen));
 }
 
 TEST(SamplersTest, DdpmLearnsTwoModes) {
   auto net = TrainToy(Kind::kDdpm);
-  auto gen = MakeGenerator(12);
+  Generators gen{MakeGenerator(12)};
   Denoiser eps = [&](const at::Tensor& x, const at::Tensor& t) { return net->forward(x, t); };
   const auto s = DdpmSchedule::SquaredCosine(100);
   ExpectTwoModes(SampleDdpm(s, eps, {3000, 2}, at::kFloat, gen));
-  auto gen2 = MakeGenerator(13);
+  Generators gen2{MakeGenerator(13)};
   ExpectTwoModes(SampleDdim(s, eps, {3000, 2}, at::kFloat, 10, 0.0, gen2));
 }
 

@@ -1,0 +1,107 @@
+#include "policy/unet/unet_policy.h"
+
+#include <ATen/ATen.h>
+#include <torch/nn/functional/loss.h>
+
+#include "common/config.h"
+#include "common/error.h"
+
+namespace mtp::policy {
+
+void ValidateUnetConfig(const PolicyConfig& c) {
+  const int levels = static_cast<int>(c.unet.down_dims.size());
+  Require(levels >= 1, "unet.down_dims", "a non-empty list", JoinInts(c.unet.down_dims));
+  // Every level but the last halves the horizon; the skip connections need exact halving.
+  Require(c.obs.pred_horizon % (1 << (levels - 1)) == 0, "obs.pred_horizon",
+          Msg("divisible by 2^(levels-1) = ", 1 << (levels - 1)).c_str(), c.obs.pred_horizon);
+  for (int d : c.unet.down_dims) {
+    Require(d >= c.unet.n_groups && d % c.unet.n_groups == 0, "unet.down_dims",
+            Msg("multiples of unet.n_groups = ", c.unet.n_groups).c_str(),
+            JoinInts(c.unet.down_dims));
+  }
+  Require(c.unet.kernel_size >= 1 && c.unet.kernel_size % 2 == 1, "unet.kernel_size",
+          "odd and >= 1", c.unet.kernel_size);
+  Require(c.unet.n_groups >= 1, "unet.n_groups", ">= 1", c.unet.n_groups);
+  Require(c.unet.time_embed_dim >= 4 && c.unet.time_embed_dim % 2 == 0, "unet.time_embed_dim",
+          "even and >= 4", c.unet.time_embed_dim);
+  Require(c.diffusion.train_steps >= 2, "diffusion.train_steps", ">= 2", c.diffusion.train_steps);
+  Require(c.diffusion.sampler == "ddpm" || c.diffusion.sampler == "ddim", "diffusion.sampler",
+          "'ddpm' or 'ddim'", c.diffusion.sampler);
+  Require(c.diffusion.ddim_steps >= 1 && c.diffusion.ddim_steps <= c.diffusion.train_steps,
+          "diffusion.ddim_steps", "in [1, train_steps]", c.diffusion.ddim_steps);
+  Require(c.diffusion.ddim_eta >= 0.0 && c.diffusion.ddim_eta <= 1.0, "diffusion.ddim_eta",
+          "in [0, 1]", c.diffusion.ddim_eta);
+  Require(c.flow_matching.n_steps >= 1, "flow_matching.n_steps", ">= 1", c.flow_matching.n_steps);
+  Require(c.flow_matching.time_scale > 0.0, "flow_matching.time_scale", "> 0",
+          c.flow_matching.time_scale);
+}
+
+UnetPolicy::UnetPolicy(const PolicyConfig& config, const at::Device& device, Objective objective)
+    : Policy(config, device), objective_(objective) {
+  net_ = ObsUnetNet(config_);
+  net_->encoder()->SetChannelsLast(config_.train.channels_last);
+  net_->to(device_);
+  schedule_ = DdpmSchedule::SquaredCosine(config_.diffusion.train_steps);
+}
+
+at::Tensor UnetPolicy::PredictChunk(const ObsWindow& window, Generators& gen) {
+  MTP_CHECK(normalizer_.defined(), "PredictChunk before the normaliser was set");
+  at::NoGradGuard no_grad;
+  const at::Tensor& rgb = window.rgb;
+  const at::Tensor& state = window.state;
+  const int64_t b = rgb.size(0);
+  if (state.dim() != 3 || state.size(0) != b || state.size(1) != config_.obs.n_obs_steps ||
+      state.size(2) != config_.state_dim) {
+    throw InputError(Msg("observation window state has shape ", state.sizes(), ", expected [", b,
+                         ", ", config_.obs.n_obs_steps, ", ", config_.state_dim, "]"));
+  }
+  ScopedStage chunk_stage(stage_times_, "chunk");
+  at::Tensor obs;
+  {
+    ScopedStage s(stage_times_, "spatial_encoder");
+    auto images = PrepareEvalImages(rgb);
+    obs = net_->EncodeObs(images,
+                          normalizer_.NormalizeState(state.to(device_, at::kFloat).contiguous()));
+  }
+  Denoiser denoiser = [&](const at::Tensor& x, const at::Tensor& t) {
+    ScopedStage s(stage_times_, "sampler_step");
+    return net_->forward(x, t, obs);
+  };
+  const std::vector<int64_t> shape = {b, config_.obs.pred_horizon, config_.action_dim};
+  const auto options = at::TensorOptions().device(device_).dtype(at::kFloat);
+  at::Tensor x;
+  if (objective_ == Objective::kFlowMatching) {
+    x = SampleFlowEuler(denoiser, shape, options, config_.flow_matching.n_steps,
+                        config_.flow_matching.time_scale, gen);
+  } else if (config_.diffusion.sampler == "ddim") {
+    x = SampleDdim(schedule_, denoiser, shape, options, config_.diffusion.ddim_steps,
+                   config_.diffusion.ddim_eta, gen, config_.diffusion.clip_sample);
+  } else {
+    x = SampleDdpm(schedule_, denoiser, shape, options, gen, config_.diffusion.clip_sample);
+  }
+  return normalizer_.UnnormalizeAction(x);
+}
+
+LossOutput UnetPolicy::ComputeLoss(const Batch& batch, at::Generator& gen) {
+  MTP_CHECK(normalizer_.defined(), "ComputeLoss before the normaliser was set");
+  CheckBatch(batch);
+  auto images = ImagesToFloat(batch.rgb.to(device_));
+  auto state = normalizer_.NormalizeState(batch.state.to(device_));
+  auto actions = normalizer_.NormalizeAction(batch.action.to(device_));
+  auto obs = net_->EncodeObs(images, state);
+  LossOutput out;
+  if (objective_ == Objective::kFlowMatching) {
+    auto pair = MakeFlowMatchingPair(actions, config_.flow_matching.time_scale, gen);
+    out.loss = at::mse_loss(net_->forward(pair.z_t, pair.time, obs), pair.target);
+  } else {
+    auto noise = NoiseLike(actions, gen);
+    auto t = at::randint(0, schedule_.steps, {actions.size(0)}, gen,
+                         at::TensorOptions().dtype(at::kLong));
+    auto noisy = AddNoise(schedule_, actions, noise, t);
+    out.loss = at::mse_loss(net_->forward(noisy, t.to(device_, at::kFloat), obs), noise);
+  }
+  out.metrics["loss"] = out.loss.item<double>();
+  return out;
+}
+
+}  // namespace mtp::policy

@@ -1,0 +1,34 @@
+// DP and FP (policies.md "DP", "FP"): the shared observation path (one image encoder per
+// observation step + agent state) and Diffusion Policy's conditional U-Net, trained as a DDPM
+// noise predictor (DP) or a conditional flow-matching velocity field (FP).
+#pragma once
+
+#include "policy/policy.h"
+
+namespace mtp::policy {
+
+// The U-Net family's config checks (unet, diffusion and flow_matching blocks, and the horizon
+// the U-Net can halve); InputError naming the field.
+void ValidateUnetConfig(const PolicyConfig& config);
+
+// DP and FP: the shared observation path (image encoder per step + state) and conditional U-Net,
+// trained as a DDPM noise predictor (DP) or a flow-matching velocity field (FP).
+class UnetPolicy : public Policy {
+ public:
+  enum class Objective { kDiffusion, kFlowMatching };
+  UnetPolicy(const PolicyConfig& config, const at::Device& device, Objective objective);
+
+  torch::nn::Module& network() override { return *net_; }
+  ObsUnetNet& net() { return net_; }
+  using Policy::PredictChunk;
+  at::Tensor PredictChunk(const ObsWindow& window, Generators& gens) override;
+  LossOutput ComputeLoss(const Batch& batch, at::Generator& gen) override;
+  Objective objective() const { return objective_; }
+
+ private:
+  Objective objective_;
+  ObsUnetNet net_{nullptr};
+  DdpmSchedule schedule_;
+};
+
+}  // namespace mtp::policy
