@@ -1,5 +1,7 @@
 #include "common/config_fields.h"
 
+#include <cstdio>
+#include <cstdlib>
 #include <set>
 
 namespace mtp {
@@ -40,6 +42,13 @@ YAML::Node Lookup(const YAML::Node& root, const std::string& path) {
 }
 
 }  // namespace
+
+std::string ShortestDouble(double value) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.15g", value);
+  if (std::strtod(buf, nullptr) != value) std::snprintf(buf, sizeof buf, "%.17g", value);
+  return buf;
+}
 
 void ConfigFields::AddCustom(const std::string& key,
                              std::function<void(const YAML::Node&, const std::string&)> read,
@@ -103,7 +112,6 @@ YAML::Node ParseYamlText(const std::string& text, const std::string& where) {
 
 std::string EmitYaml(const YAML::Node& node) {
   YAML::Emitter out;
-  out.SetDoublePrecision(15);
   out << node;
   return out.c_str();
 }

@@ -28,6 +28,10 @@
 
 namespace mtp {
 
+// The shortest of %.15g / %.17g that reads back as exactly `value` ("0.1", not
+// "0.10000000000000001"), so expanded configs stay readable and still round-trip.
+std::string ShortestDouble(double value);
+
 class ConfigFields {
  public:
   // A leaf field at the current section: read with YAML's conversion of T, written back as is.
@@ -44,6 +48,7 @@ class ConfigFields {
           }
         },
         [value] {
+          if constexpr (std::is_floating_point_v<T>) return YAML::Node(ShortestDouble(*value));
           YAML::Node n(*value);
           if constexpr (!std::is_arithmetic_v<T> && !std::is_same_v<T, std::string>) {
             n.SetStyle(YAML::EmitterStyle::Flow);
@@ -123,7 +128,7 @@ C FromYamlText(const std::string& text, const std::string& where) {
   return config;
 }
 
-// Emits YAML with doubles at 15 significant digits (decimal inputs round-trip exactly).
+// Emits a YAML node as text.
 std::string EmitYaml(const YAML::Node& node);
 
 // The fully expanded config as YAML text (every field, defaults included).

@@ -83,7 +83,7 @@ TEST(ConfigFieldsTest, ExpandedYamlRoundTripsEveryField) {
   o.on = true;
   o.inner.steps = -4;
   o.inner.dims = {7};
-  o.middle.deep.rate = 0.1;  // 15 significant digits reproduce the decimal exactly
+  o.middle.deep.rate = 0.1;  // written as "0.1", read back as the same double
   const std::string text = ToYamlText(o);
   const Outer back = FromYamlText<Outer>(text, "test");
   EXPECT_EQ(FlattenConfig(back), FlattenConfig(o));
@@ -92,6 +92,9 @@ TEST(ConfigFieldsTest, ExpandedYamlRoundTripsEveryField) {
   EXPECT_EQ(flat.size(), 6u);
   EXPECT_EQ(flat.at("middle.deep.rate"), "0.1");
   EXPECT_EQ(flat.at("inner.dims"), "[7]");
+  Deep third;
+  third.rate = 1.0 / 3.0;  // needs 17 digits to read back exactly
+  EXPECT_EQ(FromYamlText<Deep>(ToYamlText(third), "test").rate, 1.0 / 3.0);
   // Reading a file that does not parse names the source.
   try {
     FromYamlText<Outer>("a: [1", "record 'r.json'");
