@@ -67,7 +67,7 @@ Observation Env::Reset(std::uint64_t seed, int episode) {
   return Observe();
 }
 
-StepResult Env::Step(const Eigen::VectorXd& action) {
+StepResult Env::Step(const Eigen::VectorXd& action, bool render) {
   if (action.size() != controller_->action_dim())
     throw InputError(Msg("action has ", action.size(), " values, control mode '", control_mode_,
                          "' expects ", controller_->action_dim()));
@@ -85,7 +85,7 @@ StepResult Env::Step(const Eigen::VectorXd& action) {
   r.success = r.flags.success();
   r.truncated = elapsed_steps_ >= task_->max_episode_steps();
   r.elapsed_steps = elapsed_steps_;
-  r.obs = Observe();
+  r.obs = Observe(render);
   return r;
 }
 

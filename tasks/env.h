@@ -77,7 +77,8 @@ class Env {
   // episode (saturation_jitter's factor) use it; distractor placement uses the seed.
   Observation Reset(std::uint64_t seed, int episode = 0);
   // One control step (1 / 20 s). Throws InputError for a wrong-length or non-finite action.
-  StepResult Step(const Eigen::VectorXd& action);
+  // With `render` false the observation's rgb is left empty (RenderCamera() draws it later).
+  StepResult Step(const Eigen::VectorXd& action, bool render = true);
   // Observation of the current state (renders if a renderer is attached and `render`).
   Observation Observe(bool render = true);
   Flags Evaluate() const;

@@ -14,5 +14,6 @@ void AddReplayCommand(CLI::App& app);  // re-simulate a dataset
 void AddFlowCommand(CLI::App& app);    // optical flow between two images
 void AddTrainCommand(CLI::App& app);   // train a policy
 void AddFlowAccuracyCommand(CLI::App& app);  // flow-accuracy suite -> results/flow_accuracy.md
+void AddProfileCommand(CLI::App& app);       // per-stage inference latency, closed loop
 
 }  // namespace mtp::cli

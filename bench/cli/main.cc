@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   mtp::cli::AddFlowCommand(app);
   mtp::cli::AddTrainCommand(app);
   mtp::cli::AddFlowAccuracyCommand(app);
+  mtp::cli::AddProfileCommand(app);
 
   spdlog::set_pattern("[%H:%M:%S] [%^%l%$] %v");
   spdlog::set_default_logger(spdlog::stderr_color_mt("mtpbench"));

@@ -1,0 +1,212 @@
+// `mtpbench profile`: runs a policy closed loop in its task with real renders and prints a
+// per-stage latency table (median and 95th percentile): physics, render, optical flow, the
+// encoders, TempoFormer / fusion, each sampler step (one U-Net call), the whole chunk, and the
+// control step. Optionally writes a Chrome trace-event JSON (Perfetto, chrome://tracing).
+//
+//   mtpbench profile --checkpoint runs/mtp.ckpt --task PushCube [--steps 100] [--condition C]
+//       [--trace trace.json]
+//   mtpbench profile --policy mtp --preset quick --task PushCube     # fresh weights
+#include <ATen/Parallel.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "bench/cli/commands.h"
+#include "common/error.h"
+#include "common/machine.h"
+#include "policy/checkpoint.h"
+#include "policy/config.h"
+#include "policy/policy.h"
+#include "policy/registry.h"
+#include "policy/stage_timer.h"
+#include "policy/trainer.h"
+#include "sim/render/renderer.h"
+#include "tasks/env.h"
+#include "tasks/registry.h"
+
+namespace mtp::cli {
+namespace {
+
+struct ProfileArgs {
+  std::string checkpoint, policy, preset = "quick", task, condition = "clean", trace;
+  std::string device = "cpu";
+  int steps = 100;
+  int warmup = 16;  // control steps run before timing starts (first chunks, allocator warm-up)
+  uint64_t seed = 10000;
+  uint64_t sampling_seed = 42;
+  int threads = 0;  // torch intra-op threads; 0 = leave the default
+};
+
+// The observation as the policy takes it: the frame and the agent state as float tensors.
+policy::Observation ToPolicyObservation(const tasks::Observation& o) {
+  policy::Observation p;
+  p.rgb = at::from_blob(o.rgb.data, {o.rgb.rows, o.rgb.cols, 3}, at::kByte).clone();
+  const Eigen::VectorXd s = o.AgentState();
+  p.state = at::empty({s.size()}, at::kFloat);
+  for (int i = 0; i < s.size(); ++i) p.state[i] = static_cast<float>(s[i]);
+  return p;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(pos);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (v[hi] - v[lo]) * (pos - static_cast<double>(lo));
+}
+
+std::unique_ptr<policy::Policy> MakeProfiledPolicy(const ProfileArgs& a, int action_dim,
+                                                   int state_dim) {
+  const at::Device device(a.device);
+  if (!a.checkpoint.empty()) return policy::LoadPolicy(a.checkpoint, device);
+  policy::ConfigLayers layers;
+  layers.policy = a.policy;
+  layers.preset = a.preset;
+  layers.task = a.task;
+  policy::PolicyConfig c = policy::BuildConfig(layers);
+  c.action_dim = action_dim;
+  c.state_dim = state_dim;
+  auto p = policy::MakePolicy(c, device);
+  // Fresh weights: statistics spanning [-1, 1] (normalisation is then the identity).
+  p->set_normalizer({-at::ones({state_dim}), at::ones({state_dim}), -at::ones({action_dim}),
+                     at::ones({action_dim})});
+  return p;
+}
+
+void RunProfile(const ProfileArgs& a) {
+  if (a.checkpoint.empty() == a.policy.empty()) {
+    throw InputError("profile needs exactly one of --checkpoint CKPT or --policy NAME");
+  }
+  if (a.steps < 1) throw InputError(Msg("--steps must be >= 1, got ", a.steps));
+  if (a.warmup < 0) throw InputError(Msg("--warmup must be >= 0, got ", a.warmup));
+  policy::CheckDevice(a.device);
+  if (a.threads > 0) at::set_num_threads(a.threads);
+  tasks::EnvConfig ec;
+  ec.task = a.task;
+  ec.condition = a.condition;
+  ec.Validate();
+  auto renderer = sim::Renderer::Create();
+  tasks::Env env(ec, renderer.get());
+  tasks::Observation obs = env.Reset(a.seed);
+  auto policy = MakeProfiledPolicy(a, env.action_dim(), static_cast<int>(obs.AgentState().size()));
+  if (policy->needs_gt_flow()) {
+    throw InputError(Msg("policy '", policy->config().policy,
+                         "' reads ground-truth flow; profile it with `mtpbench eval` instead"));
+  }
+  policy->Reset(1);
+  auto gen = policy::MakeGenerator(a.sampling_seed);
+  policy::StageTimes times;
+  const int total = a.warmup + a.steps;
+  for (int step = 0; step < total; ++step) {
+    if (step == a.warmup) {
+      times.Clear();
+      policy->set_stage_times(&times);
+    }
+    policy::StageTimes* t = step >= a.warmup ? &times : nullptr;
+    policy::ScopedStage control(t, "control_step");
+    at::Tensor action;
+    {
+      policy::ScopedStage s(t, "policy");
+      action = policy->SelectAction(ToPolicyObservation(obs), gen);
+    }
+    Eigen::VectorXd act(action.numel());
+    for (int i = 0; i < act.size(); ++i) act[i] = action[i].item<double>();
+    tasks::StepResult r;
+    {
+      policy::ScopedStage s(t, "physics");
+      r = env.Step(act, /*render=*/false);
+    }
+    {
+      policy::ScopedStage s(t, "render");
+      r.obs.rgb = env.RenderCamera(env.task().policy_camera());
+    }
+    obs = std::move(r.obs);
+    if (env.elapsed_steps() >= env.max_episode_steps()) obs = env.Reset(a.seed + step + 1);
+  }
+  policy->set_stage_times(nullptr);
+
+  // Per-stage statistics, in order of first appearance.
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<double>> ms;
+  for (const auto& iv : times.intervals()) {
+    if (!ms.count(iv.stage)) order.push_back(iv.stage);
+    ms[iv.stage].push_back((iv.end_us - iv.begin_us) / 1000.0);
+  }
+  // Outer stages first: control step, its parts, then the policy's inner stages.
+  const std::vector<std::string> preferred = {"control_step", "physics", "render",
+                                              "policy",       "flow",    "chunk"};
+  std::stable_sort(order.begin(), order.end(), [&](const std::string& x, const std::string& y) {
+    auto rank = [&](const std::string& s) {
+      auto it = std::find(preferred.begin(), preferred.end(), s);
+      return it == preferred.end() ? preferred.size() : static_cast<size_t>(it - preferred.begin());
+    };
+    return rank(x) < rank(y);
+  });
+  const double step_total = [&] {
+    double sum = 0;
+    for (double v : ms["control_step"]) sum += v;
+    return sum;
+  }();
+  const MachineInfo machine = CurrentMachine();
+  std::printf("profile: %s on %s (%s), %d control steps after %d warm-up, %lld chunks\n",
+              policy->config().policy.c_str(), a.task.c_str(), a.condition.c_str(), a.steps,
+              a.warmup, static_cast<long long>(ms.count("chunk") ? ms["chunk"].size() : 0));
+  std::printf("machine: %s, %d cores, torch threads %d, BLAS %s\n\n", machine.cpu.c_str(),
+              machine.cores, at::get_num_threads(), machine.blas.c_str());
+  std::printf("| stage | calls | median ms | p95 ms | mean ms | per control step ms | share |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const auto& stage : order) {
+    const auto& v = ms[stage];
+    double sum = 0;
+    for (double x : v) sum += x;
+    std::printf("| %s | %zu | %.3f | %.3f | %.3f | %.3f | %.1f%% |\n", stage.c_str(), v.size(),
+                Percentile(v, 0.5), Percentile(v, 0.95), sum / static_cast<double>(v.size()),
+                sum / a.steps, step_total > 0 ? 100.0 * sum / step_total : 0.0);
+  }
+  if (!a.trace.empty()) {
+    nlohmann::json events = nlohmann::json::array();
+    for (const auto& iv : times.intervals()) {
+      events.push_back({{"name", iv.stage},
+                        {"ph", "X"},
+                        {"ts", iv.begin_us},
+                        {"dur", iv.end_us - iv.begin_us},
+                        {"pid", 1},
+                        {"tid", 1},
+                        {"args", {{"depth", iv.depth}}}});
+    }
+    const nlohmann::json trace = {{"traceEvents", events}, {"displayTimeUnit", "ms"}};
+    std::ofstream out(a.trace);
+    if (!out) throw SystemError(Msg("cannot write trace '", a.trace, "'"));
+    out << trace.dump() << "\n";
+    if (!out) throw SystemError(Msg("cannot write trace '", a.trace, "'"));
+    spdlog::info("trace: {} events -> {}", events.size(), a.trace);
+  }
+}
+
+}  // namespace
+
+void AddProfileCommand(CLI::App& app) {
+  auto a = std::make_shared<ProfileArgs>();
+  auto* cmd = app.add_subcommand(
+      "profile", "per-stage inference latency of a policy run closed loop in its task");
+  cmd->add_option("--checkpoint", a->checkpoint, "trained checkpoint to profile");
+  cmd->add_option("--policy", a->policy, "or: a registered policy with fresh weights");
+  cmd->add_option("--preset", a->preset, "preset of --policy")->capture_default_str();
+  cmd->add_option("--task", a->task, "task to run in, e.g. PushCube")->required();
+  cmd->add_option("--condition", a->condition, "visual condition")->capture_default_str();
+  cmd->add_option("--steps", a->steps, "control steps timed")->capture_default_str();
+  cmd->add_option("--warmup", a->warmup, "control steps run before timing")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "env seed of the first episode")->capture_default_str();
+  cmd->add_option("--sampling-seed", a->sampling_seed, "policy noise seed")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "torch threads (0 = default)")->capture_default_str();
+  cmd->add_option("--device", a->device, "cpu | cuda | cuda:N")->capture_default_str();
+  cmd->add_option("--trace", a->trace, "write a Chrome trace-event JSON here");
+  cmd->callback([a] { RunProfile(*a); });
+}
+
+}  // namespace mtp::cli
