@@ -1,4 +1,12 @@
-add_library(mtp_common config.cc config_fields.cc machine.cc progress.cc)
+# The commit the binaries are built from, regenerated at every build (cmake/git_info.cmake).
+set(git_info_cc ${CMAKE_CURRENT_BINARY_DIR}/git_info.cc)
+add_custom_target(mtp_git_info
+                  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${git_info_cc}
+                          -P ${PROJECT_SOURCE_DIR}/cmake/git_info.cmake
+                  BYPRODUCTS ${git_info_cc}
+                  COMMENT "git describe")
+add_library(mtp_common config.cc config_fields.cc machine.cc progress.cc ${git_info_cc})
+add_dependencies(mtp_common mtp_git_info)
 target_include_directories(mtp_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(mtp_common PRIVATE MTP_SOURCE_DIR="${MTP_SOURCE_DIR}")
 target_link_libraries(mtp_common PUBLIC yaml-cpp spdlog::spdlog Eigen3::Eigen)

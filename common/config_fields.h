@@ -17,6 +17,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Core>
+
 #include <functional>
 #include <map>
 #include <string>
@@ -53,6 +55,37 @@ class ConfigFields {
           if constexpr (!std::is_arithmetic_v<T> && !std::is_same_v<T, std::string>) {
             n.SetStyle(YAML::EmitterStyle::Flow);
           }
+          return n;
+        });
+  }
+  // A fixed-size vector as a YAML sequence of N numbers.
+  template <typename Scalar, int N>
+  void Add(const std::string& key, Eigen::Matrix<Scalar, N, 1>* value) {
+    static_assert(N > 0, "fixed-size vectors only");
+    AddCustom(
+        key,
+        [value](const YAML::Node& node, const std::string& where) {
+          std::vector<Scalar> v;
+          try {
+            v = node.as<std::vector<Scalar>>();
+          } catch (const YAML::Exception&) {
+          }
+          if (static_cast<int>(v.size()) != N) {
+            throw InputError(Msg("config key '", where, "' must be a list of ", N,
+                                 " numbers, got '", YAML::Dump(node), "'"));
+          }
+          for (int i = 0; i < N; ++i) (*value)[i] = v[i];
+        },
+        [value] {
+          YAML::Node n(YAML::NodeType::Sequence);
+          for (int i = 0; i < N; ++i) {
+            if constexpr (std::is_floating_point_v<Scalar>) {
+              n.push_back(YAML::Node(ShortestDouble((*value)[i])));
+            } else {
+              n.push_back((*value)[i]);
+            }
+          }
+          n.SetStyle(YAML::EmitterStyle::Flow);
           return n;
         });
   }

@@ -12,6 +12,7 @@
 #include <map>
 
 #include "common/config.h"
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "sim/bullet_util.h"
 #include "sim/kinematics.h"
@@ -43,6 +44,23 @@ btScalar AverageFriction(const btCollisionObject* a, const btCollisionObject* b)
 bool AllFinite(const Eigen::VectorXd& v) { return v.allFinite(); }
 
 }  // namespace
+
+void WorldConfig::Describe(ConfigFields* f) {
+  f->Add("sim_freq", &sim_freq);
+  f->Add("control_substeps", &control_substeps);
+  f->Add("internal_substeps", &internal_substeps);
+  f->Add("solver_iterations", &solver_iterations);
+  f->Add("contact_margin", &contact_margin);
+  f->Add("gravity", &gravity);
+  f->Add("default_friction", &default_friction);
+  f->Add("default_restitution", &default_restitution);
+  f->Add("robot_urdf", &robot_urdf);
+  f->Add("drive_stiffness", &drive_stiffness);
+  f->Add("drive_damping", &drive_damping);
+  f->Add("drive_force_limit", &drive_force_limit);
+  f->Add("finger_friction", &finger_friction);
+  f->Add("robot_self_collision", &robot_self_collision);
+}
 
 void WorldConfig::Validate() const {
   Require(sim_freq > 0 && std::isfinite(sim_freq), "world.sim_freq", "> 0", sim_freq);

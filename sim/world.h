@@ -2,9 +2,6 @@
 // Model vs state as MuJoCo's model/data: everything is built and every id resolved at set-up;
 // the step loop does no string look-ups. Episode state is a WorldState that can be saved and
 // restored exactly.
-//
-// CONTRACT (sim/ owner implements; tasks/ and sim/render/ code against it). Extend freely, but
-// do not change the meaning of what is here without updating every caller.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,6 +12,10 @@
 #include "sim/robot.h"
 #include "sim/scene.h"
 #include "sim/types.h"
+
+namespace mtp {
+class ConfigFields;
+}
 
 namespace mtp::sim {
 
@@ -30,13 +31,14 @@ struct WorldConfig {
   double default_friction = 0.3;
   double default_restitution = 0.0;
   std::string robot_urdf;          // "" = assets/robots/panda/panda.urdf
-  // Added by sim/ (see docs/physics.md): robot drive and contact details.
+  // Robot drive and contact details (docs/physics.md).
   double drive_stiffness = 1000.0;   // N m/rad (N/m for the fingers), ManiSkill's Panda
   double drive_damping = 100.0;      // N m s/rad
   double drive_force_limit = 100.0;  // N m (N)
   double finger_friction = 2.0;      // friction of the finger links (ManiSkill's finger pads)
   bool robot_self_collision = false; // non-adjacent robot links collide (adjacent never do)
   void Validate() const;           // throws InputError naming the bad field
+  void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
 enum class BodyType { kDynamic, kStatic, kKinematic, kVisualOnly };

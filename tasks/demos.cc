@@ -3,6 +3,8 @@
 #include <chrono>
 #include <filesystem>
 
+#include "common/build_info.h"
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "tasks/dataset.h"
 #include "tasks/registry.h"
@@ -72,6 +74,15 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
   }
   if (record != nullptr) record->num_steps = ep.steps;
   return ep;
+}
+
+void DemoConfig::Describe(ConfigFields* f) {
+  f->Add("task", &task);
+  f->Add("episodes", &episodes);
+  f->Add("seed_start", &seed_start);
+  f->Add("out_dir", &out_dir);
+  f->Add("force", &force);
+  f->Add("extra_steps", &extra_steps);
 }
 
 void DemoConfig::Validate() const {
@@ -151,6 +162,9 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   extra["seeds_tried"] = tried_seeds;
   extra["seeds_failed"] = stats.failed_seeds;
   extra["rgb"] = renderer != nullptr;
+  // What made the data: the physics settings and the build, as every run records.
+  extra["physics_yaml"] = ToYamlText(env.config().world);
+  extra["commit"] = BuildCommit();
   stats.h5_path = writer.Finish(extra);
   stats.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -41,6 +41,7 @@ struct DemoConfig {
   bool force = false;                // overwrite an existing output folder
   int extra_steps = 2;               // steps recorded after the first success
   void Validate() const;             // InputError naming the bad field
+  void Describe(ConfigFields* f);    // its fields for YAML (common/config_fields.h)
 };
 
 struct DemoStats {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "tasks/registry.h"
 
@@ -9,23 +10,26 @@ namespace mtp::tasks {
 
 std::vector<std::string> ConditionNames() { return sim::KnownConditions(); }
 
+void EnvConfig::Describe(ConfigFields* f) {
+  f->Add("task", &task);
+  f->Add("control_mode", &control_mode);
+  f->Add("condition", &condition);
+  f->Section("world", &world);
+}
+
 void EnvConfig::Validate() const {
   MakeTask(task);  // throws InputError listing known tasks
   if (!control_mode.empty()) {
     const auto modes = sim::ControllerModes();
     if (std::find(modes.begin(), modes.end(), control_mode) == modes.end()) {
-      std::string known;
-      for (const auto& m : modes) known += (known.empty() ? "" : ", ") + m;
       throw InputError(Msg("env.control_mode: unknown control mode '", control_mode,
-                           "' (known: ", known, ")"));
+                           "' (known: ", JoinNames(modes), ")"));
     }
   }
   const auto conds = ConditionNames();
   if (std::find(conds.begin(), conds.end(), condition) == conds.end()) {
-    std::string known;
-    for (const auto& c : conds) known += (known.empty() ? "" : ", ") + c;
-    throw InputError(
-        Msg("env.condition: unknown condition '", condition, "' (known: ", known, ")"));
+    throw InputError(Msg("env.condition: unknown condition '", condition, "' (known: ",
+                         JoinNames(conds), ")"));
   }
   world.Validate();
 }

@@ -19,6 +19,10 @@
 #include "sim/world.h"
 #include "tasks/task.h"
 
+namespace mtp {
+class ConfigFields;
+}
+
 namespace mtp::tasks {
 
 // The visual conditions of protocol.md (sim::KnownConditions()); "clean" is unperturbed.
@@ -31,6 +35,7 @@ struct EnvConfig {
   sim::WorldConfig world;
   // Throws InputError naming the bad field (unknown task, control mode or condition).
   void Validate() const;
+  void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
 // What a policy sees (tasks.md "Observations"), plus nothing privileged.

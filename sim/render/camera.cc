@@ -2,18 +2,29 @@
 
 #include <cmath>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 
 namespace mtp::sim {
 
-void ValidateCamera(const Camera& c) {
-  if (c.width <= 0 || c.height <= 0)
-    throw InputError(Msg("camera size must be positive, got ", c.width, "x", c.height));
-  if (!(c.fovy > 0 && c.fovy < M_PI))
-    throw InputError(Msg("camera fovy must be in (0, pi) rad, got ", c.fovy));
-  if (!(c.znear > 0 && c.zfar > c.znear))
-    throw InputError(Msg("camera near/far must satisfy 0 < near < far, got ", c.znear, "/", c.zfar));
-  if ((c.target - c.eye).norm() < 1e-12) throw InputError("camera eye and target coincide");
+void Camera::Describe(ConfigFields* f) {
+  f->Add("eye", &eye);
+  f->Add("target", &target);
+  f->Add("width", &width);
+  f->Add("height", &height);
+  f->Add("fovy", &fovy);
+  f->Add("znear", &znear);
+  f->Add("zfar", &zfar);
+}
+
+void Camera::Validate() const {
+  if (width <= 0 || height <= 0)
+    throw InputError(Msg("camera size must be positive, got ", width, "x", height));
+  if (!(fovy > 0 && fovy < M_PI))
+    throw InputError(Msg("camera fovy must be in (0, pi) rad, got ", fovy));
+  if (!(znear > 0 && zfar > znear))
+    throw InputError(Msg("camera near/far must satisfy 0 < near < far, got ", znear, "/", zfar));
+  if ((target - eye).norm() < 1e-12) throw InputError("camera eye and target coincide");
 }
 
 Intrinsics CameraIntrinsics(const Camera& c) {

@@ -18,10 +18,6 @@ struct Intrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;
 };
 
-// Throws InputError naming the bad field if the camera is unusable (size <= 0, fovy outside
-// (0, pi), znear <= 0 or >= zfar, eye == target).
-void ValidateCamera(const Camera& camera);
-
 // Intrinsics (pixels) of `camera`.
 Intrinsics CameraIntrinsics(const Camera& camera);
 

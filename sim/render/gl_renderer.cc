@@ -329,7 +329,7 @@ class GlRenderer final : public Renderer {
     if (poses.size() != num_bodies_)
       throw InputError(Msg("render poses: got ", poses.size(), " poses for a scene of ",
                            num_bodies_, " bodies"));
-    ValidateCamera(camera);
+    camera.Validate();
     if (static_cast<int>(lights.directional.size()) > kMaxLights)
       throw InputError(Msg("lights: at most ", kMaxLights, " directional lights, got ",
                            lights.directional.size()));

@@ -21,7 +21,7 @@ GtFlow ComputeGtFlow(const SceneDescription& scene, const ScenePoses& poses0,
                      const ScenePoses& poses1, const Camera& cam, const cv::Mat& depth0,
                      const cv::Mat& seg0, const cv::Mat& depth1, const cv::Mat& seg1,
                      const GtFlowConfig& cfg) {
-  ValidateCamera(cam);
+  cam.Validate();
   if (poses0.size() != scene.bodies.size() || poses1.size() != scene.bodies.size())
     throw InputError(Msg("gt flow: ", poses0.size(), " and ", poses1.size(),
                          " poses for a scene of ", scene.bodies.size(), " bodies"));

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "common/config.h"
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "sim/render/camera.h"
 #include "sim/render/mesh.h"
@@ -135,6 +136,18 @@ void AddDistractors(uint64_t seed, const SceneDescription& scene,
 
 }  // namespace
 
+void PerturbationConfig::Describe(ConfigFields* f) {
+  f->Add("num_distractors", &num_distractors);
+  f->Add("keep_out", &keep_out);
+  f->Add("min_size", &min_size);
+  f->Add("max_size", &max_size);
+  f->Add("table_lo", &table_lo);
+  f->Add("table_hi", &table_hi);
+  f->Add("image_margin", &image_margin);
+  f->Add("distractor_mesh_dir", &distractor_mesh_dir);
+  f->Add("first_segmentation_id", &first_segmentation_id);
+}
+
 void PerturbationConfig::Validate() const {
   Require(num_distractors >= 0 && num_distractors <= 64, "perturbation.num_distractors",
           "in [0, 64]", num_distractors);
@@ -207,7 +220,7 @@ VisualPerturbation MakePerturbation(const std::string& condition, int episode, u
   if (condition == "blue_light") tint({0, 0, 1});
   if (condition == "saturation_jitter") p.saturation = SaturationFactor(episode);
   if (condition == "static_distractors") {
-    ValidateCamera(camera);
+    camera.Validate();
     AddDistractors(seed, scene, keep_out, camera, cfg, &p);
   }
   return p;

@@ -13,6 +13,10 @@
 #include "sim/render/renderer.h"
 #include "sim/scene.h"
 
+namespace mtp {
+class ConfigFields;
+}
+
 namespace mtp::sim {
 
 struct PerturbationConfig {
@@ -27,6 +31,7 @@ struct PerturbationConfig {
 
   // Throws InputError naming the bad field.
   void Validate() const;
+  void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
 // What one condition changes for one episode.

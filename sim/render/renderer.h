@@ -14,6 +14,10 @@
 
 #include "sim/scene.h"
 
+namespace mtp {
+class ConfigFields;
+}
+
 namespace mtp::sim {
 
 // Pinhole camera from look_at(eye, target) with world z up; vertical field of view fovy.
@@ -26,6 +30,10 @@ struct Camera {
   double fovy = 1.5707963267948966;  // rad
   double znear = 0.01;
   double zfar = 100.0;
+  // Throws InputError naming the bad field if the camera is unusable (size <= 0, fovy outside
+  // (0, pi), znear <= 0 or >= zfar, eye == target). Defined in sim/render/camera.cc.
+  void Validate() const;
+  void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
 struct DirectionalLight {

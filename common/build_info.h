@@ -1,0 +1,9 @@
+// What the binary was built from, for run records and dataset metadata.
+#pragma once
+
+namespace mtp {
+
+// `git describe --always --dirty` of the source tree at build time ("unknown" outside git).
+const char* BuildCommit();
+
+}  // namespace mtp
