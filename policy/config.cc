@@ -122,6 +122,20 @@ void TrainConfig::Describe(ConfigFields* f) {
   f->Add("channels_last", &channels_last);
 }
 
+void ActConfig::Describe(ConfigFields* f) {
+  f->Add("d_model", &d_model);
+  f->Add("heads", &heads);
+  f->Add("ff_dim", &ff_dim);
+  f->Add("enc_layers", &enc_layers);
+  f->Add("dec_layers", &dec_layers);
+  f->Add("cvae_layers", &cvae_layers);
+  f->Add("dropout", &dropout);
+  f->Add("latent_dim", &latent_dim);
+  f->Add("kl_weight", &kl_weight);
+  f->Add("temporal_ensemble", &temporal_ensemble);
+  f->Add("ensemble_coeff", &ensemble_coeff);
+}
+
 void PolicyConfig::Describe(ConfigFields* f) {
   f->Add("policy", &policy);
   f->Add("task", &task);
@@ -133,6 +147,7 @@ void PolicyConfig::Describe(ConfigFields* f) {
   f->Section("diffusion", &diffusion);
   f->Section("flow_matching", &flow_matching);
   f->Section("train", &train);
+  f->Section("act", &act);
 }
 
 PolicyConfig BuildConfig(const ConfigLayers& layers) {

@@ -79,7 +79,8 @@ TORCH_MODULE(BasicBlock);
 
 }  // namespace
 
-ImageEncoderImpl::ImageEncoderImpl(const EncoderConfig& config) : feature_dim_(config.feature_dim) {
+ImageEncoderImpl::ImageEncoderImpl(const EncoderConfig& config, bool feature_map_only)
+    : feature_dim_(config.feature_dim) {
   nn::Sequential trunk;
   int channels = 0;
   if (config.type == "resnet18") {
@@ -113,14 +114,20 @@ ImageEncoderImpl::ImageEncoderImpl(const EncoderConfig& config) : feature_dim_(c
                          config.type));
   }
   trunk_ = register_module("trunk", trunk);
+  trunk_channels_ = channels;
+  if (feature_map_only) return;
   pool_ = register_module("pool", SpatialSoftmax(channels, config.num_keypoints));
   head_ = register_module("head", nn::Linear(2 * config.num_keypoints, config.feature_dim));
 }
 
-torch::Tensor ImageEncoderImpl::forward(torch::Tensor images) {
+torch::Tensor ImageEncoderImpl::FeatureMap(torch::Tensor images) {
   if (channels_last_) images = images.contiguous(at::MemoryFormat::ChannelsLast);
-  auto features = trunk_->forward(images);
-  return head_->forward(pool_->forward(features));
+  return trunk_->forward(images);
+}
+
+torch::Tensor ImageEncoderImpl::forward(torch::Tensor images) {
+  MTP_CHECK(head_, "ImageEncoder built with feature_map_only has no forward()");
+  return head_->forward(pool_->forward(FeatureMap(images)));
 }
 
 void ImageEncoderImpl::SetChannelsLast(bool on) {

@@ -37,8 +37,14 @@ TORCH_MODULE(SpatialSoftmax);
 // (any H, W >= 16), output [N, feature_dim].
 class ImageEncoderImpl : public torch::nn::Module {
  public:
-  explicit ImageEncoderImpl(const EncoderConfig& config);
+  // With `feature_map_only` the spatial softmax and head are not built (ACT reads the trunk's
+  // feature map as tokens); forward() then must not be called.
+  explicit ImageEncoderImpl(const EncoderConfig& config, bool feature_map_only = false);
   torch::Tensor forward(torch::Tensor images);
+  // The trunk's output [N, trunk_channels(), h, w] before the spatial softmax (h = ceil(H / 32)
+  // for resnet18, H halved once per `channels` entry for "small").
+  torch::Tensor FeatureMap(torch::Tensor images);
+  int trunk_channels() const { return trunk_channels_; }
   // Keep activations in NHWC (channels-last) memory format; converts the conv weights too.
   void SetChannelsLast(bool on);
   int feature_dim() const { return feature_dim_; }
@@ -48,6 +54,7 @@ class ImageEncoderImpl : public torch::nn::Module {
   SpatialSoftmax pool_{nullptr};
   torch::nn::Linear head_{nullptr};
   int feature_dim_ = 0;
+  int trunk_channels_ = 0;
   bool channels_last_ = false;
 };
 TORCH_MODULE(ImageEncoder);

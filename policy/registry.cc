@@ -4,6 +4,7 @@
 
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "policy/act/act_policy.h"
 #include "policy/policy.h"
 #include "policy/unet/unet_policy.h"
 
@@ -20,6 +21,15 @@ constexpr auto kFp = MakeUnet<UnetPolicy::Objective::kFlowMatching>;
 void NoChange(PolicyConfig*) {}
 constexpr auto kUnetChecks = ValidateUnetConfig;
 
+std::unique_ptr<Policy> MakeAct(const PolicyConfig& config, const at::Device& device) {
+  return std::make_unique<ActPolicy>(config, device);
+}
+// ACT reads one observation step and predicts chunks of 30 (ManiSkill's ACT baseline).
+void ActHorizons(PolicyConfig* c) {
+  c->obs.n_obs_steps = 1;
+  c->obs.pred_horizon = 30;
+}
+
 }  // namespace
 
 const std::vector<PolicyInfo>& RegisteredPolicies() {
@@ -35,6 +45,8 @@ const std::vector<PolicyInfo>& RegisteredPolicies() {
        [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kDp, kUnetChecks},
       {"fp_multi_obs", "FP ablation: n_obs_steps = T+1 = 9 RGB frames",
        [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kFp, kUnetChecks},
+      {"act", "ACT: CVAE transformer over image tokens + state, chunk 30, L1 + KL", ActHorizons,
+       MakeAct, ValidateActConfig},
   };
   return kPolicies;
 }

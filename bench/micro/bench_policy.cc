@@ -4,6 +4,8 @@
 //   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
 //   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
 //   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
+//                                            (policy 0 dp, 1 fp, 2 act)
+//   BM_Chunk/<policy>/<preset>/<batch>       one PredictChunk of a batch (policy 0 fp, 1 act)
 // Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_PRESETS=quick,cpu registers only the named ones
 // (the paper preset alone takes ~20 min on 2 cores). MTP_BENCH_SMOKE=1 registers only the quick
 // preset with tiny batches (the test suite runs each benchmark once that way).
@@ -146,7 +148,8 @@ void BM_Encoder(benchmark::State& state) {
 }
 
 void BM_TrainStep(benchmark::State& state) {
-  const char* name = state.range(0) == 0 ? "dp" : "fp";
+  const char* kNames[] = {"dp", "fp", "act"};
+  const char* name = kNames[state.range(0)];
   auto c = Preset(state.range(1), name);
   if (Smoke()) c.train.batch_size = 4;
   auto policy = MakePolicy(c, at::kCPU);
@@ -168,6 +171,23 @@ void BM_TrainStep(benchmark::State& state) {
       static_cast<double>(c.train.batch_size), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// One chunk for a batch of episodes (the evaluation runner's batched call), FP or ACT.
+void BM_Chunk(benchmark::State& state) {
+  const char* name = state.range(0) == 0 ? "fp" : "act";
+  auto c = Preset(state.range(1), name);
+  const int b = static_cast<int>(state.range(2));
+  auto policy = MakePolicy(c, at::kCPU);
+  policy->set_normalizer(UnitNormalizer(c));
+  const int n = c.obs.n_obs_steps, s = c.obs.image_size;
+  Generators gens{MakeGenerator(1)};
+  auto rgb = at::randint(0, 256, {b, n, 3, s, s}, gens[0], at::kByte);
+  auto st = at::rand({b, n, c.state_dim}, gens[0]);
+  const ObsWindow window{rgb, st, {}};
+  policy->PredictChunk(window, gens);  // warm-up
+  for (auto _ : state) benchmark::DoNotOptimize(policy->PredictChunk(window, gens));
+  state.SetLabel(Msg(name, " ", kPresets[state.range(1)], " batch ", b));
+}
+
 void Register() {
   const bool smoke = Smoke();
   auto ms = [](benchmark::internal::Benchmark* b) { return b->Unit(benchmark::kMillisecond); };
@@ -187,8 +207,14 @@ void Register() {
         }
       }
     }
-    for (int policy : {0, 1}) {
+    for (int policy : {0, 1, 2}) {
       ms(benchmark::RegisterBenchmark("BM_TrainStep", BM_TrainStep))->Args({policy, p});
+    }
+    for (int policy : {0, 1}) {
+      for (int b : {1, 50}) {
+        if (smoke && b > 1) break;
+        ms(benchmark::RegisterBenchmark("BM_Chunk", BM_Chunk))->Args({policy, p, b});
+      }
     }
   }
 }

@@ -31,3 +31,16 @@ train:
   checkpoint_every: 500
   log_every: 20
   seed: 42
+# ACT scaled down so that a training step costs about what FP's does on this preset.
+act:
+  d_model: 128
+  heads: 8
+  ff_dim: 512
+  enc_layers: 2
+  dec_layers: 1
+  cvae_layers: 2
+  dropout: 0.1
+  latent_dim: 32
+  kl_weight: 10
+  temporal_ensemble: false
+  ensemble_coeff: 0.01

@@ -31,3 +31,17 @@ train:
   checkpoint_every: 2000
   log_every: 50
   seed: 42
+# ACT at the sizes of the original and of ManiSkill's ACT baseline (its registry entry sets
+# n_obs_steps 1 and the chunk pred_horizon 30).
+act:
+  d_model: 512
+  heads: 8
+  ff_dim: 3200
+  enc_layers: 4
+  dec_layers: 1
+  cvae_layers: 4
+  dropout: 0.1
+  latent_dim: 32
+  kl_weight: 10
+  temporal_ensemble: false
+  ensemble_coeff: 0.01

@@ -35,3 +35,16 @@ train:
   # loaded 2-core box (OpenMP barriers stall when another process holds a core); the main job
   # runs beside other work. Set 0 (all cores) on an idle machine.
   num_threads: 1
+# ACT scaled down so that a training step costs about what FP's does on this preset.
+act:
+  d_model: 64
+  heads: 4
+  ff_dim: 256
+  enc_layers: 2
+  dec_layers: 1
+  cvae_layers: 2
+  dropout: 0.1
+  latent_dim: 32
+  kl_weight: 10
+  temporal_ensemble: false
+  ensemble_coeff: 0.01

@@ -74,6 +74,12 @@ inline PolicyConfig TinyConfig(const std::string& policy) {
   c.encoder.num_keypoints = 8;
   c.unet.down_dims = {32, 64};
   c.unet.time_embed_dim = 16;
+  c.act.d_model = 32;
+  c.act.heads = 4;
+  c.act.ff_dim = 64;
+  c.act.enc_layers = 1;
+  c.act.cvae_layers = 1;
+  c.act.latent_dim = 8;
   c.train.batch_size = 16;
   c.train.iterations = 30;
   c.train.warmup_steps = 5;
