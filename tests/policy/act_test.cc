@@ -92,6 +92,8 @@ TEST(ActTest, OutputShapesUnderEveryPreset) {
     c.train.num_threads = 1;
     auto policy = MakePolicy(c, at::kCPU);
     policy->set_normalizer(UnitNormalizer(c));
+    std::printf("act %s: %lld parameters\n", preset.c_str(),
+                static_cast<long long>(CountParameters(policy->network())));
     auto gen = MakeGenerator(1);
     const int s = c.obs.image_size;
     auto rgb = at::randint(0, 256, {2, 1, 3, s, s}, gen, at::kByte);
@@ -118,9 +120,9 @@ TEST(ActTest, OutputShapesUnderEveryPreset) {
 TEST_F(ActTrainingTest, OverfitsOneDemonstration) {
   auto ds = MakeDataset(1, 24);
   auto c = TinyConfig("act");
-  c.train.iterations = 300;
+  c.train.iterations = 400;
   c.train.batch_size = 32;
-  c.train.lr = 1e-3;
+  c.train.lr = 2e-3;
   // Memorising one demonstration: dropout would only add noise to the target (the resume test
   // trains with dropout).
   c.act.dropout = 0.0;
@@ -134,7 +136,8 @@ TEST_F(ActTrainingTest, OverfitsOneDemonstration) {
   ResolveDims(ds, &c);
   TrainingData data(ds, c);
   const double err = ChunkError(*policy, ds, data);
-  std::printf("act: chunk error %.4f\n", err);
+  const double raw = ChunkError(*LoadPolicy(Path("act.ckpt"), at::kCPU, false), ds, data);
+  std::printf("act: chunk error %.4f (EMA), %.4f (raw weights)\n", err, raw);
   EXPECT_LT(err, 0.1);
 }
 
