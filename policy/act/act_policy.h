@@ -7,11 +7,11 @@
 // latent is 0, so a chunk is a deterministic function of the observation.
 #pragma once
 
+#include <torch/nn/modules/container/modulelist.h>
+
 #include <deque>
 #include <utility>
 #include <vector>
-
-#include <torch/nn/modules/container/modulelist.h>
 
 #include "policy/policy.h"
 
