@@ -162,6 +162,21 @@ TEST(ActTest, ZeroLatentInferenceIsDeterministicAndDrawsNothing) {
   EXPECT_FALSE(at::equal(a, other));
 }
 
+TEST(ActTest, PositionEmbeddingsMatchTheOriginalFormulas) {
+  // 2-D: 2 x 3 grid, width 8 -> 4 channels per axis, dim_t = 10000^(2 floor(k/2) / 4) =
+  // (1, 1, 100, 100); row r embeds (r + 1) / 2 * 2 pi, column c (c + 1) / 3 * 2 pi.
+  const auto pe = SinePositionEmbedding2d(2, 3, 8, at::TensorOptions());
+  ASSERT_EQ(pe.sizes(), at::IntArrayRef({6, 8}));
+  const double pi = std::acos(-1.0), y = pi, x = 2.0 * pi;  // cell (row 0, column 2)
+  const double expect[8] = {std::sin(y), std::cos(y), std::sin(y / 100), std::cos(y / 100),
+                            std::sin(x), std::cos(x), std::sin(x / 100), std::cos(x / 100)};
+  for (int k = 0; k < 8; ++k) EXPECT_NEAR(pe[2][k].item<double>(), expect[k], 1e-5) << k;
+  // 1-D: position 1, width 4 -> (sin 1, cos 1, sin 0.01, cos 0.01).
+  const auto table = SinusoidTable(3, 4, at::TensorOptions());
+  const double row1[4] = {std::sin(1.0), std::cos(1.0), std::sin(0.01), std::cos(0.01)};
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(table[1][k].item<double>(), row1[k], 1e-6) << k;
+}
+
 TEST(ActTest, KlMatchesItsClosedForm) {
   // Posterior = prior: zero.
   EXPECT_EQ(KlDivergence(at::zeros({3, 5}), at::zeros({3, 5})).item<double>(), 0.0);
