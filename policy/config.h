@@ -83,7 +83,7 @@ struct TrainConfig {
   void Describe(ConfigFields* f);
 };
 
-// ACT (policies.md "ACT"): the CVAE transformer. Defaults are the paper sizes; its chunk length
+// ACT (docs/policy.md "ACT"): the CVAE transformer. Defaults are the paper sizes; its chunk length
 // is obs.pred_horizon (the `act` entry sets 30).
 struct ActConfig {
   int d_model = 512;        // transformer width (hidden_dim)

@@ -1,4 +1,4 @@
-// ACT, Action Chunking with Transformers (policies.md "ACT"; Zhao et al. 2023): a conditional
+// ACT, Action Chunking with Transformers (Zhao et al. 2023; docs/policy.md "ACT"): a conditional
 // VAE whose decoder is a DETR-style transformer. The image encoder's trunk feature map (one token
 // per cell, 2-D sinusoidal position embedding), a latent token and an agent-state token go
 // through a transformer encoder; learned queries (one per chunk step) cross-attend to it in the
@@ -123,7 +123,7 @@ class ActNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ActNet);
 
-// Temporal ensembling (ACT, section IV): every step a new chunk arrives; the action for the
+// Temporal ensembling (as the original ACT): every step a new chunk arrives; the action for the
 // current step is the weighted mean of every stored chunk's prediction for this step, weights
 // exp(-coeff * i) normalised, i = 0 the oldest chunk.
 class TemporalEnsembler {
