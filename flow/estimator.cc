@@ -7,80 +7,12 @@
 #include <opencv2/video.hpp>
 
 #include "common/config.h"
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "flow/tvl1_fast.h"
 
 namespace mtp::flow {
 namespace {
-
-void ReadTvl1(const YAML::Node& n, const std::string& w, Tvl1Config* c) {
-  RejectUnknownKeys(n, w,
-                    {"tau", "lambda", "theta", "scales", "warps", "epsilon", "inner_iterations",
-                     "outer_iterations", "scale_step", "gamma", "median_filtering", "threads"});
-  ReadKey(n, w, "tau", &c->tau);
-  ReadKey(n, w, "lambda", &c->lambda);
-  ReadKey(n, w, "theta", &c->theta);
-  ReadKey(n, w, "scales", &c->scales);
-  ReadKey(n, w, "warps", &c->warps);
-  ReadKey(n, w, "epsilon", &c->epsilon);
-  ReadKey(n, w, "inner_iterations", &c->inner_iterations);
-  ReadKey(n, w, "outer_iterations", &c->outer_iterations);
-  ReadKey(n, w, "scale_step", &c->scale_step);
-  ReadKey(n, w, "gamma", &c->gamma);
-  ReadKey(n, w, "median_filtering", &c->median_filtering);
-  ReadKey(n, w, "threads", &c->threads);
-}
-
-void ReadDis(const YAML::Node& n, const std::string& w, DisConfig* c) {
-  RejectUnknownKeys(n, w,
-                    {"finest_scale", "patch_size", "patch_stride", "gradient_descent_iterations",
-                     "variational_refinement_iterations", "variational_refinement_alpha",
-                     "variational_refinement_delta", "variational_refinement_gamma",
-                     "use_mean_normalization", "use_spatial_propagation"});
-  ReadKey(n, w, "finest_scale", &c->finest_scale);
-  ReadKey(n, w, "patch_size", &c->patch_size);
-  ReadKey(n, w, "patch_stride", &c->patch_stride);
-  ReadKey(n, w, "gradient_descent_iterations", &c->gradient_descent_iterations);
-  ReadKey(n, w, "variational_refinement_iterations", &c->variational_refinement_iterations);
-  ReadKey(n, w, "variational_refinement_alpha", &c->variational_refinement_alpha);
-  ReadKey(n, w, "variational_refinement_delta", &c->variational_refinement_delta);
-  ReadKey(n, w, "variational_refinement_gamma", &c->variational_refinement_gamma);
-  ReadKey(n, w, "use_mean_normalization", &c->use_mean_normalization);
-  ReadKey(n, w, "use_spatial_propagation", &c->use_spatial_propagation);
-}
-
-void ReadFarneback(const YAML::Node& n, const std::string& w, FarnebackConfig* c) {
-  RejectUnknownKeys(n, w,
-                    {"pyr_scale", "levels", "winsize", "iterations", "poly_n", "poly_sigma",
-                     "gaussian_window"});
-  ReadKey(n, w, "pyr_scale", &c->pyr_scale);
-  ReadKey(n, w, "levels", &c->levels);
-  ReadKey(n, w, "winsize", &c->winsize);
-  ReadKey(n, w, "iterations", &c->iterations);
-  ReadKey(n, w, "poly_n", &c->poly_n);
-  ReadKey(n, w, "poly_sigma", &c->poly_sigma);
-  ReadKey(n, w, "gaussian_window", &c->gaussian_window);
-}
-
-void ReadFast(const YAML::Node& n, const std::string& w, FastConfig* c) {
-  RejectUnknownKeys(n, w,
-                    {"tau", "lambda", "theta", "scales", "scale_step", "min_size", "warps",
-                     "iterations", "epsilon", "check_every", "median_filtering", "bicubic",
-                     "upsample_dual"});
-  ReadKey(n, w, "tau", &c->tau);
-  ReadKey(n, w, "lambda", &c->lambda);
-  ReadKey(n, w, "theta", &c->theta);
-  ReadKey(n, w, "scales", &c->scales);
-  ReadKey(n, w, "scale_step", &c->scale_step);
-  ReadKey(n, w, "min_size", &c->min_size);
-  ReadKey(n, w, "warps", &c->warps);
-  ReadKey(n, w, "iterations", &c->iterations);
-  ReadKey(n, w, "epsilon", &c->epsilon);
-  ReadKey(n, w, "check_every", &c->check_every);
-  ReadKey(n, w, "median_filtering", &c->median_filtering);
-  ReadKey(n, w, "bicubic", &c->bicubic);
-  ReadKey(n, w, "upsample_dual", &c->upsample_dual);
-}
 
 // Appends "key=value;" with a round-trip exact number format.
 void Put(std::string* s, const char* key, double v) {
@@ -154,8 +86,8 @@ class FarnebackEstimator : public FlowEstimator {
     ToGray8(prev, &g0_);
     ToGray8(next, &g1_);
     cv::Mat flow;
-    cv::calcOpticalFlowFarneback(g0_, g1_, flow, c_.pyr_scale, c_.levels, c_.winsize,
-                                 c_.iterations, c_.poly_n, c_.poly_sigma,
+    cv::calcOpticalFlowFarneback(g0_, g1_, flow, c_.pyr_scale, c_.levels, c_.winsize, c_.iterations,
+                                 c_.poly_n, c_.poly_sigma,
                                  c_.gaussian_window ? cv::OPTFLOW_FARNEBACK_GAUSSIAN : 0);
     return flow;
   }
@@ -183,32 +115,98 @@ class FastEstimator : public FlowEstimator {
 
 const char* TypeName(int type) {
   switch (type) {
-    case CV_8UC1: return "CV_8UC1";
-    case CV_8UC3: return "CV_8UC3";
-    case CV_32FC1: return "CV_32FC1";
-    case CV_8UC4: return "CV_8UC4";
-    case CV_32FC3: return "CV_32FC3";
-    case CV_16UC1: return "CV_16UC1";
-    default: return "an unsupported type";
+    case CV_8UC1:
+      return "CV_8UC1";
+    case CV_8UC3:
+      return "CV_8UC3";
+    case CV_32FC1:
+      return "CV_32FC1";
+    case CV_8UC4:
+      return "CV_8UC4";
+    case CV_32FC3:
+      return "CV_32FC3";
+    case CV_16UC1:
+      return "CV_16UC1";
+    default:
+      return "an unsupported type";
   }
 }
 
 }  // namespace
 
+void Tvl1Config::Describe(ConfigFields* f) {
+  f->Add("tau", &tau);
+  f->Add("lambda", &lambda);
+  f->Add("theta", &theta);
+  f->Add("scales", &scales);
+  f->Add("warps", &warps);
+  f->Add("epsilon", &epsilon);
+  f->Add("inner_iterations", &inner_iterations);
+  f->Add("outer_iterations", &outer_iterations);
+  f->Add("scale_step", &scale_step);
+  f->Add("gamma", &gamma);
+  f->Add("median_filtering", &median_filtering);
+  f->Add("threads", &threads);
+}
+
+void DisConfig::Describe(ConfigFields* f) {
+  f->Add("finest_scale", &finest_scale);
+  f->Add("patch_size", &patch_size);
+  f->Add("patch_stride", &patch_stride);
+  f->Add("gradient_descent_iterations", &gradient_descent_iterations);
+  f->Add("variational_refinement_iterations", &variational_refinement_iterations);
+  f->Add("variational_refinement_alpha", &variational_refinement_alpha);
+  f->Add("variational_refinement_delta", &variational_refinement_delta);
+  f->Add("variational_refinement_gamma", &variational_refinement_gamma);
+  f->Add("use_mean_normalization", &use_mean_normalization);
+  f->Add("use_spatial_propagation", &use_spatial_propagation);
+}
+
+void FarnebackConfig::Describe(ConfigFields* f) {
+  f->Add("pyr_scale", &pyr_scale);
+  f->Add("levels", &levels);
+  f->Add("winsize", &winsize);
+  f->Add("iterations", &iterations);
+  f->Add("poly_n", &poly_n);
+  f->Add("poly_sigma", &poly_sigma);
+  f->Add("gaussian_window", &gaussian_window);
+}
+
+void FastConfig::Describe(ConfigFields* f) {
+  f->Add("tau", &tau);
+  f->Add("lambda", &lambda);
+  f->Add("theta", &theta);
+  f->Add("scales", &scales);
+  f->Add("scale_step", &scale_step);
+  f->Add("min_size", &min_size);
+  f->Add("warps", &warps);
+  f->Add("iterations", &iterations);
+  f->Add("epsilon", &epsilon);
+  f->Add("check_every", &check_every);
+  f->Add("median_filtering", &median_filtering);
+  f->Add("bicubic", &bicubic);
+  f->Add("upsample_dual", &upsample_dual);
+}
+
+void FlowConfig::Describe(ConfigFields* f) {
+  f->Add("method", &method);
+  f->Section("tvl1", &tvl1);
+  f->Section("dis", &dis);
+  f->Section("farneback", &farneback);
+  f->Section("fast", &fast);
+}
+
 FlowConfig ReadFlowConfig(const YAML::Node& node, const std::string& where) {
   FlowConfig c;
-  if (!node) return c;
-  RejectUnknownKeys(node, where, {"method", "tvl1", "dis", "farneback", "fast"});
-  ReadKey(node, where, "method", &c.method);
-  ReadTvl1(node["tvl1"], where + ".tvl1", &c.tvl1);
-  ReadDis(node["dis"], where + ".dis", &c.dis);
-  ReadFarneback(node["farneback"], where + ".farneback", &c.farneback);
-  ReadFast(node["fast"], where + ".fast", &c.fast);
-  ValidateFlowConfig(c, where);
+  ApplyYaml(node, &c, where);
+  c.Validate(where);
   return c;
 }
 
-void ValidateFlowConfig(const FlowConfig& c, const std::string& where) {
+void ValidateFlowConfig(const FlowConfig& c, const std::string& where) { c.Validate(where); }
+
+void FlowConfig::Validate(const std::string& where) const {
+  const FlowConfig& c = *this;
   const std::string m = c.method;
   if (m == "tvl1") {
     const auto& t = c.tvl1;
@@ -255,10 +253,8 @@ void ValidateFlowConfig(const FlowConfig& c, const std::string& where) {
   } else if (m == "fast") {
     ValidateFastConfig(c.fast, where + ".fast");
   } else {
-    std::string list;
-    for (const auto& k : FlowMethods()) list += (list.empty() ? "" : ", ") + k;
-    throw InputError(Msg("config key '", where, ".method' must be one of ", list, ", got '", m,
-                         "'"));
+    throw InputError(Msg("config key '", where, ".method' must be one of ",
+                         JoinNames(FlowMethods()), ", got '", m, "'"));
   }
 }
 
@@ -330,7 +326,7 @@ std::uint64_t FlowParamsHash(const FlowConfig& config) {
 std::vector<std::string> FlowMethods() { return {"tvl1", "dis", "farneback", "fast"}; }
 
 std::unique_ptr<FlowEstimator> MakeFlowEstimator(const FlowConfig& config) {
-  ValidateFlowConfig(config);
+  config.Validate();
   if (config.method == "tvl1") return std::make_unique<Tvl1Estimator>(config.tvl1);
   if (config.method == "dis") return std::make_unique<DisEstimator>(config.dis);
   if (config.method == "farneback") return std::make_unique<FarnebackEstimator>(config.farneback);
@@ -349,8 +345,8 @@ void CheckFlowInputs(const cv::Mat& prev, const cv::Mat& next) {
   for (const cv::Mat* m : {&prev, &next}) {
     const int t = m->type();
     if (t != CV_8UC3 && t != CV_8UC1 && t != CV_32FC1)
-      throw InputError(Msg("flow input '", m == &prev ? "prev" : "next", "' has type ",
-                           TypeName(t), "; expected CV_8UC3 (RGB), CV_8UC1 or CV_32FC1"));
+      throw InputError(Msg("flow input '", m == &prev ? "prev" : "next", "' has type ", TypeName(t),
+                           "; expected CV_8UC3 (RGB), CV_8UC1 or CV_32FC1"));
     if (m->dims != 2) throw InputError("flow inputs must be 2-D images");
   }
   if (prev.size() != next.size())
@@ -365,10 +361,17 @@ void CheckFlowInputs(const cv::Mat& prev, const cv::Mat& next) {
 
 void ToGray8(const cv::Mat& image, cv::Mat* gray) {
   switch (image.type()) {
-    case CV_8UC3: cv::cvtColor(image, *gray, cv::COLOR_RGB2GRAY); break;
-    case CV_8UC1: image.copyTo(*gray); break;
-    case CV_32FC1: image.convertTo(*gray, CV_8U); break;
-    default: MTP_CHECK(false, "ToGray8: unchecked type ", image.type());
+    case CV_8UC3:
+      cv::cvtColor(image, *gray, cv::COLOR_RGB2GRAY);
+      break;
+    case CV_8UC1:
+      image.copyTo(*gray);
+      break;
+    case CV_32FC1:
+      image.convertTo(*gray, CV_8U);
+      break;
+    default:
+      MTP_CHECK(false, "ToGray8: unchecked type ", image.type());
   }
 }
 
@@ -394,7 +397,8 @@ void ToGray32(const cv::Mat& image, cv::Mat* gray) {
         for (int x = 0; x < w; ++x) out[x] = in[x];
         break;
       }
-      default: MTP_CHECK(false, "ToGray32: unchecked type ", image.type());
+      default:
+        MTP_CHECK(false, "ToGray32: unchecked type ", image.type());
     }
   }
 }

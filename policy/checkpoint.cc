@@ -1,5 +1,4 @@
 #include "policy/checkpoint.h"
-#include "common/config_fields.h"
 
 #include <torch/optim/optimizer.h>
 #include <torch/serialize/input-archive.h>
@@ -9,6 +8,7 @@
 #include <filesystem>
 #include <set>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
@@ -173,8 +173,13 @@ std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& de
 
 void CheckConfigCompatible(const PolicyConfig& stored, const PolicyConfig& requested,
                            const std::string& path) {
-  static const std::set<std::string> kIgnored = {"task", "train.checkpoint_every",
-                                                 "train.log_every", "train.num_threads"};
+  // mtp.cache_flow_features and the OpenCV thread count change the speed, not the result.
+  static const std::set<std::string> kIgnored = {"task",
+                                                 "train.checkpoint_every",
+                                                 "train.log_every",
+                                                 "train.num_threads",
+                                                 "mtp.cache_flow_features",
+                                                 "optical_flow.tvl1.threads"};
   const auto a = FlattenConfig(stored), b = FlattenConfig(requested);
   for (const auto& [key, value] : a) {
     if (kIgnored.count(key)) continue;

@@ -64,9 +64,12 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(train.checkpoint_every >= 1, "train.checkpoint_every", ">= 1", train.checkpoint_every);
   Require(train.log_every >= 1, "train.log_every", ">= 1", train.log_every);
   Require(train.num_threads >= 0, "train.num_threads", ">= 0 (0 = all cores)", train.num_threads);
+  if (HasTemporalStream()) optical_flow.Validate("optical_flow");
   const auto& family_checks = FindPolicy(policy).validate;
   if (family_checks) family_checks(*this);
 }
+
+bool PolicyConfig::HasTemporalStream() const { return FindPolicy(policy).temporal_stream; }
 
 void ObsConfig::Describe(ConfigFields* f) {
   f->Add("n_obs_steps", &n_obs_steps);
@@ -104,6 +107,19 @@ void FlowMatchingConfig::Describe(ConfigFields* f) {
   f->Add("time_scale", &time_scale);
 }
 
+void MtpConfig::Describe(ConfigFields* f) {
+  f->Add("fusion", &fusion);
+  f->Add("head", &head);
+  f->Add("layers", &layers);
+  f->Add("heads", &heads);
+  f->Add("d_model", &d_model);
+  f->Add("d_opt", &d_opt);
+  f->Add("mlp_ratio", &mlp_ratio);
+  f->Add("dropout", &dropout);
+  f->Add("flow_channels", &flow_channels);
+  f->Add("cache_flow_features", &cache_flow_features);
+}
+
 void TrainConfig::Describe(ConfigFields* f) {
   f->Add("iterations", &iterations);
   f->Add("batch_size", &batch_size);
@@ -132,6 +148,8 @@ void PolicyConfig::Describe(ConfigFields* f) {
   f->Section("unet", &unet);
   f->Section("diffusion", &diffusion);
   f->Section("flow_matching", &flow_matching);
+  f->Section("optical_flow", &optical_flow);
+  f->Section("mtp", &mtp);
   f->Section("train", &train);
 }
 

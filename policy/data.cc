@@ -2,11 +2,15 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <thread>
 
 #include "common/error.h"
+#include "flow/cache.h"
+#include "policy/registry.h"
 
 namespace mtp::policy {
 namespace {
@@ -41,7 +45,8 @@ MinMaxNormalizer MinMaxNormalizer::Fit(const at::Tensor& states, const at::Tenso
 namespace {
 at::Tensor Scale(const at::Tensor& lo, const at::Tensor& hi) {
   auto range = hi - lo;
-  return at::where(range < kConstantRange, at::ones_like(range), 2.0 / range.clamp_min(kConstantRange));
+  return at::where(range < kConstantRange, at::ones_like(range),
+                   2.0 / range.clamp_min(kConstantRange));
 }
 }  // namespace
 
@@ -58,8 +63,7 @@ at::Tensor MinMaxNormalizer::UnnormalizeAction(const at::Tensor& y) const {
 }
 
 MinMaxNormalizer MinMaxNormalizer::To(const at::Device& device) const {
-  return {state_min.to(device), state_max.to(device), action_min.to(device),
-          action_max.to(device)};
+  return {state_min.to(device), state_max.to(device), action_min.to(device), action_max.to(device)};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -105,7 +109,7 @@ void ResolveDims(const tasks::Dataset& dataset, PolicyConfig* config) {
   config->state_dim = info.state_dim;
 }
 
-TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& config)
+TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& config, bool progress)
     : config_(config), size_(config.obs.image_size), crop_(config.obs.CropSize()) {
   const auto& info = dataset.info;
   const std::string name = DatasetName(dataset);
@@ -120,11 +124,23 @@ TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& co
   }
   if (dataset.episodes.empty()) throw InputError(Msg(name, " has no episodes"));
   if (h < 1 || w < 1) throw InputError(Msg(name, " has image size ", h, "x", w));
+  const bool temporal = config.HasTemporalStream();
+  if (temporal && config.optical_flow.ground_truth()) {
+    throw InputError(Msg(name, ": policy ", config.policy,
+                         " reads the renderer's ground-truth flow (optical_flow.method gt), which "
+                         "datasets do not store; gt policies cannot be trained (train with an "
+                         "estimated method, e.g. fast)"));
+  }
   int64_t frames = 0, actions = 0;
   for (const auto& ep : dataset.episodes) {
     const std::string where = Msg(name, " episode ", ep.episode_id);
     const int64_t t = ep.num_steps;
     if (t < 1) throw InputError(Msg(where, " has ", t, " steps"));
+    if (temporal && static_cast<int64_t>(ep.rgb.size()) != (t + 1) * h * w * 3) {
+      throw InputError(Msg(where, " has ", ep.rgb.size() / (3 * h * w), " RGB frames for ", t,
+                           " steps; policy ", config.policy, " computes optical flow from all ",
+                           t + 1, " frames"));
+    }
     if (static_cast<int64_t>(ep.actions.size()) != t * a_dim ||
         static_cast<int64_t>(ep.state.size()) != (t + 1) * s_dim ||
         static_cast<int64_t>(ep.rgb.size()) != (t + 1) * h * w * 3) {
@@ -132,14 +148,14 @@ TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& co
     }
     for (int64_t i = 0; i < t * a_dim; ++i) {
       if (!std::isfinite(ep.actions[i])) {
-        throw InputError(Msg(where, " has a non-finite action at step ", i / a_dim, " dim ",
-                             i % a_dim));
+        throw InputError(
+            Msg(where, " has a non-finite action at step ", i / a_dim, " dim ", i % a_dim));
       }
     }
     for (int64_t i = 0; i < (t + 1) * s_dim; ++i) {
       if (!std::isfinite(ep.state[i])) {
-        throw InputError(Msg(where, " has a non-finite state at step ", i / s_dim, " dim ",
-                             i % s_dim));
+        throw InputError(
+            Msg(where, " has a non-finite state at step ", i / s_dim, " dim ", i % s_dim));
       }
     }
     frame_begin_.push_back(frames);
@@ -155,12 +171,30 @@ TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& co
     const auto& ep = dataset.episodes[e];
     const int64_t t = ep.num_steps;
     auto rgb = at::from_blob(const_cast<uint8_t*>(ep.rgb.data()), {t + 1, h, w, 3}, at::kByte);
-    frames_.narrow(0, frame_begin_[e], t + 1).copy_(ResizeFrames(HwcToChw(rgb).contiguous(), size_));
+    frames_.narrow(0, frame_begin_[e], t + 1)
+        .copy_(ResizeFrames(HwcToChw(rgb).contiguous(), size_));
     std::memcpy(states_.data_ptr<float>() + frame_begin_[e] * s_dim, ep.state.data(),
                 sizeof(float) * (t + 1) * s_dim);
     std::memcpy(actions_.data_ptr<float>() + action_begin_[e] * a_dim, ep.actions.data(),
                 sizeof(float) * t * a_dim);
     for (int i = 0; i < t; ++i) samples_.emplace_back(static_cast<int>(e), i);
+  }
+  if (temporal) {
+    // Flows between the frames the network sees (resized), as HWC sequences for flow/.
+    std::vector<at::Tensor> hwc;
+    std::vector<flow::FrameSequence> sequences;
+    for (size_t e = 0; e < length_.size(); ++e) {
+      hwc.push_back(
+          frames_.narrow(0, frame_begin_[e], length_[e] + 1).permute({0, 2, 3, 1}).contiguous());
+      sequences.push_back(
+          {hwc.back().data_ptr<uint8_t>(), static_cast<int>(length_[e] + 1), size_, size_});
+    }
+    const auto estimator = config.optical_flow.EstimatorConfig();
+    const int threads = std::max(1u, std::thread::hardware_concurrency());
+    flow_cache_ = std::make_shared<const flow::FlowCache>(
+        dataset.path.empty() ? flow::ComputeFlowCache(sequences, estimator, threads, progress)
+                             : flow::LoadOrBuildFlowCache(Msg(dataset.path, ".", size_, "px"),
+                                                          sequences, estimator, threads, progress));
   }
 }
 
@@ -210,6 +244,30 @@ Batch TrainingData::MakeBatch(const std::vector<int64_t>& samples,
       } else {
         std::fill(dst, dst + a_dim, 0.0f);
         dst[a_dim - 1] = ep_actions[(len - 1) * a_dim + a_dim - 1];
+      }
+    }
+  }
+  if (flow_cache_) {
+    const int steps = config_.optical_flow.steps;
+    const float clip = static_cast<float>(config_.optical_flow.clip_px), inv = 1.0f / clip;
+    batch.flow = at::zeros({b, steps, 2, c, c}, at::kFloat);
+    float* flow_out = batch.flow.data_ptr<float>();
+    for (int64_t i = 0; i < b; ++i) {
+      const auto [e, t] = samples_.at(samples[i]);
+      const auto [cy, cx] = crops[i];
+      for (int k = 0; k < steps; ++k) {
+        const int j = t - steps + k;  // flow j: frame j -> j + 1; before the start: zero
+        if (j < 0) continue;
+        const cv::Mat f = flow_cache_->Flow(e, j);
+        float* dx = flow_out + ((i * steps + k) * 2LL) * c * c;
+        float* dy = dx + c * c;
+        for (int y = 0; y < c; ++y) {
+          const float* row = f.ptr<float>(cy + y) + 2 * cx;
+          for (int x = 0; x < c; ++x) {
+            dx[y * c + x] = std::clamp(row[2 * x], -clip, clip) * inv;
+            dy[y * c + x] = std::clamp(row[2 * x + 1], -clip, clip) * inv;
+          }
+        }
       }
     }
   }

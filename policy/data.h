@@ -8,12 +8,17 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
 
 #include "policy/config.h"
 #include "tasks/dataset.h"
+
+namespace mtp::flow {
+class FlowCache;
+}
 
 namespace mtp::policy {
 
@@ -38,6 +43,10 @@ struct Batch {
   at::Tensor rgb;     // [B, n_obs, 3, crop, crop] uint8
   at::Tensor state;   // [B, n_obs, S] float
   at::Tensor action;  // [B, pred_horizon, A] float
+  // Policies with a temporal stream (PolicyConfig::HasTemporalStream): [B, T, 2, crop, crop]
+  // float network input, the T flows ending at the current frame (flow j: frame j -> j + 1,
+  // j = t-T .. t-1; zero before the episode start), cropped like rgb. Undefined otherwise.
+  at::Tensor flow;
 };
 
 // Image helpers shared by training and evaluation so both see identical pixels.
@@ -59,10 +68,15 @@ void ResolveDims(const tasks::Dataset& dataset, PolicyConfig* config);
 // repeat step 0); the action chunk is actions t-n_obs+1 .. t-n_obs+pred_horizon (indices before
 // 0 repeat action 0, as Diffusion Policy's sampler does; indices past the end are padded with a
 // zero arm delta and the episode's last gripper command).
+// For policies with a temporal stream the optical flows of the resized frames come from the
+// dataset's flow cache (flow::LoadOrBuildFlowCache beside the dataset file, as
+// <dataset>.<image_size>px.flow.<method>.<hash>.bin; built on first use in parallel, rebuilt when
+// the flow parameters or frames differ; in-memory datasets compute them without a file).
 class TrainingData {
  public:
   // Validates sizes and finiteness (InputError naming the dataset, episode and step).
-  TrainingData(const tasks::Dataset& dataset, const PolicyConfig& config);
+  // `progress` draws a bar while a flow cache is built.
+  TrainingData(const tasks::Dataset& dataset, const PolicyConfig& config, bool progress = false);
 
   int64_t num_samples() const { return static_cast<int64_t>(samples_.size()); }
   const PolicyConfig& config() const { return config_; }
@@ -84,7 +98,8 @@ class TrainingData {
   at::Tensor states_;   // [F, S] float
   at::Tensor actions_;  // [M, A] float
   std::vector<int64_t> frame_begin_, action_begin_, length_;
-  std::vector<std::pair<int, int>> samples_;  // (episode, t)
+  std::vector<std::pair<int, int>> samples_;           // (episode, t)
+  std::shared_ptr<const flow::FlowCache> flow_cache_;  // temporal-stream policies only
 };
 
 // Prepares the batches of steps first_step, first_step+1, ... on a background thread (at most

@@ -4,6 +4,7 @@
 
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "policy/mtp/mtp_policy.h"
 #include "policy/policy.h"
 #include "policy/unet/unet_policy.h"
 
@@ -20,6 +21,23 @@ constexpr auto kFp = MakeUnet<UnetPolicy::Objective::kFlowMatching>;
 void NoChange(PolicyConfig*) {}
 constexpr auto kUnetChecks = ValidateUnetConfig;
 
+std::unique_ptr<Policy> MakeMtp(const PolicyConfig& config, const at::Device& device) {
+  return std::make_unique<MtpPolicy>(config, device);
+}
+constexpr auto kMtpChecks = ValidateMtpConfig;
+// The two-stream form: RGB and state of the current step, T = `steps` flows, `fusion`, `head`.
+std::function<void(PolicyConfig*)> TwoStream(const char* fusion, int steps = 8,
+                                             const char* head = "flow_matching",
+                                             const char* method = nullptr) {
+  return [=](PolicyConfig* c) {
+    c->obs.n_obs_steps = 1;
+    c->optical_flow.steps = steps;
+    c->mtp.fusion = fusion;
+    c->mtp.head = head;
+    if (method) c->optical_flow.method = method;
+  };
+}
+
 }  // namespace
 
 const std::vector<PolicyInfo>& RegisteredPolicies() {
@@ -35,6 +53,27 @@ const std::vector<PolicyInfo>& RegisteredPolicies() {
        [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kDp, kUnetChecks},
       {"fp_multi_obs", "FP ablation: n_obs_steps = T+1 = 9 RGB frames",
        [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kFp, kUnetChecks},
+      {"mtp", "MTP: RGB + T=8 flows, TempoFormer, CFM U-Net", TwoStream("tempoformer"), MakeMtp,
+       kMtpChecks, true},
+      {"mtp_concat", "MTP ablation: TempoFormer -> concatenated flow features + MLP",
+       TwoStream("concat"), MakeMtp, kMtpChecks, true},
+      {"mtp_average", "MTP ablation: TempoFormer -> learnable weighted sum of flow features",
+       TwoStream("average"), MakeMtp, kMtpChecks, true},
+      {"mtp_cross_attention", "MTP ablation: spatial feature cross-attends over flow features",
+       TwoStream("cross_attention"), MakeMtp, kMtpChecks, true},
+      {"mtp_t2", "MTP with T=2 flow steps", TwoStream("tempoformer", 2), MakeMtp, kMtpChecks, true},
+      {"mtp_t4", "MTP with T=4 flow steps", TwoStream("tempoformer", 4), MakeMtp, kMtpChecks, true},
+      {"mtp_t6", "MTP with T=6 flow steps", TwoStream("tempoformer", 6), MakeMtp, kMtpChecks, true},
+      {"mtp_gt", "MTP on the renderer's ground-truth flow (oracle; evaluation only)",
+       TwoStream("tempoformer", 8, "flow_matching", "gt"), MakeMtp, kMtpChecks, true},
+      {"mtp_tvl1", "MTP on OpenCV's TV-L1 flow (the paper's estimator)",
+       TwoStream("tempoformer", 8, "flow_matching", "tvl1"), MakeMtp, kMtpChecks, true},
+      {"mtp_dis", "MTP on OpenCV DIS flow", TwoStream("tempoformer", 8, "flow_matching", "dis"),
+       MakeMtp, kMtpChecks, true},
+      {"dp_two_stream", "DP two-stream: RGB + T=8 flow features concatenated, DDPM U-Net",
+       TwoStream("two_stream", 8, "diffusion"), MakeMtp, kMtpChecks, true},
+      {"fp_two_stream", "FP two-stream: RGB + T=8 flow features concatenated, CFM U-Net",
+       TwoStream("two_stream", 8, "flow_matching"), MakeMtp, kMtpChecks, true},
   };
   return kPolicies;
 }

@@ -27,6 +27,9 @@ struct PolicyInfo {
   // The family's own checks of a config (InputError naming the field); PolicyConfig::Validate
   // calls it after the checks every policy shares.
   std::function<void(const PolicyConfig&)> validate;
+  // True for policies with a temporal stream: training reads the dataset's optical flow and
+  // inference computes one flow per step (PolicyConfig::HasTemporalStream).
+  bool temporal_stream = false;
 };
 
 // Every registered policy and variant, in display order.

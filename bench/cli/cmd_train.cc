@@ -5,10 +5,9 @@
 // The config is built as: defaults < preset file < the policy variant's values < --config FILE
 // < --iterations. The run writes CKPT, CKPT.config.yaml (the fully expanded config) and
 // CKPT.log.csv; a JSON summary goes to stdout.
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "bench/cli/commands.h"
 #include "common/error.h"
@@ -26,6 +25,7 @@ struct TrainArgs {
   int max_episodes = -1;
   bool resume = false;
   bool no_progress = false;
+  bool list = false;
 };
 
 // DIR is the .h5 itself, or a folder holding exactly one trajectory*.h5 (directly or under
@@ -56,7 +56,7 @@ std::string FindDataset(const std::string& dir, const std::string& task) {
 std::string PolicyList() {
   std::string s = "Registered policies and variants:\n";
   for (const auto& p : policy::RegisteredPolicies()) {
-    s += Msg("  ", p.name, std::string(16 - std::min<size_t>(15, p.name.size()), ' '),
+    s += Msg("  ", p.name, std::string(22 - std::min<size_t>(21, p.name.size()), ' '),
              p.description, "\n");
   }
   s += "Presets (configs/presets):";
@@ -65,6 +65,16 @@ std::string PolicyList() {
 }
 
 void RunTrain(const TrainArgs& a) {
+  if (a.list) {
+    std::printf("%s\n", PolicyList().c_str());
+    return;
+  }
+  for (const auto& [value, flag] : {std::pair{&a.policy, "--policy"},
+                                    {&a.task, "--task"},
+                                    {&a.data, "--data"},
+                                    {&a.out, "--out"}}) {
+    if (value->empty()) throw InputError(Msg("train: ", flag, " is required (or use --list)"));
+  }
   policy::ConfigLayers layers;
   layers.policy = a.policy;
   layers.preset = a.preset;
@@ -105,13 +115,13 @@ void RunTrain(const TrainArgs& a) {
 void AddTrainCommand(CLI::App& app) {
   auto args = std::make_shared<TrainArgs>();
   auto* cmd = app.add_subcommand("train", "train a policy on a demonstration dataset");
-  cmd->add_option("--policy", args->policy, "policy or variant name (listed below)")->required();
-  cmd->add_option("--task", args->task, "task of the dataset, e.g. PushCube")->required();
+  cmd->add_flag("--list", args->list, "print every registered policy with its description");
+  cmd->add_option("--policy", args->policy, "policy or variant name (listed below)");
+  cmd->add_option("--task", args->task, "task of the dataset, e.g. PushCube");
   cmd->add_option("--preset", args->preset, "paper | cpu | quick (configs/presets)")
       ->capture_default_str();
-  cmd->add_option("--data", args->data, "folder with the trajectory .h5 (or the file)")
-      ->required();
-  cmd->add_option("--out", args->out, "checkpoint file to write")->required();
+  cmd->add_option("--data", args->data, "folder with the trajectory .h5 (or the file)");
+  cmd->add_option("--out", args->out, "checkpoint file to write");
   cmd->add_flag("--resume", args->resume, "continue from --out exactly where it stopped");
   cmd->add_option("--iterations", args->iterations, "override the preset's train.iterations");
   cmd->add_option("--device", args->device, "cpu | cuda | cuda:N")->capture_default_str();

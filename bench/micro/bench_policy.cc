@@ -1,9 +1,15 @@
 // Policy microbenchmarks (Google Benchmark; run with --benchmark_format=json):
 //   BM_UnetCall/<preset>                     one U-Net forward, batch 1
-//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch 1
-//   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
+//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch
+//   1 BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
 //   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
 //   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
+//                                            (policy 0 dp, 1 fp, 2 mtp)
+//   BM_MtpChunk/<preset>/<cache>             the closed-loop MTP step that predicts a chunk,
+//                                            batch 1: one flow estimation (fast, on the frame
+//                                            resized to image_size), the flow encoder (1 new
+//                                            flow cached, all T uncached), spatial encoder,
+//                                            TempoFormer, N_step Euler steps
 // Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_PRESETS=quick,cpu registers only the named ones
 // (the paper preset alone takes ~20 min on 2 cores). MTP_BENCH_SMOKE=1 registers only the quick
 // preset with tiny batches (the test suite runs each benchmark once that way).
@@ -12,14 +18,15 @@
 #include <benchmark/benchmark.h>
 #include <torch/optim/adamw.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "common/error.h"
 #include "common/config_fields.h"
+#include "common/error.h"
 #include "policy/config.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
@@ -46,7 +53,8 @@ std::vector<int> SelectedPresets() {
     for (int p = 0; p < 3; ++p)
       if (name == kPresets[p]) index = p;
     if (index < 0)
-      throw InputError(Msg("MTP_BENCH_PRESETS: unknown preset '", name, "' (known: quick, cpu, paper)"));
+      throw InputError(
+          Msg("MTP_BENCH_PRESETS: unknown preset '", name, "' (known: quick, cpu, paper)"));
     selected.push_back(index);
   }
   return selected;
@@ -70,9 +78,50 @@ MinMaxNormalizer UnitNormalizer(const PolicyConfig& c) {
 
 Batch RandomBatch(const PolicyConfig& c, int b, at::Generator& gen) {
   const int crop = c.obs.CropSize(), n = c.obs.n_obs_steps;
-  return {at::randint(0, 256, {b, n, 3, crop, crop}, gen, at::kByte),
-          at::rand({b, n, c.state_dim}, gen) * 2 - 1,
-          at::rand({b, c.obs.pred_horizon, c.action_dim}, gen) * 2 - 1};
+  Batch batch{at::randint(0, 256, {b, n, 3, crop, crop}, gen, at::kByte),
+              at::rand({b, n, c.state_dim}, gen) * 2 - 1,
+              at::rand({b, c.obs.pred_horizon, c.action_dim}, gen) * 2 - 1};
+  if (c.HasTemporalStream()) {
+    batch.flow = at::rand({b, c.optical_flow.steps, 2, crop, crop}, gen) * 2 - 1;
+  }
+  return batch;
+}
+
+// A 128 x 128 camera frame (HWC uint8) with a textured square that moves 1.5 px per step.
+at::Tensor MovingFrame(int step) {
+  auto frame = at::full({128, 128, 3}, 40, at::kByte);
+  auto px = frame.accessor<uint8_t, 3>();
+  const int x0 = 20 + (3 * step) / 2, y0 = 40 + step % 7;
+  for (int y = y0; y < y0 + 30; ++y) {
+    for (int x = x0; x < std::min(128, x0 + 30); ++x) {
+      for (int ch = 0; ch < 3; ++ch) px[y][x][ch] = 120 + 60 * ch + 5 * ((x + y) % 9);
+    }
+  }
+  return frame;
+}
+
+void BM_MtpChunk(benchmark::State& state) {
+  auto c = Preset(state.range(0), "mtp");
+  c.mtp.cache_flow_features = state.range(1) != 0;
+  at::set_num_threads(1);
+  auto policy = MakePolicy(c, at::kCPU);
+  policy->set_normalizer(UnitNormalizer(c));
+  policy->Reset(1);
+  Generators gens{MakeGenerator(3)};
+  const auto obs_state = at::zeros({c.state_dim});
+  std::vector<at::Tensor> frames;
+  for (int i = 0; i < 60; ++i) frames.push_back(MovingFrame(i));
+  int step = 0;
+  auto act = [&] { policy->SelectActions({{frames[step++ % 60], obs_state, {}}}, gens); };
+  for (int i = 0; i < c.obs.act_horizon * 2; ++i) act();  // past the first T steps
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (int i = 0; i < c.obs.act_horizon - 1; ++i) act();  // the steps without a chunk
+    state.ResumeTiming();
+    act();  // this step predicts the next chunk
+  }
+  state.SetLabel(Msg(kPresets[state.range(0)], c.mtp.cache_flow_features ? " cached" : " uncached",
+                     " T ", c.optical_flow.steps, " N_step ", c.flow_matching.n_steps));
 }
 
 void BM_UnetCall(benchmark::State& state) {
@@ -146,7 +195,8 @@ void BM_Encoder(benchmark::State& state) {
 }
 
 void BM_TrainStep(benchmark::State& state) {
-  const char* name = state.range(0) == 0 ? "dp" : "fp";
+  const char* kNames[] = {"dp", "fp", "mtp"};
+  const char* name = kNames[state.range(0)];
   auto c = Preset(state.range(1), name);
   if (Smoke()) c.train.batch_size = 4;
   auto policy = MakePolicy(c, at::kCPU);
@@ -187,8 +237,11 @@ void Register() {
         }
       }
     }
-    for (int policy : {0, 1}) {
+    for (int policy : {0, 1, 2}) {
       ms(benchmark::RegisterBenchmark("BM_TrainStep", BM_TrainStep))->Args({policy, p});
+    }
+    for (int cache : {1, 0}) {
+      ms(benchmark::RegisterBenchmark("BM_MtpChunk", BM_MtpChunk))->Args({p, cache});
     }
   }
 }

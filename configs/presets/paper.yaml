@@ -22,6 +22,19 @@ diffusion:
 flow_matching:
   n_steps: 10
   time_scale: 20
+# Optical-flow input of the temporal-stream policies (MTP, two-stream); T and the fusion are
+# set by each variant (policy/registry.cc).
+optical_flow:
+  method: fast  # our TV-L1 (tvl1 = OpenCV's, the paper's call)
+  clip_px: 20
+mtp:
+  layers: 2
+  heads: 8
+  d_model: 128
+  d_opt: 128
+  mlp_ratio: 4
+  dropout: 0
+  cache_flow_features: true
 train:
   iterations: 30000
   batch_size: 128

@@ -12,6 +12,11 @@ for p in dp fp dp_single_obs fp_single_obs dp_multi_obs fp_multi_obs; do
   grep -qw "$p" <<<"$help" || fail "train --help does not list $p"
 done
 for p in paper cpu quick; do grep -qw "$p" <<<"$help" || fail "train --help does not list preset $p"; done
+list=$("$bin" train --list) || fail "train --list exited non-zero"
+for p in dp fp mtp mtp_concat mtp_average mtp_cross_attention mtp_t2 mtp_t4 mtp_t6 mtp_gt mtp_tvl1 \
+  mtp_dis dp_two_stream fp_two_stream; do
+  grep -qE "^  $p +[A-Z]" <<<"$list" || fail "train --list does not describe $p"
+done
 
 # expect_error RC_PATTERN SUBSTRING ARGS...
 expect_error() {
@@ -25,6 +30,7 @@ expect_error() {
   grep -q -- "$want" <<<"$out" || fail "error for: $* lacks '$want': $out"
 }
 common=(--task PushCube --out "$tmp/a.ckpt")
+expect_error 2 "--data is required" train --policy dp --task PushCube --out "$tmp/a.ckpt"
 expect_error 2 "unknown policy 'xx'" train --policy xx --data "$tmp" "${common[@]}"
 expect_error 2 "unknown preset 'fast'" train --policy dp --preset fast --data "$tmp" "${common[@]}"
 expect_error 2 "holds no trajectory" train --policy dp --data "$tmp" "${common[@]}"

@@ -51,7 +51,8 @@ TEST(DataTest, WindowsArePaddedAsTheSpecSays) {
   // The images are the centre crop of the stored frames.
   const int crop = c.obs.CropSize(), off = (kHW - crop) / 2;
   ASSERT_EQ(b.rgb.sizes(), at::IntArrayRef({2, 2, 3, crop, crop}));
-  EXPECT_EQ(b.rgb[1][1][0][3][5].item<uint8_t>(), ep.rgb[((19 * kHW + 3 + off) * kHW + 5 + off) * 3]);
+  EXPECT_EQ(b.rgb[1][1][0][3][5].item<uint8_t>(),
+            ep.rgb[((19 * kHW + 3 + off) * kHW + 5 + off) * 3]);
 }
 
 TEST(DataTest, RandomCropsVaryAndTheLoaderMatchesRandomBatch) {
@@ -109,7 +110,7 @@ TEST(DataTest, BadDatasetsAreRejectedByName) {
 
 TEST(PolicyContractTest, SelectActionQueuesTheExecutedSliceOfOneChunk) {
   auto ds = MakeDataset(1, 12);
-  for (const std::string name : {"dp", "fp_single_obs"}) {
+  for (const std::string name : {"dp", "fp_single_obs", "mtp", "dp_two_stream"}) {
     SCOPED_TRACE(name);
     auto c = TinyConfig(name);
     c.diffusion.sampler = "ddim";
@@ -123,7 +124,14 @@ TEST(PolicyContractTest, SelectActionQueuesTheExecutedSliceOfOneChunk) {
     auto window_rgb = HwcToChw(frame).unsqueeze(0).expand({n_obs, 3, kHW, kHW}).unsqueeze(0);
     auto window_state = state.unsqueeze(0).expand({n_obs, kS}).unsqueeze(0);
     auto g1 = MakeGenerator(3), g2 = MakeGenerator(3);
-    auto chunk = policy->PredictChunk(window_rgb, window_state, g1)[0];
+    Generators gens1{g1};
+    ObsWindow window{window_rgb, window_state, {}};
+    if (c.HasTemporalStream()) {
+      // An episode's first step: its missing history repeats the first frame (zero flow).
+      const int crop = c.obs.CropSize();
+      window.flow = at::zeros({1, c.optical_flow.steps, 2, crop, crop});
+    }
+    auto chunk = policy->PredictChunk(window, gens1)[0];
     ASSERT_EQ(chunk.sizes(), at::IntArrayRef({16, kA}));
     policy->Reset();
     for (int i = 0; i < c.obs.act_horizon; ++i) {
@@ -153,55 +161,111 @@ TEST(PolicyContractTest, NanInABatchIsAnInputError) {
 // ---------------------------------------------------------------------------------------------
 // Training.
 
-TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
-  auto ds = MakeDataset(2, 12);
-  auto c = TinyConfig("dp");
-  c.train.iterations = 5;
-  c.diffusion.sampler = "ddim";
-  Train(c, ds, Options("a.ckpt"));
-  auto p1 = LoadPolicy(Path("a.ckpt"), at::kCPU, /*use_ema=*/false);
-  CheckpointMeta meta = ReadCheckpointMeta(Path("a.ckpt"));
-  EXPECT_EQ(meta.step, 5);
-  SaveCheckpoint(Path("b.ckpt"), meta, *p1, nullptr, nullptr, nullptr);
-  auto p2 = LoadPolicy(Path("b.ckpt"), at::kCPU, /*use_ema=*/false);
-  // Predict from the first two full frames of episode 0.
-  auto frame = at::from_blob(ds.episodes[0].rgb.data(), {2, kHW, kHW, 3}, at::kByte);
-  auto rgb = HwcToChw(frame).unsqueeze(0);
-  auto state = at::from_blob(ds.episodes[0].state.data(), {1, 2, kS}, at::kFloat);
-  auto g1 = MakeGenerator(9), g2 = MakeGenerator(9);
-  auto a = p1->PredictChunk(rgb, state, g1);
-  auto b = p2->PredictChunk(rgb, state, g2);
-  EXPECT_TRUE(at::equal(a, b));
-  EXPECT_TRUE(at::equal(p1->normalizer().action_max, p2->normalizer().action_max));
+// The raw window of episode 0 at step 3 (and its flows for temporal-stream policies).
+ObsWindow WindowOf(const tasks::Dataset& ds, const PolicyConfig& c) {
+  const int n_obs = c.obs.n_obs_steps, t = 3;
+  std::vector<at::Tensor> rgb, state;
+  for (int k = 0; k < n_obs; ++k) {
+    const int f = std::max(0, t - (n_obs - 1) + k);
+    auto frame = at::from_blob(const_cast<uint8_t*>(ds.episodes[0].frame(f, kHW, kHW)),
+                               {kHW, kHW, 3}, at::kByte);
+    rgb.push_back(HwcToChw(frame));
+    state.push_back(
+        at::from_blob(const_cast<float*>(ds.episodes[0].state_at(f, kS)), {kS}, at::kFloat));
+  }
+  ObsWindow w{at::stack(rgb).unsqueeze(0), at::stack(state).unsqueeze(0), {}};
+  if (c.HasTemporalStream()) {
+    auto flow_config = c;
+    flow_config.optical_flow.method = "fast";  // gt variants: any flow of the right shape
+    w.flow = TrainingData(ds, flow_config).CentreBatch({t}).flow;
+  }
+  return w;
 }
 
+// True if any parameter of `a` differs from the same parameter of `b`.
+bool WeightsDiffer(Policy& a, Policy& b) {
+  auto pa = a.network().parameters(), pb = b.network().parameters();
+  for (size_t i = 0; i < pa.size(); ++i) {
+    if (!at::equal(pa[i], pb[i])) return true;
+  }
+  return false;
+}
+
+// Every registered policy trains a few steps, saves, loads and predicts to the bit, and the
+// loaded weights are the trained ones (not a fresh policy's). gt variants cannot be trained
+// (datasets hold no ground-truth flow): their weights are perturbed and saved directly.
+TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
+  auto ds = MakeDataset(2, 12);
+  for (const auto& info : RegisteredPolicies()) {
+    SCOPED_TRACE(info.name);
+    auto c = TinyConfig(info.name);
+    c.train.iterations = 3;
+    c.diffusion.sampler = "ddim";
+    const std::string a_path = Path(info.name + ".a.ckpt"), b_path = Path(info.name + ".b.ckpt");
+    if (c.optical_flow.ground_truth()) {
+      ResolveDims(ds, &c);
+      auto p = MakePolicy(c, at::kCPU);
+      auto data_config = c;
+      data_config.optical_flow.method = "fast";
+      p->set_normalizer(TrainingData(ds, data_config).FitNormalizer());
+      torch::NoGradGuard no_grad;
+      for (auto& w : p->network().parameters()) w.add_(0.01);
+      SaveCheckpoint(a_path, CheckpointMeta{c, 3, c.train.seed}, *p, p.get(), nullptr, nullptr);
+    } else {
+      Train(c, ds, Options(info.name + ".a.ckpt"));
+      ResolveDims(ds, &c);
+    }
+    auto p1 = LoadPolicy(a_path, at::kCPU, /*use_ema=*/false);
+    CheckpointMeta meta = ReadCheckpointMeta(a_path);
+    EXPECT_EQ(meta.step, 3);
+    EXPECT_EQ(meta.config.policy, info.name);
+    SaveCheckpoint(b_path, meta, *p1, nullptr, nullptr, nullptr);
+    auto p2 = LoadPolicy(b_path, at::kCPU, /*use_ema=*/false);
+    auto fresh = MakePolicy(c, at::kCPU);
+    EXPECT_TRUE(WeightsDiffer(*p2, *fresh)) << "loading restored nothing";
+    EXPECT_FALSE(WeightsDiffer(*p1, *p2));
+    const ObsWindow window = WindowOf(ds, c);
+    Generators g1{MakeGenerator(9)}, g2{MakeGenerator(9)};
+    auto a = p1->PredictChunk(window, g1);
+    auto b = p2->PredictChunk(window, g2);
+    EXPECT_TRUE(at::equal(a, b));
+    EXPECT_TRUE(at::equal(p1->normalizer().action_max, p2->normalizer().action_max));
+  }
+}
+
+// For every trainable registered policy: stopping and resuming gives the weights of an
+// uninterrupted run, and the log has each step once.
 TEST_F(PolicyTrainingTest, ResumeEqualsAnUninterruptedRun) {
   auto ds = MakeDataset(2, 12);
-  auto c = TinyConfig("fp");
-  c.train.iterations = 24;
-  c.train.checkpoint_every = 7;
-  Train(c, ds, Options("full.ckpt"));
-  auto opts = Options("part.ckpt");
-  opts.stop_after = 10;
-  EXPECT_EQ(Train(c, ds, opts).end_step, 10);
-  EXPECT_EQ(ReadCheckpointMeta(Path("part.ckpt")).step, 10);
-  opts.stop_after = -1;
-  opts.resume = true;
-  const auto s = Train(c, ds, opts);
-  EXPECT_EQ(s.start_step, 10);
-  EXPECT_EQ(s.end_step, 24);
-  for (bool ema : {false, true}) {
-    auto a = LoadPolicy(Path("full.ckpt"), at::kCPU, ema);
-    auto b = LoadPolicy(Path("part.ckpt"), at::kCPU, ema);
-    auto pa = a->network().parameters(), pb = b->network().parameters();
-    ASSERT_EQ(pa.size(), pb.size());
-    for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(at::equal(pa[i], pb[i])) << i;
+  for (const auto& info : RegisteredPolicies()) {
+    SCOPED_TRACE(info.name);
+    auto c = TinyConfig(info.name);
+    if (c.optical_flow.ground_truth()) continue;  // cannot be trained (see BadInput tests)
+    c.train.iterations = 4;
+    c.train.checkpoint_every = 2;
+    c.train.log_every = 1;
+    const std::string full = info.name + ".full.ckpt", part = info.name + ".part.ckpt";
+    Train(c, ds, Options(full));
+    auto opts = Options(part);
+    opts.stop_after = 1;  // not a checkpoint_every multiple: the stop itself checkpoints
+    EXPECT_EQ(Train(c, ds, opts).end_step, 1);
+    EXPECT_EQ(ReadCheckpointMeta(Path(part)).step, 1);
+    opts.stop_after = -1;
+    opts.resume = true;
+    const auto s = Train(c, ds, opts);
+    EXPECT_EQ(s.start_step, 1);
+    EXPECT_EQ(s.end_step, 4);
+    for (bool ema : {false, true}) {
+      auto a = LoadPolicy(Path(full), at::kCPU, ema);
+      auto b = LoadPolicy(Path(part), at::kCPU, ema);
+      EXPECT_FALSE(WeightsDiffer(*a, *b)) << "ema " << ema;
+      EXPECT_TRUE(WeightsDiffer(*a, *MakePolicy(a->config(), at::kCPU))) << "ema " << ema;
+    }
+    const std::string log = ReadAll(Path(part + ".log.csv"));
+    EXPECT_NE(log.find("\n1,"), std::string::npos);
+    EXPECT_EQ(log.find("\n1,"), log.rfind("\n1,"));
+    EXPECT_NE(log.find("\n4,"), std::string::npos);
   }
-  // The log has each step once.
-  const std::string log = ReadAll(Path("part.ckpt.log.csv"));
-  EXPECT_NE(log.find("\n10,"), std::string::npos);
-  EXPECT_EQ(log.find("\n10,"), log.rfind("\n10,"));
-  EXPECT_NE(log.find("\n24,"), std::string::npos);
 }
 
 TEST_F(PolicyTrainingTest, ResumeIntoAMismatchedConfigNamesTheKey) {

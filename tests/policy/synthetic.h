@@ -21,10 +21,14 @@ inline constexpr int kA = 4, kS = 5, kHW = 24;
 
 inline float ActionValue(int e, int t, int d, int len) {
   switch (d) {
-    case 0: return 0.5f * std::sin(0.3f * t + e);
-    case 1: return 0.3f * std::cos(0.2f * t);
-    case 2: return static_cast<float>(t) / len - 0.5f;
-    default: return t < len / 2 ? 1.0f : -1.0f;  // gripper
+    case 0:
+      return 0.5f * std::sin(0.3f * t + e);
+    case 1:
+      return 0.3f * std::cos(0.2f * t);
+    case 2:
+      return static_cast<float>(t) / len - 0.5f;
+    default:
+      return t < len / 2 ? 1.0f : -1.0f;  // gripper
   }
 }
 
@@ -83,6 +87,10 @@ inline PolicyConfig TinyConfig(const std::string& policy) {
   // One intra-op thread: these nets are tiny, and under a shared, loaded CPU OpenMP's spinning
   // threads cost far more than they save.
   c.train.num_threads = 1;
+  // The temporal stream (MTP and the two-stream variants): narrow flow tokens.
+  c.mtp.d_model = 16;
+  c.mtp.d_opt = 16;
+  c.mtp.heads = 4;
   return c;
 }
 
@@ -125,15 +133,19 @@ inline double ChunkError(Policy& policy, const tasks::Dataset& ds, const Trainin
       auto frame = at::from_blob(const_cast<uint8_t*>(ds.episodes[0].frame(f, kHW, kHW)),
                                  {kHW, kHW, 3}, at::kByte);
       r.push_back(HwcToChw(frame));
-      s.push_back(at::from_blob(const_cast<float*>(ds.episodes[0].state_at(f, kS)), {kS},
-                                at::kFloat));
+      s.push_back(
+          at::from_blob(const_cast<float*>(ds.episodes[0].state_at(f, kS)), {kS}, at::kFloat));
     }
     rgb.push_back(at::stack(r));
     state.push_back(at::stack(s));
   }
   auto gen = MakeGenerator(5);
-  auto pred = policy.PredictChunk(at::stack(rgb), at::stack(state), gen);
-  auto truth = data.CentreBatch(ts).action;
+  const Batch truth_batch = data.CentreBatch(ts);
+  Generators gens{gen};
+  // Temporal-stream policies get the flows of the same windows (undefined for the others).
+  auto pred =
+      policy.PredictChunk(ObsWindow{at::stack(rgb), at::stack(state), truth_batch.flow}, gens);
+  auto truth = truth_batch.action;
   const auto& n = policy.normalizer();
   return (n.NormalizeAction(pred) - n.NormalizeAction(truth)).abs().mean().item<double>();
 }
