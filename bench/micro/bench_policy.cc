@@ -1,7 +1,7 @@
 // Policy microbenchmarks (Google Benchmark; run with --benchmark_format=json):
 //   BM_UnetCall/<preset>                     one U-Net forward, batch 1
-//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch
-//   1 BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
+//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch 1
+//   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
 //   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
 //   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
 //                                            (policy 0 dp, 1 fp, 2 mtp)
@@ -80,7 +80,8 @@ Batch RandomBatch(const PolicyConfig& c, int b, at::Generator& gen) {
   const int crop = c.obs.CropSize(), n = c.obs.n_obs_steps;
   Batch batch{at::randint(0, 256, {b, n, 3, crop, crop}, gen, at::kByte),
               at::rand({b, n, c.state_dim}, gen) * 2 - 1,
-              at::rand({b, c.obs.pred_horizon, c.action_dim}, gen) * 2 - 1};
+              at::rand({b, c.obs.pred_horizon, c.action_dim}, gen) * 2 - 1,
+              {}};
   if (c.HasTemporalStream()) {
     batch.flow = at::rand({b, c.optical_flow.steps, 2, crop, crop}, gen) * 2 - 1;
   }
@@ -103,7 +104,6 @@ at::Tensor MovingFrame(int step) {
 void BM_MtpChunk(benchmark::State& state) {
   auto c = Preset(state.range(0), "mtp");
   c.mtp.cache_flow_features = state.range(1) != 0;
-  at::set_num_threads(1);
   auto policy = MakePolicy(c, at::kCPU);
   policy->set_normalizer(UnitNormalizer(c));
   policy->Reset(1);

@@ -35,6 +35,9 @@ mtp:
   d_opt: 64
   mlp_ratio: 4
   dropout: 0
+  # The flow encoder is narrower than the RGB encoder (ours, for the 2-core budget: it runs on
+  # T = 8 flows per sample); [] = the encoder block's channels.
+  flow_channels: [16, 32, 64]
   cache_flow_features: true
 train:
   iterations: 4000

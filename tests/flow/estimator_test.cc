@@ -163,6 +163,24 @@ TEST(FlowConfigTest, ReadsYamlAndRejectsUnknownKeysAndBadValues) {
   EXPECT_THROW(MakeFlowEstimator("nope"), InputError);
 }
 
+// The cache key of the defaults is pinned: a change here orphans every flow cache on disk.
+TEST(FlowConfigTest, CanonicalTextAndHashOfTheDefaultsArePinned) {
+  FlowConfig c;
+  c.method = "fast";
+  EXPECT_EQ(CanonicalFlowParams(c),
+            "fast:tau=0.25;lambda=0.14999999999999999;theta=0.29999999999999999;scales=5;"
+            "scale_step=0.59999999999999998;min_size=32;warps=4;iterations=30;epsilon=0.01;"
+            "check_every=10;median_filtering=3;bicubic=1;upsample_dual=1;");
+  EXPECT_EQ(FlowParamsHash(c), 0x4eebb62bc5a0bc5eull);
+  // The field table round-trips every block (YAML text -> the same canonical text).
+  FlowConfig d = ReadFlowConfig(YAML::Load("{method: tvl1, tvl1: {warps: 3}, dis: {patch_size: 8}}"));
+  EXPECT_EQ(d.tvl1.warps, 3);
+  EXPECT_EQ(d.dis.patch_size, 8);
+  d.tvl1.warps = 5;
+  d.method = "fast";
+  EXPECT_EQ(CanonicalFlowParams(d), CanonicalFlowParams(c));
+}
+
 TEST(FlowConfigTest, ParamsHashChangesWithMethodAndParameters) {
   FlowConfig a;
   a.method = "fast";
