@@ -93,7 +93,7 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
   const int threads = tc.num_threads > 0 ? tc.num_threads
                                          : static_cast<int>(std::thread::hardware_concurrency());
   at::set_num_threads(std::max(1, threads));
-  TrainingData data(dataset, config);
+  TrainingData data(dataset, config, options.progress);
   if (options.resume && !std::filesystem::exists(options.out_path)) {
     throw InputError(Msg("--resume: checkpoint '", options.out_path, "' does not exist"));
   }
