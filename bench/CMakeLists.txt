@@ -1,9 +1,11 @@
 # bench: the mtpbench command-line tool (one cmd_<name>.cc per subcommand) and the Google
 # Benchmark microbenchmarks (micro/bench_<subject>.cc, one binary each).
+add_subdirectory(eval)
+
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
 add_executable(mtpbench ${cli_sources})
 target_include_directories(mtpbench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(mtpbench PRIVATE mtp_policy CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(mtpbench PRIVATE mtp_eval mtp_policy CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 if(MTP_BUILD_BENCH)
   find_package(benchmark REQUIRED)

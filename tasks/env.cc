@@ -16,8 +16,8 @@ void EnvConfig::Validate() const {
     if (std::find(modes.begin(), modes.end(), control_mode) == modes.end()) {
       std::string known;
       for (const auto& m : modes) known += (known.empty() ? "" : ", ") + m;
-      throw InputError(Msg("env.control_mode: unknown control mode '", control_mode,
-                           "' (known: ", known, ")"));
+      throw InputError(
+          Msg("env.control_mode: unknown control mode '", control_mode, "' (known: ", known, ")"));
     }
   }
   const auto conds = ConditionNames();
@@ -36,16 +36,17 @@ Eigen::VectorXd Observation::AgentState() const {
   return s;
 }
 
-Env::Env(const EnvConfig& config, sim::Renderer* renderer)
-    : config_(config), renderer_(renderer) {
+Env::Env(const EnvConfig& config, sim::Renderer* renderer) : config_(config), renderer_(renderer) {
   config_.Validate();
   task_ = MakeTask(config_.task);
-  control_mode_ = config_.control_mode.empty() ? task_->default_control_mode() : config_.control_mode;
+  control_mode_ =
+      config_.control_mode.empty() ? task_->default_control_mode() : config_.control_mode;
   world_ = std::make_unique<sim::World>(config_.world);
   task_->Load(*world_);
   controller_ = sim::MakeController(control_mode_);
+  rendered_scene_ = world_->scene();
   if (renderer_ != nullptr) {
-    renderer_->SetScene(world_->scene());
+    renderer_->SetScene(rendered_scene_);
   }
 }
 
@@ -119,6 +120,7 @@ void Env::PreparePerturbation(int episode) {
     sim::SceneDescription scene = world_->scene();
     perturbation_.AddBodiesTo(&scene);
     renderer_->SetScene(scene);
+    rendered_scene_ = scene;
     scene_has_extras_ = !perturbation_.extra_bodies.empty();
   }
 }
@@ -132,6 +134,15 @@ cv::Mat Env::RenderCamera(const sim::Camera& camera) {
   renderer_->Render(poses_, camera, perturbation_.lights, req, &out);
   perturbation_.PostProcess(&out.rgb);
   return out.rgb;
+}
+
+void Env::RenderPolicyCamera(const sim::RenderRequest& request, sim::RenderOutput* out,
+                             sim::ScenePoses* poses) {
+  MTP_CHECK(renderer_ != nullptr, "RenderPolicyCamera needs a renderer");
+  world_->ScenePosesInto(poses);
+  perturbation_.AddPosesTo(poses);
+  renderer_->Render(*poses, task_->policy_camera(), perturbation_.lights, request, out);
+  if (request.rgb) perturbation_.PostProcess(&out->rgb);
 }
 
 EnvState Env::GetState() const {

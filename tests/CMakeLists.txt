@@ -21,7 +21,7 @@ mtp_add_tests(sim/render mtp_render)
 mtp_add_tests(tasks mtp_tasks)
 mtp_add_tests(flow mtp_flow)
 mtp_add_tests(policy mtp_policy)
-mtp_add_tests(bench mtp_policy)
+mtp_add_tests(bench mtp_eval)
 
 # CLI tests: tests/bench/*.sh run against the built mtpbench (exit codes, one-line errors).
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.sh)

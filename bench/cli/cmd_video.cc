@@ -5,11 +5,9 @@
 //   mtpbench video --task PushCube --seed 3 --out ep.mp4 [--condition red_light]
 #include <spdlog/spdlog.h>
 
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
-
 #include "bench/cli/commands.h"
 #include "bench/cli/render_session.h"
+#include "bench/eval/video.h"
 #include "common/error.h"
 
 namespace mtp::cli {
@@ -22,18 +20,12 @@ struct VideoArgs {
   int extra_steps = 5;  // frames kept after the first success
 };
 
-// Human view | policy view, both `h` px high, as BGR for VideoWriter.
+// Human view | policy view of the session's current state.
 cv::Mat ComposeFrame(RenderSession& s, const sim::Camera& human, const sim::Camera& policy) {
   sim::RenderOutput a, b;
   s.Render(human, {}, &a);
   s.Render(policy, {}, &b);
-  cv::Mat big;
-  cv::resize(b.rgb, big, cv::Size(a.rgb.rows * b.rgb.cols / b.rgb.rows, a.rgb.rows), 0, 0,
-             cv::INTER_NEAREST);
-  cv::Mat frame;
-  cv::hconcat(a.rgb, big, frame);
-  cv::cvtColor(frame, frame, cv::COLOR_RGB2BGR);
-  return frame;
+  return eval::SideBySideFrame(a.rgb, b.rgb);
 }
 
 void RunVideo(const VideoArgs& a) {
@@ -41,18 +33,15 @@ void RunVideo(const VideoArgs& a) {
   if (a.extra_steps < 0) throw InputError(Msg("--extra-steps must be >= 0, got ", a.extra_steps));
   RenderSession s(a.session);
   const sim::Camera human = s.human_camera(), policy = s.policy_camera();
-  cv::Mat frame = ComposeFrame(s, human, policy);
-  cv::VideoWriter writer(a.out, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), a.fps, frame.size());
-  if (!writer.isOpened())
-    throw SystemError(Msg("cannot open '", a.out, "' for writing an MP4 (OpenCV VideoWriter, mp4v)"));
-  writer.write(frame);
+  eval::Mp4Writer writer(a.out, a.fps);
+  writer.Write(ComposeFrame(s, human, policy));
   int success_step = -1;
   while (s.Step()) {
-    writer.write(ComposeFrame(s, human, policy));
+    writer.Write(ComposeFrame(s, human, policy));
     if (s.success() && success_step < 0) success_step = s.steps();
     if (success_step >= 0 && s.steps() >= success_step + a.extra_steps) break;
   }
-  writer.release();
+  writer.Close();
   spdlog::info("video: {} frames ({} steps, {}) -> {}", s.steps() + 1, s.steps(),
                success_step >= 0 ? "success at step " + std::to_string(success_step) : "no success",
                a.out);
@@ -62,12 +51,14 @@ void RunVideo(const VideoArgs& a) {
 
 void AddVideoCommand(CLI::App& app) {
   auto args = std::make_shared<VideoArgs>();
-  auto* cmd = app.add_subcommand("video", "MP4 of a scripted-expert episode: human | policy camera");
+  auto* cmd =
+      app.add_subcommand("video", "MP4 of a scripted-expert episode: human | policy camera");
   auto* task = cmd->add_option("--task", args->session.task, "task name (PushCube, ...)");
   auto* scene = cmd->add_option("--scene", args->session.scene, "physics scene name (default)");
   task->excludes(scene);
   cmd->add_option("--seed", args->session.seed, "episode seed")->required();
-  cmd->add_option("--condition", args->session.condition, "visual condition")->capture_default_str();
+  cmd->add_option("--condition", args->session.condition, "visual condition")
+      ->capture_default_str();
   cmd->add_option("--episode", args->session.episode, "episode index (saturation factor)")
       ->capture_default_str();
   cmd->add_option("--device", args->session.device, "EGL device")->capture_default_str();

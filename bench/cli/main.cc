@@ -26,6 +26,11 @@ int main(int argc, char** argv) {
   mtp::cli::AddFlowCommand(app);
   mtp::cli::AddTrainCommand(app);
   mtp::cli::AddFlowAccuracyCommand(app);
+  mtp::cli::AddEvalCommand(app);
+  mtp::cli::AddSuiteCommand(app);
+  mtp::cli::AddTablesCommand(app);
+  mtp::cli::AddPlotCommand(app);
+  mtp::cli::AddRunCommand(app);
 
   spdlog::set_pattern("[%H:%M:%S] [%^%l%$] %v");
   spdlog::set_default_logger(spdlog::stderr_color_mt("mtpbench"));

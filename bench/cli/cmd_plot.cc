@@ -1,0 +1,21 @@
+// `mtpbench plot --results DIR`: PNG plots of DIR's records with gnuplot (DIR/plots/): a bar
+// chart per table with error bars, and Fig. 5 (success against flow steps T) where the suite
+// has methods with figure_x.
+#include <cstdio>
+
+#include "bench/cli/commands.h"
+#include "bench/eval/plot.h"
+
+namespace mtp::cli {
+
+void AddPlotCommand(CLI::App& app) {
+  auto dir = std::make_shared<std::string>();
+  auto* cmd = app.add_subcommand("plot", "PNG plots (gnuplot) from run records");
+  cmd->add_option("--results", *dir, "results folder (holds records/)")->required();
+  cmd->callback([dir] {
+    const int n = eval::WritePlots(*dir);
+    std::printf("%d plots -> %s/plots/\n", n, dir->c_str());
+  });
+}
+
+}  // namespace mtp::cli

@@ -1,0 +1,21 @@
+// `mtpbench run`: the main job, the quick suite (configs/suites/quick.yaml) from nothing into
+// results/quick/ (records, tables, plots), skipping whatever an earlier run finished.
+#include "bench/cli/commands.h"
+#include "common/config.h"
+
+namespace mtp::cli {
+
+void AddRunCommand(CLI::App& app) {
+  auto args = std::make_shared<SuiteArgs>();
+  auto* cmd = app.add_subcommand(
+      "run", "the main job: the quick suite from nothing into results/quick/ (tables, plots)");
+  cmd->add_option("--suite", args->file, "suite YAML (default configs/suites/quick.yaml)");
+  AddSuiteOptions(cmd, args.get());
+  cmd->callback([args] {
+    SuiteArgs a = *args;
+    if (a.file.empty()) a.file = ProjectRoot() + "/configs/suites/quick.yaml";
+    RunSuiteCommand(a);
+  });
+}
+
+}  // namespace mtp::cli

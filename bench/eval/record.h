@@ -1,0 +1,66 @@
+// Run records (protocol.md "Results layout"): one JSON file per evaluation cell, written
+// atomically (temporary file + rename) when the cell finishes, holding its per-episode outcomes,
+// the fully expanded policy config, the evaluation settings, the checkpoint's content hash and
+// the provenance (commit, machine, BLAS, date, wall time). Tables are generated from these only.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "bench/eval/rollout.h"
+
+namespace mtp::eval {
+
+inline constexpr int kRecordFormatVersion = 1;
+
+// Where a cell comes from: its place in a suite (names and labels for the tables).
+struct CellIdentity {
+  std::string suite;  // suite name ("" for `mtpbench eval`)
+  std::string task;
+  std::string method;  // the suite's method name (unique within the suite)
+  std::string policy;  // registered policy name
+  std::string preset;
+  std::string condition = "clean";
+  std::uint64_t sampling_seed = 42;
+  std::string label;      // row label in tables (default: method)
+  std::string paper;      // the paper's row label ("" = none)
+  std::string table;      // the paper's table id: I..V, Fig5 ("" = none)
+  double figure_x = 0.0;  // x value on a figure (flow steps T); 0 = not on one
+  int method_index = 0;   // row order in tables
+};
+
+// 64-bit FNV-1a of a byte string, as 16 hex digits.
+std::string HashText(const std::string& text);
+// FNV-1a of a file's bytes ("fnv1a64:<hex>"); SystemError if unreadable.
+std::string HashFile(const std::string& path);
+// `git describe --always --dirty` at configure time ("unknown" outside a git checkout).
+std::string BuildCommit();
+// Current UTC time as "2026-12-16T08:00:00Z".
+std::string UtcNow();
+
+// The part of a record that decides whether an existing record stands for the same cell: the
+// policy config, the checkpoint's content hash and the evaluation settings (resolved episode
+// length and batch included). Threads, device and paths are not part of it.
+std::string RecordFingerprint(const std::string& policy_config_yaml,
+                              const std::string& checkpoint_hash, const EvalSettings& settings,
+                              int episode_steps, int batch);
+
+// The identity as the record's "cell" object, and back.
+nlohmann::json CellIdentityJson(const CellIdentity& id);
+CellIdentity CellIdentityFromJson(const nlohmann::json& j);
+
+// The whole record of a finished cell.
+nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_config_yaml,
+                          const std::string& checkpoint_path, const std::string& checkpoint_hash,
+                          const EvalSettings& settings, const CellResult& result);
+
+// Writes JSON to `path` atomically (parent folders created); SystemError on failure.
+void WriteJsonAtomic(const std::string& path, const nlohmann::json& j);
+// Writes text to `path` atomically.
+void WriteTextAtomic(const std::string& path, const std::string& text);
+// Reads a record; InputError naming the file if it is not valid JSON or not a record.
+nlohmann::json ReadRecord(const std::string& path);
+// The record file name of a cell: <task>__<method>__<condition>__seed<seed>.json.
+std::string RecordFileName(const CellIdentity& id);
+
+}  // namespace mtp::eval

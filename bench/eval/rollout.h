@@ -1,0 +1,89 @@
+// The evaluation runner's core (protocol.md "Evaluation protocol"): one cell = (task, policy,
+// condition, sampling seed) = `episodes` episodes, episode i on env seed first_env_seed + i,
+// each `episode_steps` control steps long with no early reset, the condition applied to the
+// policy camera only. Episodes run as batches of environments stepped in lockstep, with one
+// batched policy call per chunk boundary; episode i draws all of its policy noise from its own
+// generator MakeGenerator(EpisodeNoiseSeed(sampling seed, i)), so its outcome does not depend on
+// which episodes share its batch (up to the floating point of batched matmuls).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace mtp {
+class ConfigFields;
+}
+namespace mtp::policy {
+class Policy;
+}
+
+namespace mtp::eval {
+
+// How a cell is run. Every field except `threads` and `device` can change outcomes and is part of
+// a record's identity.
+struct EvalSettings {
+  int episodes = 50;                     // per cell
+  int episode_steps = 0;                 // control steps per episode; 0 = 2 x max_episode_steps
+  int batch = 0;                         // environments stepped in lockstep; 0 = all episodes
+  std::uint64_t first_env_seed = 10000;  // episode i uses first_env_seed + i
+  int threads = 0;                       // torch intra-op threads; 0 = leave as is
+  std::string device = "cpu";            // torch device of the policy
+  std::string egl_device = "auto";       // RendererConfig::device
+  void Describe(ConfigFields* f);
+  // InputError naming the bad field.
+  void Validate() const;
+};
+
+// One episode's outcome. "Normalised return" is the mean over the episode's steps of the task's
+// normalized_reward (dense reward / max reward), so it lies in [0, 1] whatever the length.
+struct EpisodeOutcome {
+  int index = 0;  // within the cell
+  std::uint64_t env_seed = 0;
+  bool success_once = false;    // success at any step: the protocol's metric
+  bool success_at_end = false;  // success at the last step
+  int first_success_step = -1;  // 1-based, -1 if never
+  double normalized_return = 0.0;
+  int steps = 0;
+  double wall_seconds = 0.0;  // the batch's wall time / its size (episodes run together)
+};
+
+struct CellSpec {
+  std::string task;
+  std::string condition = "clean";
+  std::uint64_t sampling_seed = 42;
+};
+
+struct CellResult {
+  std::vector<EpisodeOutcome> episodes;
+  int episode_steps = 0;        // resolved
+  int batch = 0;                // resolved
+  double wall_seconds = 0.0;    // whole cell
+  double policy_seconds = 0.0;  // inside SelectActions
+  int64_t chunks = 0;           // batched chunk predictions
+  int successes() const;
+};
+
+// Video of chosen episodes: human camera | policy camera, one frame per control step.
+struct VideoOptions {
+  std::string dir;            // "" = no video
+  std::vector<int> episodes;  // episode indices of the cell to record
+  std::string prefix = "ep";  // files DIR/<prefix>_<index>.mp4
+};
+
+// Called after every batch step: (episode-steps done, episode-steps total, successes so far).
+using CellProgress = std::function<void(long done, long total, int successes)>;
+
+// The seed of episode `episode`'s noise generator in a cell of `sampling_seed` (a 64-bit mix of
+// both, so neighbouring seeds and episodes give unrelated streams).
+std::uint64_t EpisodeNoiseSeed(std::uint64_t sampling_seed, int episode);
+
+// Runs one cell with `policy` (a loaded checkpoint). Renderers are created here: one shared by the
+// batch when every env's scene is the same, one per env when the condition adds per-episode
+// bodies (static_distractors). InputError for a bad task/condition/settings; SystemError without
+// EGL. A policy with needs_gt_flow() gets the renderer's exact flow every step.
+CellResult RunCell(policy::Policy& policy, const CellSpec& cell, const EvalSettings& settings,
+                   const VideoOptions& video = {}, const CellProgress& progress = {});
+
+}  // namespace mtp::eval

@@ -1,0 +1,84 @@
+// Suites (configs/suites/*.yaml): which tasks, methods (policy + preset + config overrides),
+// conditions and sampling seeds to evaluate, with the demonstrations and training seed the
+// checkpoints come from. RunSuite does everything missing, in order (demonstrations, training,
+// evaluation cells, tables, plots) and skips what is done, so a run killed at any point and
+// restarted ends with exactly the records of an uninterrupted run.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bench/eval/rollout.h"
+
+namespace mtp {
+class ConfigFields;
+}
+
+namespace mtp::eval {
+
+// One row of the tables: a registered policy on a preset, optionally with config overrides.
+struct SuiteMethod {
+  std::string name;            // unique within the suite; "" = the policy name
+  std::string policy;          // a registered policy or variant (policy/registry.h)
+  std::string preset = "cpu";  // configs/presets/<preset>.yaml
+  std::string overrides_yaml;  // `overrides:` map, as YAML text ("" = none)
+  std::string label;           // row label in tables; "" = name
+  std::string paper;           // the paper's row label in its table ("" = none)
+  double figure_x = 0.0;       // x value on the suite's figure (flow steps T); 0 = not on it
+  void Describe(ConfigFields* f);
+};
+
+struct Suite {
+  std::string name;   // results/<name>/ by default
+  std::string table;  // the paper's table id for paper rows: I, II, III, IV, V, Fig5, "" = none
+  std::string title;  // heading of the generated tables
+  std::vector<std::string> tasks;
+  std::vector<SuiteMethod> methods;
+  std::vector<std::string> conditions = {"clean"};
+  std::vector<int> seeds = {22, 42, 62};  // sampling seeds
+  int episodes = 50;                      // per cell
+  int episode_steps = 0;                  // 0 = 2 x the task's max episode steps
+  int batch = 0;                    // environments stepped in lockstep; 0 = all episodes of a cell
+  int demos = 50;                   // demonstrations per task
+  int train_seed = 42;              // train.seed of every checkpoint
+  int iterations = 0;               // > 0 overrides every preset's train.iterations
+  std::vector<int> video_episodes;  // episodes of every cell written as MP4 (none by default)
+  std::string source;               // the file it was read from (not a YAML key)
+  void Describe(ConfigFields* f);
+  EvalSettings Settings() const;
+};
+
+// Reads and validates a suite: unknown keys, tasks, policies, presets, conditions, duplicate
+// method names and bad counts are InputErrors naming the file and the key/value.
+Suite ReadSuite(const std::string& path);
+
+struct SuiteOptions {
+  std::string out_dir;     // records, tables, plots; "" = results/<suite name>
+  std::string store_dir;   // demonstrations and checkpoints shared by suites; "" = <out>/../store
+  bool plan_only = false;  // print the plan with time estimates and stop
+  bool force = false;      // redo cells whose record disagrees with its checkpoint/config
+  bool progress = true;
+  int threads = 0;  // torch intra-op threads for evaluation (0 = leave)
+  std::string egl_device = "auto";
+};
+
+// What RunSuite did (or would do, with plan_only).
+struct SuiteSummary {
+  int demos_made = 0, trainings_run = 0, cells_run = 0, cells_skipped = 0;
+  double estimated_seconds = 0.0;  // of the work that was missing at the start
+  double seconds = 0.0;
+  std::string out_dir;
+};
+
+// Runs (or plans) the suite. All inputs and all existing records are checked before any work.
+SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options);
+
+// The checkpoint path of (task, method) in `store_dir`, keyed by task, policy, preset, the hash of
+// the fully built config, the number of demos and the training seed.
+std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
+                           const SuiteMethod& method, const std::string& task);
+// The demonstration folder of `task` with `demos` episodes in `store_dir`.
+std::string DemosDir(const std::string& store_dir, const std::string& task, int demos);
+
+}  // namespace mtp::eval

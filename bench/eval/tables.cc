@@ -1,0 +1,479 @@
+#include "bench/eval/tables.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "bench/eval/record.h"
+#include "common/config.h"
+#include "common/error.h"
+
+namespace mtp::eval {
+namespace fs = std::filesystem;
+
+const std::vector<std::string>& TableTaskOrder() {
+  static const std::vector<std::string> kOrder = {"LiftPegUpright", "PokeCube", "PullCube",
+                                                  "PushCube", "RollBall"};
+  return kOrder;
+}
+
+Interval WilsonInterval(int successes, int n, double z) {
+  if (n <= 0) return {0.0, 1.0};
+  const double p = static_cast<double>(successes) / n, z2 = z * z;
+  const double denom = 1.0 + z2 / n;
+  const double centre = (p + z2 / (2.0 * n)) / denom;
+  const double half = z / denom * std::sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n));
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+namespace {
+
+void MeanStd(const std::vector<double>& v, double* mean, double* sd) {
+  double m = 0.0;
+  for (double x : v) m += x;
+  m /= v.size();
+  double ss = 0.0;
+  for (double x : v) ss += (x - m) * (x - m);
+  *mean = m;
+  *sd = v.size() > 1 ? std::sqrt(ss / (v.size() - 1)) : 0.0;
+}
+
+}  // namespace
+
+CellStats Summarize(const TaskCell& cell) {
+  CellStats s;
+  std::vector<double> rates;
+  for (const auto& [seed, se] : cell.by_seed) {
+    rates.push_back(se.second > 0 ? static_cast<double>(se.first) / se.second : 0.0);
+    s.successes += se.first;
+    s.episodes += se.second;
+  }
+  s.seeds = static_cast<int>(rates.size());
+  s.present = !rates.empty();
+  s.complete = s.present;
+  for (auto seed : cell.seeds_planned) s.complete = s.complete && cell.by_seed.count(seed);
+  if (s.present) MeanStd(rates, &s.mean, &s.std);
+  s.wilson = WilsonInterval(s.successes, s.episodes);
+  return s;
+}
+
+CellStats TableRow::Mean(const std::vector<std::string>& tasks) const {
+  CellStats s;
+  if (tasks.empty()) return s;
+  std::set<std::uint64_t> seeds;
+  bool complete = true;
+  for (const auto& task : tasks) {
+    auto it = cells.find(task);
+    if (it == cells.end() || !Summarize(it->second).present) return s;  // a task missing
+    complete = complete && Summarize(it->second).complete;
+    for (const auto& [seed, se] : it->second.by_seed) seeds.insert(seed);
+  }
+  std::vector<double> per_seed;
+  for (auto seed : seeds) {
+    double sum = 0.0;
+    bool all = true;
+    for (const auto& task : tasks) {
+      const auto& bs = cells.at(task).by_seed;
+      auto it = bs.find(seed);
+      if (it == bs.end()) {
+        all = false;
+        break;
+      }
+      sum += it->second.second > 0 ? static_cast<double>(it->second.first) / it->second.second : 0;
+    }
+    if (all) per_seed.push_back(sum / tasks.size());
+  }
+  double mean_of_means = 0.0;
+  for (const auto& task : tasks) {
+    const CellStats c = Summarize(cells.at(task));
+    mean_of_means += c.mean;
+    s.successes += c.successes;
+    s.episodes += c.episodes;
+  }
+  s.present = true;
+  s.complete = complete && !per_seed.empty();
+  s.mean = mean_of_means / tasks.size();
+  double unused;
+  if (!per_seed.empty()) MeanStd(per_seed, &unused, &s.std);
+  s.seeds = static_cast<int>(per_seed.size());
+  s.wilson = WilsonInterval(s.successes, s.episodes);
+  return s;
+}
+
+std::string ResultsTable::FileStem() const {
+  return Msg("table_", id.empty() ? suite : id, "_", condition);
+}
+
+std::string DefaultPaperTablePath() { return ProjectRoot() + "/results/paper_tables.csv"; }
+
+namespace {
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+std::string Fixed(double v, int digits = 3) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
+  return buf;
+}
+
+template <typename T>
+void AddUnique(std::vector<T>* v, const T& x) {
+  if (std::find(v->begin(), v->end(), x) == v->end()) v->push_back(x);
+}
+
+}  // namespace
+
+PaperTable ReadPaperTable(const std::string& path) {
+  PaperTable t;
+  std::ifstream in(path);
+  if (!in) return t;
+  std::string line;
+  std::vector<std::string> header;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    auto f = SplitCsv(line);
+    if (header.empty()) {
+      header = f;
+      if (header.size() < 4 || header[0] != "table" || header[1] != "condition" ||
+          header[2] != "method")
+        throw InputError(Msg("paper table '", path, "' line ", n,
+                             ": header must start with table,condition,method"));
+      continue;
+    }
+    if (f.size() != header.size())
+      throw InputError(Msg("paper table '", path, "' line ", n, ": ", f.size(),
+                           " fields, header has ", header.size()));
+    auto& row = t[{f[0], f[1], f[2]}];
+    for (size_t i = 3; i < f.size(); ++i) {
+      if (f[i].empty()) continue;
+      try {
+        row[header[i]] = std::stod(f[i]);
+      } catch (const std::exception&) {
+        throw InputError(Msg("paper table '", path, "' line ", n, ": bad number '", f[i], "'"));
+      }
+    }
+  }
+  return t;
+}
+
+std::vector<ResultsTable> LoadTables(const std::string& dir) {
+  std::vector<CellIdentity> planned;
+  std::string suite_name, title;
+  std::vector<std::string> condition_order;
+  const fs::path plan_path = fs::path(dir) / "plan.json";
+  if (fs::exists(plan_path)) {
+    std::ifstream in(plan_path);
+    nlohmann::json plan;
+    try {
+      plan = nlohmann::json::parse(in);
+      suite_name = plan.value("suite", "");
+      title = plan.value("title", "");
+      condition_order = plan.value("conditions", std::vector<std::string>{});
+      for (const auto& c : plan.at("cells")) planned.push_back(CellIdentityFromJson(c));
+    } catch (const std::exception& e) {
+      throw InputError(Msg("'", plan_path.string(), "' is not a valid plan (", e.what(), ")"));
+    }
+  }
+  std::vector<std::pair<std::string, nlohmann::json>> records;
+  const fs::path rdir = fs::path(dir) / "records";
+  std::error_code ec;
+  if (fs::is_directory(rdir, ec)) {
+    for (const auto& e : fs::directory_iterator(rdir)) {
+      if (e.path().extension() != ".json") continue;
+      records.emplace_back(e.path().string(), ReadRecord(e.path().string()));
+    }
+  }
+  if (planned.empty() && records.empty())
+    throw InputError(Msg("results folder '", dir, "' holds no plan.json and no records/*.json"));
+  std::sort(records.begin(), records.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+
+  // Tables keyed by (paper table id, condition), in plan order, then record order.
+  std::map<std::pair<std::string, std::string>, ResultsTable> tables;
+  std::vector<std::pair<std::string, std::string>> order;
+  auto table_of = [&](const CellIdentity& id) -> ResultsTable& {
+    const auto key = std::make_pair(id.table, id.condition);
+    auto it = tables.find(key);
+    if (it == tables.end()) {
+      ResultsTable t;
+      t.id = id.table;
+      t.condition = id.condition;
+      t.suite = id.suite.empty() ? suite_name : id.suite;
+      t.title = title;
+      it = tables.emplace(key, t).first;
+      order.push_back(key);
+    }
+    return it->second;
+  };
+  auto row_of = [&](ResultsTable& t, const CellIdentity& id) -> TableRow& {
+    for (auto& r : t.rows)
+      if (r.method == id.method) return r;
+    TableRow r;
+    r.method = id.method;
+    r.label = id.label.empty() ? id.method : id.label;
+    r.paper = id.paper;
+    r.index = id.method_index;
+    r.figure_x = id.figure_x;
+    t.rows.push_back(r);
+    return t.rows.back();
+  };
+  for (const auto& id : planned) {
+    auto& t = table_of(id);
+    AddUnique(&row_of(t, id).cells[id.task].seeds_planned, id.sampling_seed);
+    AddUnique(&t.tasks, id.task);
+    AddUnique(&t.seeds, id.sampling_seed);
+  }
+  for (const auto& [path, j] : records) {
+    const CellIdentity id = CellIdentityFromJson(j.at("cell"));
+    auto& t = table_of(id);
+    auto& cell = row_of(t, id).cells[id.task];
+    if (planned.empty()) AddUnique(&cell.seeds_planned, id.sampling_seed);
+    int succ = 0, n = 0;
+    for (const auto& e : j.at("episodes")) {
+      succ += e.at("success_once").get<bool>();
+      ++n;
+    }
+    cell.by_seed[id.sampling_seed] = {succ, n};
+    AddUnique(&t.tasks, id.task);
+    AddUnique(&t.seeds, id.sampling_seed);
+    const auto& p = j.at("provenance");
+    AddUnique(&t.commits, p.value("commit", std::string("unknown")));
+    AddUnique(&t.presets, id.preset);
+    AddUnique(&t.machines,
+              Msg(p.value("host", std::string("?")), " (", p.value("cpu", std::string("?")), ", ",
+                  p.value("cores", 0), " cores, BLAS ", p.value("blas", std::string("?")), ")"));
+    AddUnique(&t.episodes, n);
+    t.last_date = std::max(t.last_date, p.value("date", std::string()));
+    t.wall_seconds += p.value("wall_seconds", 0.0);
+    ++t.records;
+  }
+  std::vector<ResultsTable> out;
+  // Conditions in the suite's order.
+  std::stable_sort(order.begin(), order.end(), [&](const auto& a, const auto& b) {
+    auto pos = [&](const std::string& c) {
+      auto it = std::find(condition_order.begin(), condition_order.end(), c);
+      return it - condition_order.begin();
+    };
+    if (a.first != b.first) return a.first < b.first;
+    return pos(a.second) < pos(b.second);
+  });
+  for (const auto& key : order) {
+    ResultsTable t = tables.at(key);
+    std::vector<std::string> tasks;
+    for (const auto& name : TableTaskOrder())
+      if (std::find(t.tasks.begin(), t.tasks.end(), name) != t.tasks.end()) tasks.push_back(name);
+    for (const auto& name : t.tasks)
+      if (std::find(tasks.begin(), tasks.end(), name) == tasks.end()) tasks.push_back(name);
+    t.tasks = tasks;
+    std::stable_sort(t.rows.begin(), t.rows.end(),
+                     [](const TableRow& a, const TableRow& b) { return a.index < b.index; });
+    std::sort(t.seeds.begin(), t.seeds.end());
+    std::sort(t.commits.begin(), t.commits.end());
+    std::sort(t.presets.begin(), t.presets.end());
+    std::sort(t.machines.begin(), t.machines.end());
+    std::sort(t.episodes.begin(), t.episodes.end());
+    out.push_back(t);
+  }
+  return out;
+}
+
+namespace {
+
+std::string CellText(const CellStats& s, bool bold) {
+  if (!s.present) return "missing";
+  std::string mean = Fixed(s.mean);
+  if (bold) mean = "**" + mean + "**";
+  std::string text =
+      Msg(mean, " ± ", Fixed(s.std), " [", Fixed(s.wilson.lo), ", ", Fixed(s.wilson.hi), "]");
+  if (!s.complete) text += Msg(" (", s.seeds, " seeds)*");
+  return text;
+}
+
+template <typename T>
+std::string JoinList(const std::vector<T>& v) {
+  std::ostringstream os;
+  for (size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << v[i];
+  return os.str();
+}
+
+}  // namespace
+
+std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper) {
+  std::ostringstream os;
+  os << "## " << (t.id.empty() ? "Suite " + t.suite : "Table " + t.id) << ": " << t.condition;
+  if (!t.title.empty()) os << " (" << t.title << ")";
+  os << "\n\nSuccess rate (success at any step): mean ± std over the sampling seeds "
+        "[95% Wilson interval over the pooled episodes]; best mean per column in bold; "
+        "*paper* rows are the paper's numbers.\n\n";
+  os << "| method |";
+  for (const auto& task : t.tasks) os << " " << task << " |";
+  os << " mean |\n|---|";
+  for (size_t i = 0; i <= t.tasks.size(); ++i) os << "---|";
+  os << "\n";
+  // Best mean per column (ties all bold).
+  std::vector<double> best(t.tasks.size() + 1, -1.0);
+  for (const auto& r : t.rows) {
+    for (size_t c = 0; c <= t.tasks.size(); ++c) {
+      CellStats s;
+      if (c < t.tasks.size()) {
+        auto it = r.cells.find(t.tasks[c]);
+        if (it != r.cells.end()) s = Summarize(it->second);
+      } else {
+        s = r.Mean(t.tasks);
+      }
+      if (s.present) best[c] = std::max(best[c], s.mean);
+    }
+  }
+  bool any_partial = false, any_missing = false;
+  for (const auto& r : t.rows) {
+    os << "| " << r.label << " |";
+    for (size_t c = 0; c <= t.tasks.size(); ++c) {
+      CellStats s;
+      if (c < t.tasks.size()) {
+        auto it = r.cells.find(t.tasks[c]);
+        if (it != r.cells.end()) s = Summarize(it->second);
+      } else {
+        s = r.Mean(t.tasks);
+      }
+      any_partial = any_partial || (s.present && !s.complete);
+      any_missing = any_missing || !s.present;
+      os << " " << CellText(s, s.present && std::fabs(s.mean - best[c]) < 1e-12) << " |";
+    }
+    os << "\n";
+    if (r.paper.empty()) continue;
+    // The paper's row of this table, else the same condition and label in another table (the
+    // clean DP row is Table I's and Table IV's).
+    auto it = paper.find({t.id, t.condition, r.paper});
+    if (it == paper.end()) {
+      for (auto p = paper.begin(); p != paper.end(); ++p)
+        if (std::get<1>(p->first) == t.condition && std::get<2>(p->first) == r.paper) {
+          it = p;
+          break;
+        }
+    }
+    if (it == paper.end()) continue;
+    os << "| *paper: " << r.paper << "* |";
+    for (size_t c = 0; c <= t.tasks.size(); ++c) {
+      const std::string key = c < t.tasks.size() ? t.tasks[c] : "mean";
+      auto v = it->second.find(key);
+      // The paper's mean is over its five tasks; show it only when we have all five too.
+      const bool mean_comparable = c < t.tasks.size() || t.tasks.size() == TableTaskOrder().size();
+      os << " " << (v != it->second.end() && mean_comparable ? "*" + Fixed(v->second) + "*" : "")
+         << " |";
+    }
+    os << "\n";
+  }
+  os << "\n";
+  if (any_partial) os << "\\* fewer sampling seeds than planned (the run is incomplete).\n";
+  if (any_missing) os << "\"missing\": no record yet for that cell.\n";
+  if (any_partial || any_missing) os << "\n";
+  os << "Provenance: commit " << (t.commits.empty() ? "-" : JoinList(t.commits)) << "; preset "
+     << (t.presets.empty() ? "-" : JoinList(t.presets)) << "; sampling seeds " << JoinList(t.seeds)
+     << "; episodes per cell " << (t.episodes.empty() ? "-" : JoinList(t.episodes)) << "; "
+     << t.records << " records; machine " << (t.machines.empty() ? "-" : JoinList(t.machines))
+     << "; last record " << (t.last_date.empty() ? "-" : t.last_date) << "; evaluation wall time "
+     << Fixed(t.wall_seconds / 60.0, 1) << " min.\n";
+  return os.str();
+}
+
+std::string TableCsv(const ResultsTable& t) {
+  std::ostringstream os;
+  os << "table,condition,method";
+  for (const auto& task : TableTaskOrder()) os << "," << task;
+  os << ",mean\n";
+  for (const auto& r : t.rows) {
+    os << (t.id.empty() ? t.suite : t.id) << "," << t.condition << "," << r.label;
+    for (const auto& task : TableTaskOrder()) {
+      os << ",";
+      auto it = r.cells.find(task);
+      if (it == r.cells.end()) continue;
+      const CellStats s = Summarize(it->second);
+      if (s.present) os << Fixed(s.mean);
+    }
+    const CellStats m = r.Mean(t.tasks);
+    os << "," << (m.present ? Fixed(m.mean) : "") << "\n";
+  }
+  return os.str();
+}
+
+std::string TableDetailCsv(const ResultsTable& t) {
+  std::ostringstream os;
+  os << "table,condition,method,task,mean,std,wilson_lo,wilson_hi,seeds,seeds_planned,successes,"
+        "episodes\n";
+  for (const auto& r : t.rows) {
+    auto line = [&](const std::string& task, const CellStats& s, size_t planned) {
+      os << (t.id.empty() ? t.suite : t.id) << "," << t.condition << "," << r.label << "," << task;
+      if (s.present) {
+        os << "," << Fixed(s.mean, 4) << "," << Fixed(s.std, 4) << "," << Fixed(s.wilson.lo, 4)
+           << "," << Fixed(s.wilson.hi, 4);
+      } else {
+        os << ",,,,";
+      }
+      os << "," << s.seeds << "," << planned << "," << s.successes << "," << s.episodes << "\n";
+    };
+    size_t planned_all = 0;
+    for (const auto& task : t.tasks) {
+      auto it = r.cells.find(task);
+      const TaskCell empty;
+      const TaskCell& c = it == r.cells.end() ? empty : it->second;
+      line(task, Summarize(c), c.seeds_planned.size());
+      planned_all = std::max(planned_all, c.seeds_planned.size());
+    }
+    line("mean", r.Mean(t.tasks), planned_all);
+  }
+  return os.str();
+}
+
+namespace {
+// Writes only when the content changed (so unchanged records leave files and mtimes alone).
+void WriteIfChanged(const std::string& path, const std::string& text) {
+  std::ifstream in(path, std::ios::binary);
+  if (in) {
+    std::stringstream ss;
+    ss << in.rdbuf();
+    if (ss.str() == text) return;
+  }
+  WriteTextAtomic(path, text);
+}
+}  // namespace
+
+int WriteTables(const std::string& dir, const std::string& paper_csv) {
+  const auto tables = LoadTables(dir);
+  const PaperTable paper = ReadPaperTable(paper_csv.empty() ? DefaultPaperTablePath() : paper_csv);
+  std::string all = "# Results";
+  if (!tables.empty() && !tables[0].suite.empty()) all += ": suite " + tables[0].suite;
+  all +=
+      "\n\nGenerated by `mtpbench tables` from the records in records/ (one per task, method, "
+      "condition and sampling seed).\n\n";
+  for (const auto& t : tables) {
+    const std::string md = TableMarkdown(t, paper);
+    const fs::path base = fs::path(dir) / "tables" / t.FileStem();
+    WriteIfChanged(base.string() + ".md", md);
+    WriteIfChanged(base.string() + ".csv", TableCsv(t));
+    WriteIfChanged(base.string() + "_detail.csv", TableDetailCsv(t));
+    all += md + "\n";
+  }
+  WriteIfChanged((fs::path(dir) / "tables.md").string(), all);
+  return static_cast<int>(tables.size());
+}
+
+}  // namespace mtp::eval

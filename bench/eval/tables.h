@@ -1,0 +1,89 @@
+// Results tables (protocol.md "Tables and figure to regenerate") from run records only: one table
+// per (paper table, condition), rows = methods, columns = tasks + the mean over tasks. A cell
+// shows the mean success rate over the sampling seeds +/- their standard deviation (sample,
+// n - 1) and a 95% Wilson interval over the pooled episodes; the best mean of each column is bold;
+// the paper's row follows ours where the paper has one. Output is a pure function of the
+// records (and plan.json, which lists the cells a suite expects), so unchanged records give
+// byte-identical files.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace mtp::eval {
+
+// The fixed column order of every table (the paper's, alphabetical).
+const std::vector<std::string>& TableTaskOrder();
+
+struct Interval {
+  double lo = 0.0, hi = 0.0;
+};
+// Wilson score interval of `successes` out of `n` at normal quantile z (1.96 = 95%); n = 0 gives
+// [0, 1].
+Interval WilsonInterval(int successes, int n, double z = 1.959963984540054);
+
+// Outcomes of one (method, task) of a table.
+struct TaskCell {
+  std::vector<std::uint64_t> seeds_planned;              // from plan.json (or the records)
+  std::map<std::uint64_t, std::pair<int, int>> by_seed;  // seed -> (successes, episodes)
+};
+
+// Aggregate statistics of a cell or of a row's mean.
+struct CellStats {
+  bool present = false;   // at least one seed
+  bool complete = false;  // every planned seed
+  int seeds = 0;
+  double mean = 0.0, std = 0.0;  // over the seeds' success rates
+  int successes = 0, episodes = 0;
+  Interval wilson;
+};
+CellStats Summarize(const TaskCell& cell);
+
+struct TableRow {
+  std::string method, label, paper;
+  int index = 0;
+  double figure_x = 0.0;
+  std::map<std::string, TaskCell> cells;  // task -> outcomes
+  // Mean over tasks: per seed, the mean over the tasks' rates (all tasks needed).
+  CellStats Mean(const std::vector<std::string>& tasks) const;
+};
+
+struct ResultsTable {
+  std::string id;  // paper table id ("" = none)
+  std::string condition;
+  std::string suite, title;
+  std::vector<std::string> tasks;  // columns, TableTaskOrder() order
+  std::vector<TableRow> rows;      // by method index
+  // Provenance over the contributing records.
+  std::vector<std::string> commits, presets, machines;
+  std::vector<std::uint64_t> seeds;
+  std::vector<int> episodes;
+  std::string last_date;
+  double wall_seconds = 0.0;
+  int records = 0;
+  std::string FileStem() const;  // table_<id or suite>_<condition>
+};
+
+// The paper's numbers: (table id, condition, method label) -> task -> value ("mean" too).
+using PaperTable =
+    std::map<std::tuple<std::string, std::string, std::string>, std::map<std::string, double>>;
+// Reads a CSV with the columns table,condition,method,<tasks...>,mean ('#' lines are comments).
+// InputError naming the file for a malformed line; an absent file gives an empty table.
+PaperTable ReadPaperTable(const std::string& path);
+// ProjectRoot()/results/paper_tables.csv.
+std::string DefaultPaperTablePath();
+
+// Reads DIR/plan.json (optional) and DIR/records/*.json. InputError naming a bad record.
+std::vector<ResultsTable> LoadTables(const std::string& results_dir);
+std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper);
+// Columns of the paper's CSV: table,condition,method,<5 tasks>,mean (our means; empty = missing).
+std::string TableCsv(const ResultsTable& t);
+// Long form: one line per (method, task|mean) with mean, std, Wilson bounds, seeds, episodes.
+std::string TableDetailCsv(const ResultsTable& t);
+
+// Writes DIR/tables/<stem>.md, .csv, _detail.csv for every table and DIR/tables.md (all of them);
+// returns the number of tables. Files whose content is unchanged are not rewritten.
+int WriteTables(const std::string& results_dir, const std::string& paper_csv = "");
+
+}  // namespace mtp::eval

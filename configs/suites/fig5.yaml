@@ -1,0 +1,19 @@
+# Fig. 5: MTP's mean success rate against the number of flow steps T in {2, 4, 6, 8} (figure_x),
+# with the best baseline (ACT, DP, FP: table1's checkpoints) as a horizontal line; cpu preset.
+name: fig5
+table: Fig5
+title: flow steps T
+tasks: [LiftPegUpright, PokeCube, PullCube, PushCube, RollBall]
+methods:
+  - {policy: mtp_t2, preset: cpu, label: MTP T=2, paper: MTP flow steps=2, figure_x: 2}
+  - {policy: mtp_t4, preset: cpu, label: MTP T=4, figure_x: 4}
+  - {policy: mtp_t6, preset: cpu, label: MTP T=6, figure_x: 6}
+  - {policy: mtp, preset: cpu, label: MTP T=8, paper: MTP flow steps=8, figure_x: 8}
+  - {policy: act, preset: cpu, label: ACT}
+  - {policy: dp, preset: cpu, label: DP}
+  - {policy: fp, preset: cpu, label: FP}
+conditions: [clean]
+seeds: [22, 42, 62]
+episodes: 50
+demos: 50
+train_seed: 42

@@ -1,0 +1,15 @@
+# Table I: clean success rate, 5 tasks x {ACT, DP, FP, MTP} on the cpu preset.
+name: table1
+table: I
+title: clean
+tasks: [LiftPegUpright, PokeCube, PullCube, PushCube, RollBall]
+methods:
+  - {policy: act, preset: cpu, label: ACT, paper: ACT}
+  - {policy: dp, preset: cpu, label: DP, paper: DP}
+  - {policy: fp, preset: cpu, label: FP, paper: FP}
+  - {policy: mtp, preset: cpu, label: MTP, paper: MTP}
+conditions: [clean]
+seeds: [22, 42, 62]
+episodes: 50
+demos: 50
+train_seed: 42

@@ -1,0 +1,16 @@
+# Table III: static distractors, 5 tasks x {ACT, DP, FP, MTP} on the cpu preset, with table1's
+# checkpoints (the same store keys).
+name: table3
+table: III
+title: static distractors
+tasks: [LiftPegUpright, PokeCube, PullCube, PushCube, RollBall]
+methods:
+  - {policy: act, preset: cpu, label: ACT, paper: ACT}
+  - {policy: dp, preset: cpu, label: DP, paper: DP}
+  - {policy: fp, preset: cpu, label: FP, paper: FP}
+  - {policy: mtp, preset: cpu, label: MTP, paper: MTP}
+conditions: [static_distractors]
+seeds: [22, 42, 62]
+episodes: 50
+demos: 50
+train_seed: 42

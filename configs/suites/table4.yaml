@@ -1,0 +1,18 @@
+# Table IV: DP and FP with a single observation step, multiple observation steps (T + 1 RGB
+# frames) and two streams (latest RGB frame + T optical flows, fused by concatenation); cpu preset.
+name: table4
+table: IV
+title: observation variants of DP and FP
+tasks: [LiftPegUpright, PokeCube, PullCube, PushCube, RollBall]
+methods:
+  - {policy: dp_single_obs, preset: cpu, label: DP single-obs-step, paper: DP single-obs-step}
+  - {policy: dp_multi_obs, preset: cpu, label: DP multi-obs-steps, paper: DP multi-obs-steps}
+  - {policy: dp_two_stream, preset: cpu, label: DP two-stream, paper: DP two-stream}
+  - {policy: fp_single_obs, preset: cpu, label: FP single-obs-step, paper: FP single-obs-step}
+  - {policy: fp_multi_obs, preset: cpu, label: FP multi-obs-steps, paper: FP multi-obs-steps}
+  - {policy: fp_two_stream, preset: cpu, label: FP two-stream, paper: FP two-stream}
+conditions: [clean]
+seeds: [22, 42, 62]
+episodes: 50
+demos: 50
+train_seed: 42

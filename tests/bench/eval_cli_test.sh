@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# CLI checks of the evaluation commands ($1 = the mtpbench binary), on a tiny suite (2 PushCube
+# demos, FP quick trained for 20 steps, 3 episodes x 12 steps per cell):
+#   - bad input (unknown task / policy / condition / key, malformed YAML, a missing checkpoint, a
+#     record from another checkpoint) exits 2 with one line naming the key or file, writes nothing;
+#   - a suite killed with SIGKILL after its first record and restarted ends with exactly the
+#     records of an uninterrupted run (compared without wall-time, date and host fields);
+#   - `tables` is byte-identical when the records are unchanged; `eval` reproduces a cell.
+set -u
+bin="$1"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+expect_error() {  # RC SUBSTRING ARGS...
+  local rcs="$1" want="$2"
+  shift 2
+  local out rc
+  out=$("$bin" "$@" 2>&1 >/dev/null)
+  rc=$?
+  [[ "$rc" =~ ^($rcs)$ ]] || fail "exit $rc (want $rcs) for: $* -> $out"
+  [ "$(wc -l <<<"$out")" -eq 1 ] || fail "more than one line for: $* -> $out"
+  grep -qF -- "$want" <<<"$out" || fail "error for: $* lacks '$want': $out"
+}
+
+suite() {  # FILE [extra lines...]
+  local f="$1"
+  shift
+  {
+    echo "name: tiny"
+    echo "tasks: [PushCube]"
+    echo "methods:"
+    echo "  - {policy: fp, preset: quick, label: FP}"
+    echo "conditions: [clean, green_light]"
+    echo "seeds: [22, 42, 62]"
+    echo "episodes: 3"
+    echo "episode_steps: 12"
+    echo "demos: 2"
+    echo "iterations: 20"
+    for l in "$@"; do echo "$l"; done
+  } >"$f"
+}
+
+# ---- bad suites: rejected before any work, naming the key/value and the file ----
+suite "$tmp/ok.yaml"
+sed 's/tasks: \[PushCube\]/tasks: [PushCube, FlyCube]/' "$tmp/ok.yaml" >"$tmp/badtask.yaml"
+expect_error 2 "badtask.yaml': tasks[1]: unknown task 'FlyCube'" suite "$tmp/badtask.yaml" --out "$tmp/bad"
+sed 's/policy: fp/policy: zz/' "$tmp/ok.yaml" >"$tmp/badpolicy.yaml"
+expect_error 2 "methods[0].policy: unknown policy 'zz'" suite "$tmp/badpolicy.yaml" --out "$tmp/bad"
+sed 's/green_light/purple_light/' "$tmp/ok.yaml" >"$tmp/badcond.yaml"
+expect_error 2 "conditions[1]: unknown condition 'purple_light'" suite "$tmp/badcond.yaml" --out "$tmp/bad"
+suite "$tmp/badkey.yaml" "episdes: 4"
+expect_error 2 "episdes" suite "$tmp/badkey.yaml" --out "$tmp/bad"
+suite "$tmp/badoverride.yaml"
+sed -i 's/label: FP}/label: FP, overrides: {train: {lrate: 1}}}/' "$tmp/badoverride.yaml"
+expect_error 2 "train.lrate" suite "$tmp/badoverride.yaml" --out "$tmp/bad"
+printf 'name: x\ntasks: [PushCube\n' >"$tmp/malformed.yaml"
+expect_error 2 "malformed.yaml" suite "$tmp/malformed.yaml" --out "$tmp/bad"
+[ ! -e "$tmp/bad" ] && [ ! -e "$tmp/store" ] || fail "a rejected suite wrote something"
+expect_error 2 "--checkpoint '$tmp/none.ckpt' does not exist" eval --checkpoint "$tmp/none.ckpt" --task PushCube
+expect_error 2 "no plan.json and no records" tables --results "$tmp/empty"
+
+# ---- the reference run, uninterrupted ----
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/a/tiny" --no-progress >"$tmp/a.log" 2>&1 || { cat "$tmp/a.log"; fail "suite run failed"; }
+n=$(ls "$tmp/a/tiny/records" | wc -l)
+[ "$n" -eq 6 ] || fail "expected 6 records, got $n"
+[ -s "$tmp/a/tiny/tables.md" ] || fail "no tables.md"
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/a/tiny" --plan >"$tmp/plan.log" 2>&1 || fail "plan failed"
+grep -q "evaluate  0 of 6 cells" "$tmp/plan.log" || { cat "$tmp/plan.log"; fail "plan of a finished suite is not empty"; }
+
+# ---- killed with SIGKILL after the first record, restarted (own store: trains again) ----
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/b/tiny" --no-progress >"$tmp/b.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 1200); do
+  ls "$tmp/b/tiny/records/"*.json >/dev/null 2>&1 && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.05
+done
+kill -9 $pid 2>/dev/null
+wait $pid 2>/dev/null
+before=$(ls "$tmp/b/tiny/records/" 2>/dev/null | grep -c '\.json$')
+[ "$before" -lt 6 ] || echo "note: the run finished before the kill ($before records)"
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/b/tiny" --no-progress >"$tmp/b2.log" 2>&1 || { cat "$tmp/b2.log"; fail "restart failed"; }
+grep -q "already done" "$tmp/b2.log" || fail "restart summary missing"
+strip() {
+  python3 - "$1" <<'PY'
+import json, os, sys
+d = sys.argv[1]
+for f in sorted(os.listdir(d)):
+    j = json.load(open(os.path.join(d, f)))
+    j.pop("provenance")
+    j["checkpoint"].pop("path")
+    for e in j["episodes"]:
+        e.pop("wall_seconds")
+    print(f, json.dumps(j, sort_keys=True))
+PY
+}
+[ "$(ls "$tmp/b/tiny/records")" = "$(ls "$tmp/a/tiny/records")" ] || fail "record files differ after restart"
+diff <(strip "$tmp/a/tiny/records") <(strip "$tmp/b/tiny/records") >/dev/null || fail "records differ after SIGKILL + restart"
+ls "$tmp/b/tiny/records" | grep -q tmp && fail "a temporary record file was left"
+
+# ---- tables: byte-identical when records are unchanged ----
+cp "$tmp/a/tiny/tables.md" "$tmp/t1.md"
+"$bin" tables --results "$tmp/a/tiny" >/dev/null || fail "tables failed"
+cmp -s "$tmp/t1.md" "$tmp/a/tiny/tables.md" || fail "tables.md changed without record changes"
+
+# ---- a record from another checkpoint: rejected, nothing overwritten ----
+rec=$(ls "$tmp/a/tiny/records"/*.json | head -1)
+python3 - "$rec" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1])); j["checkpoint"]["hash"] = "fnv1a64:0000000000000000"; j["fingerprint"] = "0"
+json.dump(j, open(sys.argv[1], "w"))
+PY
+sum=$(md5sum <"$rec")
+expect_error 2 "$(basename "$rec")' does not match this suite" suite "$tmp/ok.yaml" --out "$tmp/a/tiny"
+[ "$(md5sum <"$rec")" = "$sum" ] || fail "the mismatching record was overwritten"
+
+# ---- eval: one cell reproduces the suite's record of it ----
+ckpt=$(ls "$tmp/a/store/checkpoints/PushCube/"*.ckpt)
+"$bin" eval --checkpoint "$ckpt" --task PushCube --condition green_light --seeds 42 --episodes 3 \
+  --episode-steps 12 --out "$tmp/e.json" --no-progress >"$tmp/e.log" 2>&1 || { cat "$tmp/e.log"; fail "eval failed"; }
+grep -q "seed 42: success" "$tmp/e.log" || fail "eval printed no summary line"
+python3 - "$tmp/e.json" "$tmp/b/tiny/records/PushCube__fp__green_light__seed42.json" <<'PY' || fail "eval and suite disagree"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:])
+ea = [(e["success_once"], e["normalized_return"]) for e in a["episodes"]]
+eb = [(e["success_once"], e["normalized_return"]) for e in b["episodes"]]
+sys.exit(0 if ea == eb else 1)
+PY
+echo "eval CLI: ok"

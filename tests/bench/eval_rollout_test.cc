@@ -1,0 +1,156 @@
+// The evaluation runner on tiny cells with an untrained FP checkpoint made here: the same seeds
+// give the same per-episode outcomes, another sampling seed changes them, an episode's outcome
+// does not depend on the batch it ran in (beyond float rounding), and records are complete.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "bench/eval/record.h"
+#include "bench/eval/rollout.h"
+#include "common/config_fields.h"
+#include "common/error.h"
+#include "policy/checkpoint.h"
+#include "policy/config.h"
+#include "policy/policy.h"
+#include "policy/registry.h"
+
+namespace mtp::eval {
+namespace {
+namespace fs = std::filesystem;
+
+class RolloutTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    ckpt_ =
+        (fs::temp_directory_path() / ("mtp_rollout_test_" + std::to_string(::getpid()) + ".ckpt"))
+            .string();
+    policy::ConfigLayers layers;
+    layers.policy = "fp";
+    layers.preset = "quick";
+    layers.task = "PushCube";
+    layers.overrides_yaml = "{flow_matching: {n_steps: 2}, obs: {image_size: 32}}";
+    policy::PolicyConfig c = policy::BuildConfig(layers);
+    c.action_dim = 4;
+    c.state_dim = 25;
+    auto p = policy::MakePolicy(c, at::kCPU);
+    // Statistics that map the untrained network's outputs onto moderate actions.
+    auto gen = policy::MakeGenerator(1);
+    const at::Tensor states = at::randn({64, 25}, gen, at::kFloat);
+    const at::Tensor actions = at::rand({64, 4}, gen, at::kFloat) * 2 - 1;
+    p->set_normalizer(policy::MinMaxNormalizer::Fit(states, actions));
+    policy::CheckpointMeta meta;
+    meta.config = c;
+    policy::SaveCheckpoint(ckpt_, meta, *p, p.get(), nullptr, nullptr);
+  }
+  static void TearDownTestSuite() { fs::remove(ckpt_); }
+
+  static CellResult Run(std::uint64_t seed, int batch, const std::string& condition = "clean") {
+    auto p = policy::LoadPolicy(ckpt_, at::kCPU);
+    EvalSettings s;
+    s.episodes = 3;
+    s.episode_steps = 12;
+    s.batch = batch;
+    s.threads = 1;
+    return RunCell(*p, {"PushCube", condition, seed}, s);
+  }
+  static std::string ckpt_;
+};
+std::string RolloutTest::ckpt_;
+
+TEST_F(RolloutTest, SameSeedsGiveSameOutcomes) {
+  const CellResult a = Run(22, 0), b = Run(22, 0);
+  ASSERT_EQ(a.episodes.size(), 3u);
+  EXPECT_EQ(a.batch, 3);
+  EXPECT_EQ(a.episode_steps, 12);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(a.episodes[i].env_seed, 10000u + i);
+    EXPECT_EQ(a.episodes[i].steps, 12);
+    EXPECT_EQ(a.episodes[i].normalized_return, b.episodes[i].normalized_return) << i;
+    EXPECT_EQ(a.episodes[i].success_once, b.episodes[i].success_once);
+    EXPECT_EQ(a.episodes[i].first_success_step, b.episodes[i].first_success_step);
+    EXPECT_GT(a.episodes[i].normalized_return, 0.0);
+    EXPECT_LE(a.episodes[i].normalized_return, 1.0);
+  }
+  // 12 steps with act_horizon 8: two chunk boundaries, one batched call each.
+  EXPECT_EQ(a.chunks, 2);
+}
+
+TEST_F(RolloutTest, SamplingSeedChangesTheNoise) {
+  const CellResult a = Run(22, 0), b = Run(42, 0);
+  bool differ = false;
+  for (size_t i = 0; i < 3; ++i)
+    differ = differ || a.episodes[i].normalized_return != b.episodes[i].normalized_return;
+  EXPECT_TRUE(differ);
+}
+
+TEST_F(RolloutTest, EpisodeOutcomeDoesNotDependOnTheBatch) {
+  const CellResult all = Run(22, 0), single = Run(22, 1), pairs = Run(22, 2);
+  EXPECT_EQ(single.chunks, 6);
+  for (size_t i = 0; i < 3; ++i) {
+    // Batched matmuls may round differently; the trajectories stay within float noise here.
+    EXPECT_NEAR(all.episodes[i].normalized_return, single.episodes[i].normalized_return, 1e-4) << i;
+    EXPECT_NEAR(all.episodes[i].normalized_return, pairs.episodes[i].normalized_return, 1e-4) << i;
+  }
+}
+
+TEST_F(RolloutTest, PerturbedConditionRunsAndDiffersFromClean) {
+  const CellResult clean = Run(22, 0), green = Run(22, 0, "green_light");
+  bool differ = false;
+  for (size_t i = 0; i < 3; ++i)
+    differ = differ || clean.episodes[i].normalized_return != green.episodes[i].normalized_return;
+  EXPECT_TRUE(differ);                                           // the policy sees other pixels
+  const CellResult distract = Run(22, 0, "static_distractors");  // one renderer per env
+  EXPECT_EQ(distract.episodes.size(), 3u);
+}
+
+TEST_F(RolloutTest, RecordHoldsEverything) {
+  const CellResult r = Run(22, 0);
+  CellIdentity id;
+  id.task = "PushCube";
+  id.method = id.policy = "fp";
+  id.sampling_seed = 22;
+  EvalSettings s;
+  s.episodes = 3;
+  s.episode_steps = 12;
+  const auto meta = policy::ReadCheckpointMeta(ckpt_);
+  const auto j = MakeRecord(id, ToYamlText(meta.config), ckpt_, HashFile(ckpt_), s, r);
+  EXPECT_EQ(j["episodes"].size(), 3u);
+  EXPECT_EQ(j["settings"]["episode_steps"], 12);
+  EXPECT_EQ(j["settings"]["batch"], 3);
+  EXPECT_EQ(j["checkpoint"]["hash"], HashFile(ckpt_));
+  EXPECT_NE(j["policy_config"].get<std::string>().find("policy: fp"), std::string::npos);
+  for (const char* k : {"commit", "host", "cpu", "cores", "blas", "date", "wall_seconds"})
+    EXPECT_TRUE(j["provenance"].contains(k)) << k;
+  // The fingerprint changes with the checkpoint and with the settings.
+  EXPECT_EQ(j["fingerprint"],
+            RecordFingerprint(ToYamlText(meta.config), HashFile(ckpt_), s, 12, 3));
+  EXPECT_NE(j["fingerprint"], RecordFingerprint(ToYamlText(meta.config), "fnv1a64:x", s, 12, 3));
+  EXPECT_NE(j["fingerprint"],
+            RecordFingerprint(ToYamlText(meta.config), HashFile(ckpt_), s, 12, 1));
+  const std::string path = ckpt_ + ".record.json";
+  WriteJsonAtomic(path, j);
+  EXPECT_EQ(ReadRecord(path), j);
+  fs::remove(path);
+}
+
+TEST_F(RolloutTest, BadSettingsAreRejected) {
+  auto p = policy::LoadPolicy(ckpt_, at::kCPU);
+  EvalSettings s;
+  s.episodes = 0;
+  EXPECT_THROW(RunCell(*p, {"PushCube", "clean", 1}, s), InputError);
+  s.episodes = 2;
+  EXPECT_THROW(RunCell(*p, {"NoSuchTask", "clean", 1}, s), InputError);
+  EXPECT_THROW(RunCell(*p, {"PushCube", "purple_light", 1}, s), InputError);
+}
+
+TEST(EpisodeNoiseSeed, DependsOnBothInputs) {
+  EXPECT_NE(EpisodeNoiseSeed(22, 0), EpisodeNoiseSeed(22, 1));
+  EXPECT_NE(EpisodeNoiseSeed(22, 0), EpisodeNoiseSeed(42, 0));
+  EXPECT_NE(EpisodeNoiseSeed(22, 1), EpisodeNoiseSeed(23, 0));
+  EXPECT_EQ(EpisodeNoiseSeed(62, 7), EpisodeNoiseSeed(62, 7));
+}
+
+}  // namespace
+}  // namespace mtp::eval

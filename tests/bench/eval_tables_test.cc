@@ -1,0 +1,191 @@
+// Tables from hand-made records: means, deviations across seeds, Wilson intervals, bold best
+// values, the paper's rows, missing and incomplete cells, and byte-identical regeneration.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "bench/eval/record.h"
+#include "bench/eval/tables.h"
+#include "common/error.h"
+
+namespace mtp::eval {
+namespace {
+namespace fs = std::filesystem;
+
+TEST(Wilson, MatchesHandComputedValues) {
+  // p = 0.8, n = 50, z = 1.96: centre (p + z^2/2n) / (1 + z^2/n), half-width
+  // z / (1 + z^2/n) * sqrt(p(1-p)/n + z^2/4n^2), computed by hand (Python, double precision).
+  Interval w = WilsonInterval(40, 50);
+  EXPECT_NEAR(w.lo, 0.6696289406777459, 1e-12);
+  EXPECT_NEAR(w.hi, 0.887562499842239, 1e-12);
+  w = WilsonInterval(0, 50);
+  EXPECT_NEAR(w.lo, 0.0, 1e-12);
+  EXPECT_NEAR(w.hi, 0.07134759913335872, 1e-12);
+  w = WilsonInterval(120, 150);
+  EXPECT_NEAR(w.lo, 0.7288586692020037, 1e-12);
+  EXPECT_NEAR(w.hi, 0.8561591841771504, 1e-12);
+  w = WilsonInterval(0, 0);
+  EXPECT_EQ(w.lo, 0.0);
+  EXPECT_EQ(w.hi, 1.0);
+}
+
+class TablesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("mtp_tables_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "records");
+    // Method A (paper label DP) and B on PullCube + PushCube, seeds 22/42/62; B's PullCube seed 62
+    // has no record; method C is planned but has none.
+    AddRecord("A", 0, "PushCube", 22, 40);
+    AddRecord("A", 0, "PushCube", 42, 45);
+    AddRecord("A", 0, "PushCube", 62, 35);
+    AddRecord("A", 0, "PullCube", 22, 10);
+    AddRecord("A", 0, "PullCube", 42, 10);
+    AddRecord("A", 0, "PullCube", 62, 10);
+    AddRecord("B", 1, "PushCube", 22, 45);
+    AddRecord("B", 1, "PushCube", 42, 45);
+    AddRecord("B", 1, "PushCube", 62, 45);
+    AddRecord("B", 1, "PullCube", 22, 20);
+    AddRecord("B", 1, "PullCube", 42, 30);
+    nlohmann::json cells = nlohmann::json::array();
+    for (const char* m : {"A", "B", "C"})
+      for (const char* task : {"PushCube", "PullCube"})
+        for (int seed : {22, 42, 62})
+          cells.push_back(CellIdentityJson(Id(m, m[0] - 'A', task, seed)));
+    WriteJsonAtomic(
+        (dir_ / "plan.json").string(),
+        {{"suite", "t"}, {"title", "test"}, {"conditions", {"clean"}}, {"cells", cells}});
+    paper_ = (dir_ / "paper.csv").string();
+    std::ofstream(paper_)
+        << "# test\ntable,condition,method,LiftPegUpright,PokeCube,PullCube,"
+           "PushCube,RollBall,mean\nI,clean,DP,0.645,0.643,0.783,0.751,0.143,0.593\n";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  static CellIdentity Id(const std::string& m, int index, const std::string& task, int seed) {
+    CellIdentity id;
+    id.suite = "t";
+    id.task = task;
+    id.method = m;
+    id.policy = "fp";
+    id.preset = "quick";
+    id.sampling_seed = seed;
+    id.label = m;
+    id.paper = m == "A" ? "DP" : "";
+    id.table = "I";
+    id.method_index = index;
+    return id;
+  }
+  void AddRecord(const std::string& m, int index, const std::string& task, int seed, int succ) {
+    CellResult r;
+    for (int i = 0; i < 50; ++i) {
+      EpisodeOutcome e;
+      e.index = i;
+      e.success_once = i < succ;
+      e.steps = 100;
+      r.episodes.push_back(e);
+    }
+    r.episode_steps = 100;
+    r.batch = 50;
+    r.wall_seconds = 10.0;
+    const CellIdentity id = Id(m, index, task, seed);
+    auto j = MakeRecord(id, "policy: fp\n", "x.ckpt", "fnv1a64:0", EvalSettings{}, r);
+    j["provenance"]["date"] = "2026-01-0" + std::to_string(index + 1) + "T00:00:00Z";
+    j["provenance"]["host"] = "testhost";
+    WriteJsonAtomic((dir_ / "records" / RecordFileName(id)).string(), j);
+  }
+  static std::string Read(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+  fs::path dir_;
+  std::string paper_;
+};
+
+TEST_F(TablesTest, StatisticsOfCellsAndMeans) {
+  const auto tables = LoadTables(dir_.string());
+  ASSERT_EQ(tables.size(), 1u);
+  const ResultsTable& t = tables[0];
+  EXPECT_EQ(t.tasks, (std::vector<std::string>{"PullCube", "PushCube"}));
+  ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(t.rows[0].method, "A");
+  const CellStats a_push = Summarize(t.rows[0].cells.at("PushCube"));
+  EXPECT_NEAR(a_push.mean, 0.8, 1e-12);
+  EXPECT_NEAR(a_push.std, 0.1, 1e-12);  // sample std of 0.8, 0.9, 0.7
+  EXPECT_EQ(a_push.successes, 120);
+  EXPECT_EQ(a_push.episodes, 150);
+  EXPECT_NEAR(a_push.wilson.lo, 0.7288586692020037, 1e-12);
+  EXPECT_TRUE(a_push.complete);
+  const CellStats a_mean = t.rows[0].Mean(t.tasks);
+  EXPECT_NEAR(a_mean.mean, 0.5, 1e-12);
+  EXPECT_NEAR(a_mean.std, 0.05, 1e-12);  // per-seed means 0.5, 0.55, 0.45
+  const CellStats b_pull = Summarize(t.rows[1].cells.at("PullCube"));
+  EXPECT_NEAR(b_pull.mean, 0.5, 1e-12);
+  EXPECT_NEAR(b_pull.std, std::sqrt(0.02), 1e-12);
+  EXPECT_FALSE(b_pull.complete);
+  EXPECT_EQ(b_pull.seeds, 2);
+  const CellStats b_mean = t.rows[1].Mean(t.tasks);
+  EXPECT_NEAR(b_mean.mean, 0.7, 1e-12);
+  EXPECT_NEAR(b_mean.std, std::sqrt(0.005), 1e-12);  // seeds 22, 42 only: 0.65, 0.75
+  EXPECT_FALSE(b_mean.complete);
+  EXPECT_FALSE(t.rows[2].Mean(t.tasks).present);
+}
+
+TEST_F(TablesTest, MarkdownBoldPaperRowsAndMissingCells) {
+  WriteTables(dir_.string(), paper_);
+  const std::string md = Read(dir_ / "tables" / "table_I_clean.md");
+  EXPECT_NE(md.find("| A | 0.200 ± 0.000 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("| 0.800 ± 0.100 [0.729, 0.856] | 0.500 ± 0.050 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("| B | **0.500** ± 0.141 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("(2 seeds)*"), std::string::npos) << md;
+  EXPECT_NE(md.find("| **0.900** ± 0.000 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("| **0.700** ± 0.071 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("| C | missing | missing | missing |"), std::string::npos) << md;
+  // The paper's row follows A's (its mean is not shown for 2 of 5 tasks).
+  EXPECT_NE(md.find("| *paper: DP* | *0.783* | *0.751* |  |"), std::string::npos) << md;
+  EXPECT_NE(md.find("commit "), std::string::npos);
+  EXPECT_NE(md.find("11 records"), std::string::npos);
+  EXPECT_NE(md.find("last record 2026-01-02T00:00:00Z"), std::string::npos);
+  const std::string csv = Read(dir_ / "tables" / "table_I_clean.csv");
+  EXPECT_EQ(csv,
+            "table,condition,method,LiftPegUpright,PokeCube,PullCube,PushCube,RollBall,mean\n"
+            "I,clean,A,,,0.200,0.800,,0.500\n"
+            "I,clean,B,,,0.500,0.900,,0.700\n"
+            "I,clean,C,,,,,,\n");
+}
+
+TEST_F(TablesTest, UnchangedRecordsGiveByteIdenticalFiles) {
+  WriteTables(dir_.string(), paper_);
+  const std::string a = Read(dir_ / "tables.md"),
+                    b = Read(dir_ / "tables" / "table_I_clean_detail.csv");
+  fs::remove_all(dir_ / "tables");
+  fs::remove(dir_ / "tables.md");
+  WriteTables(dir_.string(), paper_);
+  EXPECT_EQ(Read(dir_ / "tables.md"), a);
+  EXPECT_EQ(Read(dir_ / "tables" / "table_I_clean_detail.csv"), b);
+  // A new record changes the table.
+  AddRecord("B", 1, "PullCube", 62, 50);
+  WriteTables(dir_.string(), paper_);
+  EXPECT_NE(Read(dir_ / "tables.md"), a);
+  EXPECT_EQ(Read(dir_ / "tables.md").find("(2 seeds)*"), std::string::npos);
+}
+
+TEST_F(TablesTest, BadRecordIsNamed) {
+  std::ofstream(dir_ / "records" / "broken.json") << "{not json";
+  try {
+    LoadTables(dir_.string());
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.json"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace mtp::eval
