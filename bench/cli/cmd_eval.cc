@@ -125,7 +125,9 @@ void AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--batch", args->settings.batch, "episodes stepped in lockstep (0 = all)")
       ->capture_default_str();
-  cmd->add_option("--threads", args->settings.threads, "torch intra-op threads (0 = default)");
+  cmd->add_option("--threads", args->settings.threads,
+                  "torch intra-op threads (0 = libtorch default)")
+      ->capture_default_str();
   cmd->add_option("--device", args->settings.device, "cpu | cuda | cuda:N")->capture_default_str();
   cmd->add_option("--egl-device", args->settings.egl_device, "EGL device")->capture_default_str();
   cmd->add_option(

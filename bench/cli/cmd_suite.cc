@@ -31,7 +31,9 @@ void AddSuiteOptions(CLI::App* cmd, SuiteArgs* args) {
   cmd->add_flag("--plan", args->options.plan_only, "list what would run, with a time estimate");
   cmd->add_flag("--force", args->options.force,
                 "redo cells whose record disagrees with its checkpoint or config");
-  cmd->add_option("--threads", args->options.threads, "torch intra-op threads in evaluation");
+  cmd->add_option("--threads", args->options.threads,
+                  "torch intra-op threads in evaluation (0 = libtorch default)")
+      ->capture_default_str();
   cmd->add_option("--egl-device", args->options.egl_device, "EGL device")->capture_default_str();
   cmd->add_flag("--no-progress", args->no_progress, "no progress bars");
 }

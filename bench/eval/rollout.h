@@ -28,9 +28,12 @@ struct EvalSettings {
   int episode_steps = 0;                 // control steps per episode; 0 = 2 x max_episode_steps
   int batch = 0;                         // environments stepped in lockstep; 0 = all episodes
   std::uint64_t first_env_seed = 10000;  // episode i uses first_env_seed + i
-  int threads = 0;                       // torch intra-op threads; 0 = leave as is
-  std::string device = "cpu";            // torch device of the policy
-  std::string egl_device = "auto";       // RendererConfig::device
+  // torch intra-op threads (0 = leave libtorch's default). 1 by default: on the shared 2-core
+  // machine a batch-50 FP cpu cell took 34.8 s with 1 thread and 58.7 s with 2 (OpenMP
+  // barriers stall while physics and rendering hold a core).
+  int threads = 1;
+  std::string device = "cpu";       // torch device of the policy
+  std::string egl_device = "auto";  // RendererConfig::device
   void Describe(ConfigFields* f);
   // InputError naming the bad field.
   void Validate() const;

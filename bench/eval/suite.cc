@@ -405,7 +405,7 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
   double est = 0.0;
   std::printf("suite %s -> %s (store %s)\n", suite.name.c_str(), out.c_str(), store.c_str());
   for (const auto& task : demos_missing) {
-    const double s = suite.demos * 0.05;  // ~1,300-2,400 expert episodes/min measured (tasks.md)
+    const double s = suite.demos * 0.3;  // 50 PushCube demos with 128 px frames: 15 s, loaded
     est += s;
     std::printf("  demos     %-15s %3d episodes                      ~%s\n", task.c_str(),
                 suite.demos, FormatDuration(s).c_str());
@@ -440,6 +440,14 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
   summary.cells_skipped = static_cast<int>(cells.size()) - todo;
   if (options.plan_only) return summary;
 
+  // Temporary files of a run killed mid-write (records are renamed into place when complete).
+  std::error_code ec;
+  for (auto it = fs::directory_iterator(records_dir, ec); !ec && it != fs::directory_iterator();
+       it.increment(ec)) {
+    if (it->path().filename().string().find(".json.tmp.") != std::string::npos)
+      fs::remove(it->path(), ec);
+  }
+
   // The plan (every cell of the suite) lets tables mark the cells still missing.
   nlohmann::json plan = nlohmann::json::array();
   for (const auto& c : cells) plan.push_back(CellIdentityJson(c.id));
@@ -464,7 +472,6 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
     dc.episodes = suite.demos;
     dc.out_dir = dir + ".partial";
     dc.force = true;
-    std::error_code ec;
     fs::remove_all(dc.out_dir, ec);
     ProgressBar bar("demos " + task, suite.demos);
     const auto st =

@@ -59,7 +59,7 @@ struct SuiteOptions {
   bool plan_only = false;  // print the plan with time estimates and stop
   bool force = false;      // redo cells whose record disagrees with its checkpoint/config
   bool progress = true;
-  int threads = 0;  // torch intra-op threads for evaluation (0 = leave)
+  int threads = 1;  // torch intra-op threads for evaluation (EvalSettings::threads)
   std::string egl_device = "auto";
 };
 
