@@ -1,11 +1,11 @@
 // Policy microbenchmarks (Google Benchmark; run with --benchmark_format=json):
 //   BM_UnetCall/<preset>                     one U-Net forward, batch 1
-//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch 1
-//   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
+//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch
+//   1 BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
 //   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
 //   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
-//                                            (policy 0 dp, 1 fp, 2 act, 3 mtp)
-//   BM_Chunk/<policy>/<preset>/<batch>       one PredictChunk of a batch (policy 0 fp, 1 act)
+//   BM_Chunk/<policy>/<preset>/<batch>       one PredictChunk of a batch of 1 or 50 episodes
+//                                            (both for every registered policy and variant)
 //   BM_MtpChunk/<preset>/<cache>             the closed-loop MTP step that predicts a chunk,
 //                                            batch 1: one flow estimation (fast, on the frame
 //                                            resized to image_size), the flow encoder (1 new
@@ -28,6 +28,7 @@
 
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/machine.h"
 #include "policy/config.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
@@ -195,10 +196,9 @@ void BM_Encoder(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(b), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-void BM_TrainStep(benchmark::State& state) {
-  const char* kNames[] = {"dp", "fp", "act", "mtp"};
-  const char* name = kNames[state.range(0)];
-  auto c = Preset(state.range(1), name);
+// Loss + backward + AdamW step of `name` on `preset`, its preset's batch size.
+void BM_TrainStep(benchmark::State& state, const std::string& name, int preset) {
+  auto c = Preset(preset, name);
   if (Smoke()) c.train.batch_size = 4;
   auto policy = MakePolicy(c, at::kCPU);
   policy->set_normalizer(UnitNormalizer(c));
@@ -214,26 +214,28 @@ void BM_TrainStep(benchmark::State& state) {
   };
   step();  // warm-up
   for (auto _ : state) step();
-  state.SetLabel(Msg(name, " ", kPresets[state.range(1)], " batch ", c.train.batch_size));
+  state.SetLabel(Msg(name, " ", kPresets[preset], " batch ", c.train.batch_size));
   state.counters["samples_per_second"] = benchmark::Counter(
       static_cast<double>(c.train.batch_size), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// One chunk for a batch of episodes (the evaluation runner's batched call), FP or ACT.
-void BM_Chunk(benchmark::State& state) {
-  const char* name = state.range(0) == 0 ? "fp" : "act";
-  auto c = Preset(state.range(1), name);
-  const int b = static_cast<int>(state.range(2));
+// One chunk for a batch of `batch` episodes (the evaluation runner's batched call): frames
+// resized and cropped, encoders (every flow of the window encoded: no cache), sampler.
+void BM_Chunk(benchmark::State& state, const std::string& name, int preset, int batch) {
+  auto c = Preset(preset, name);
   auto policy = MakePolicy(c, at::kCPU);
   policy->set_normalizer(UnitNormalizer(c));
-  const int n = c.obs.n_obs_steps, s = c.obs.image_size;
+  const int n = c.obs.n_obs_steps, s = c.obs.image_size, crop = c.obs.CropSize();
   Generators gens{MakeGenerator(1)};
-  auto rgb = at::randint(0, 256, {b, n, 3, s, s}, gens[0], at::kByte);
-  auto st = at::rand({b, n, c.state_dim}, gens[0]);
-  const ObsWindow window{rgb, st, {}};
+  ObsWindow window{at::randint(0, 256, {batch, n, 3, s, s}, gens[0], at::kByte),
+                   at::rand({batch, n, c.state_dim}, gens[0]),
+                   {}};
+  if (c.HasTemporalStream()) {
+    window.flow = at::rand({batch, c.optical_flow.steps, 2, crop, crop}, gens[0]) * 2 - 1;
+  }
   policy->PredictChunk(window, gens);  // warm-up
   for (auto _ : state) benchmark::DoNotOptimize(policy->PredictChunk(window, gens));
-  state.SetLabel(Msg(name, " ", kPresets[state.range(1)], " batch ", b));
+  state.SetLabel(Msg(name, " ", kPresets[preset], " batch ", batch));
 }
 
 void Register() {
@@ -255,13 +257,18 @@ void Register() {
         }
       }
     }
-    for (int policy : {0, 1, 2, 3}) {
-      ms(benchmark::RegisterBenchmark("BM_TrainStep", BM_TrainStep))->Args({policy, p});
-    }
-    for (int policy : {0, 1}) {
+    // Every registered policy and variant: a new registry entry is benchmarked without an edit.
+    for (const auto& info : RegisteredPolicies()) {
+      if (smoke && info.name != "dp" && info.name != "mtp" && info.name != "act") continue;
+      const std::string suffix = "/" + info.name + "/" + kPresets[p];
+      ms(benchmark::RegisterBenchmark(
+          ("BM_TrainStep" + suffix).c_str(),
+          [name = info.name, p](benchmark::State& st) { BM_TrainStep(st, name, p); }));
       for (int b : {1, 50}) {
         if (smoke && b > 1) break;
-        ms(benchmark::RegisterBenchmark("BM_Chunk", BM_Chunk))->Args({policy, p, b});
+        ms(benchmark::RegisterBenchmark(
+            ("BM_Chunk" + suffix + "/" + std::to_string(b)).c_str(),
+            [name = info.name, p, b](benchmark::State& st) { BM_Chunk(st, name, p, b); }));
       }
     }
     for (int cache : {1, 0}) {
@@ -280,6 +287,9 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
+  // Which BLAS libtorch calls (the reference BLAS is ~5x slower than OpenBLAS for the U-Net).
+  benchmark::AddCustomContext("blas", mtp::LoadedBlas());
+  benchmark::AddCustomContext("torch_threads", std::to_string(at::get_num_threads()));
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
