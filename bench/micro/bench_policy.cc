@@ -113,12 +113,16 @@ void BM_MtpChunk(benchmark::State& state) {
   for (int i = 0; i < 60; ++i) frames.push_back(MovingFrame(i));
   int step = 0;
   auto act = [&] { policy->SelectActions({{frames[step++ % 60], obs_state, {}}}, gens); };
-  for (int i = 0; i < c.obs.act_horizon * 2; ++i) act();  // past the first T steps
+  // Past the first T steps, and one step past a chunk: the timed step below is always the
+  // one whose empty action queue triggers the next chunk.
+  for (int i = 0; i < c.obs.act_horizon * 2 + 1; ++i) act();
   for (auto _ : state) {
     state.PauseTiming();
     for (int i = 0; i < c.obs.act_horizon - 1; ++i) act();  // the steps without a chunk
     state.ResumeTiming();
+    const int64_t before = policy->chunks_predicted();
     act();  // this step predicts the next chunk
+    if (policy->chunks_predicted() != before + 1) state.SkipWithError("no chunk in the timed step");
   }
   state.SetLabel(Msg(kPresets[state.range(0)], c.mtp.cache_flow_features ? " cached" : " uncached",
                      " T ", c.optical_flow.steps, " N_step ", c.flow_matching.n_steps));
