@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "flow/cache.h"
 #include "policy/checkpoint.h"
+#include "policy/flow_input.h"
 #include "policy/mtp/mtp_policy.h"
 #include "policy/optical_flow.h"
 #include "tests/policy/synthetic.h"
@@ -154,7 +155,9 @@ TEST(MtpNetTest, GradientsReachAverageWeightsClsQueryAndPositionEmbedding) {
     } else {
       EXPECT_TRUE(nonzero(net->position_embedding()));
     }
-    if (name == "mtp") EXPECT_TRUE(nonzero(net->cls_query()));
+    if (name == "mtp") {
+      EXPECT_TRUE(nonzero(net->cls_query()));
+    }
     // The flow encoder is trained through the fusion (tied weights over the T flows).
     for (const auto& p : net->flow_encoder()->parameters()) EXPECT_TRUE(p.grad().defined());
   }
@@ -238,6 +241,42 @@ TEST(MtpClosedLoopTest, CachedAndUncachedFlowFeaturesGiveTheSameChunks) {
   EXPECT_EQ(count(uncached_times, "flow_encoder"), chunks);
   EXPECT_EQ(count(cached_times, "chunk"), chunks);
   EXPECT_EQ(count(cached_times, "sampler_step"), chunks * c.flow_matching.n_steps);
+}
+
+// mtp_gt reads the caller's ground-truth flow: resized to image_size (area filter) with the px
+// values scaled, clipped, divided by clip_px and centre-cropped; the first step is zero flow.
+TEST(MtpClosedLoopTest, GroundTruthFlowIsResizedAndScaled) {
+  const cv::Mat resized = ResizeGroundTruthFlow(
+      at::stack({at::full({96, 96}, 3.0f), at::full({96, 96}, -50.0f)}, 2), 48);
+  ASSERT_EQ(resized.rows, 48);
+  EXPECT_FLOAT_EQ(resized.at<cv::Vec2f>(10, 20)[0], 1.5f);
+  EXPECT_FLOAT_EQ(resized.at<cv::Vec2f>(10, 20)[1], -25.0f);
+  auto ds = MakeDataset(1, 12);
+  auto c = TinyConfig("mtp_gt");
+  ResolveDims(ds, &c);
+  auto policy = MakePolicy(c, at::kCPU);
+  ASSERT_TRUE(policy->needs_gt_flow());
+  policy->set_normalizer(UnitNormalizer(c));
+  policy->Reset(1);
+  Generators gens{MakeGenerator(1)};
+  const auto& ep = ds.episodes[0];
+  auto frame = [&](int t) {
+    return at::from_blob(const_cast<uint8_t*>(ep.frame(t, kHW, kHW)), {kHW, kHW, 3}, at::kByte);
+  };
+  auto state = at::from_blob(const_cast<float*>(ep.state_at(0, kS)), {kS}, at::kFloat);
+  // The camera is twice the policy's size: a 4 px flow there is 2 px at image_size.
+  auto flow =
+      at::stack({at::full({2 * kHW, 2 * kHW}, 4.0f), at::full({2 * kHW, 2 * kHW}, 60.0f)}, 2);
+  policy->SelectActions({{frame(0), state, {}}}, gens);
+  policy->SelectActions({{frame(1), state, flow}}, gens);
+  const auto& window = dynamic_cast<MtpPolicy&>(*policy).flow_window();
+  EXPECT_TRUE(at::equal(window.narrow(1, 0, c.optical_flow.steps - 1),
+                        at::zeros_like(window.narrow(1, 0, c.optical_flow.steps - 1))));
+  auto newest = window.select(1, -1)[0];
+  EXPECT_TRUE(at::allclose(newest[0], at::full_like(newest[0], 2.0 / 20.0)));
+  EXPECT_TRUE(at::allclose(newest[1], at::ones_like(newest[1])));  // 30 px, clipped to 20
+  // Without the flow, a gt policy refuses the step.
+  EXPECT_THROW(policy->SelectActions({{frame(2), state, {}}}, gens), InputError);
 }
 
 TEST_F(MtpTest, BadInputIsOneLineNamingTheFile) {
