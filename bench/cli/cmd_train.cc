@@ -2,6 +2,7 @@
 //   mtpbench train --policy dp --task PushCube --preset quick --data demos/PushCube \
 //       --out runs/PushCube/dp.ckpt [--resume] [--iterations N] [--device cpu|cuda]
 //       [--config FILE]
+//   mtpbench train --list      (every registered policy with its one-line description)
 // The config is built as: defaults < preset file < the policy variant's values < --config FILE
 // < --iterations. The run writes CKPT, CKPT.config.yaml (the fully expanded config) and
 // CKPT.log.csv; a JSON summary goes to stdout.
