@@ -144,7 +144,8 @@ int WritePlots(const std::string& dir) {
        << "set title "
        << GpText("mean success rate over tasks against flow steps T (" + t.condition + ")")
        << "\nset xlabel 'flow steps T'\nset ylabel 'mean success rate'\nset yrange [0:1.05]\n"
-       << "set grid\nset key bottom right\nset datafile separator '\\t'\n";
+       << "set grid\nset key bottom right\nset offsets 0.5, 0.5, 0, 0\n"
+       << "set datafile separator '\\t'\n";
     fg << "plot " << GpText((pdir / (fstem + ".dat")).string())
        << " using 1:2:3 with yerrorlines lw 2 pt 7 title 'MTP (mean +/- std)'";
     if (best >= 0)

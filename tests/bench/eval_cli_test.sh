@@ -9,7 +9,8 @@
 set -u
 bin="$1"
 tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+[ -n "${KEEP_TMP:-}" ] && echo "tmp: $tmp"
+trap '[ -n "${KEEP_TMP:-}" ] || rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 
 expect_error() {  # RC SUBSTRING ARGS...
@@ -89,7 +90,10 @@ d = sys.argv[1]
 for f in sorted(os.listdir(d)):
     j = json.load(open(os.path.join(d, f)))
     j.pop("provenance")
-    j["checkpoint"].pop("path")
+    # Each run trained its own checkpoint (own store): the same weights, but the files' bytes
+    # (and so their hash and the fingerprint) differ between two trainings.
+    j.pop("checkpoint")
+    j.pop("fingerprint")
     for e in j["episodes"]:
         e.pop("wall_seconds")
     print(f, json.dumps(j, sort_keys=True))
@@ -127,4 +131,12 @@ ea = [(e["success_once"], e["normalized_return"]) for e in a["episodes"]]
 eb = [(e["success_once"], e["normalized_return"]) for e in b["episodes"]]
 sys.exit(0 if ea == eb else 1)
 PY
+# ---- plot: PNGs with gnuplot; without gnuplot one line saying so (exit 3) ----
+"$bin" plot --results "$tmp/a/tiny" >/dev/null || fail "plot failed"
+[ -s "$tmp/a/tiny/plots/table_tiny_clean.png" ] || fail "no bar chart"
+mkdir -p "$tmp/nopath"
+out=$(PATH="$tmp/nopath" "$bin" plot --results "$tmp/a/tiny" 2>&1 >/dev/null)
+rc=$?
+[ "$rc" -eq 3 ] && [ "$(wc -l <<<"$out")" -eq 1 ] && grep -q "gnuplot is not installed" <<<"$out" ||
+  fail "plot without gnuplot: exit $rc, '$out'"
 echo "eval CLI: ok"
