@@ -145,6 +145,59 @@ TEST_F(RolloutTest, BadSettingsAreRejected) {
   EXPECT_THROW(RunCell(*p, {"PushCube", "purple_light", 1}, s), InputError);
 }
 
+// A scripted stand-in for a policy with a ground-truth-flow stream: it moves the TCP along +x and
+// records the flow the runner supplies every step.
+class GtFlowProbe : public policy::Policy {
+ public:
+  explicit GtFlowProbe(policy::PolicyConfig c) : Policy(std::move(c), at::kCPU) {}
+  torch::nn::Module& network() override { return module_; }
+  bool needs_gt_flow() const override { return true; }
+  at::Tensor PredictChunk(const policy::ObsWindow& w, policy::Generators& gens) override {
+    auto a = at::zeros({w.rgb.size(0), config_.obs.pred_horizon, config_.action_dim});
+    a.select(2, 0).fill_(0.8);  // +x at 80% of the controller's range
+    return a;
+  }
+  policy::LossOutput ComputeLoss(const policy::Batch&, at::Generator&) override { return {}; }
+  std::vector<double> max_flow;  // per step, over the batch: max |flow| in px
+  int undefined = 0;
+
+ protected:
+  void Observe(const std::vector<policy::Observation>& obs) override {
+    double m = 0.0;
+    for (const auto& o : obs) {
+      if (!o.flow.defined() || o.flow.dim() != 3 || o.flow.size(0) != o.rgb.size(0) ||
+          o.flow.size(1) != o.rgb.size(1) || o.flow.size(2) != 2) {
+        ++undefined;
+        continue;
+      }
+      m = std::max(m, o.flow.abs().max().item<double>());
+    }
+    max_flow.push_back(m);
+  }
+
+ private:
+  torch::nn::Module module_;
+};
+
+TEST(GtFlow, SuppliedEveryStepForPoliciesThatNeedIt) {
+  policy::ConfigLayers layers;
+  layers.policy = "fp";
+  layers.preset = "quick";
+  policy::PolicyConfig c = policy::BuildConfig(layers);
+  c.action_dim = 4;
+  c.state_dim = 25;
+  GtFlowProbe probe(c);
+  EvalSettings s;
+  s.episodes = 2;
+  s.episode_steps = 6;
+  const CellResult r = RunCell(probe, {"PushCube", "clean", 1}, s);
+  EXPECT_EQ(r.episodes.size(), 2u);
+  EXPECT_EQ(probe.undefined, 0);
+  ASSERT_EQ(probe.max_flow.size(), 6u);
+  EXPECT_EQ(probe.max_flow[0], 0.0);  // an episode's first frame has no predecessor
+  EXPECT_GT(probe.max_flow[5], 0.5);  // the arm moves several pixels per step
+}
+
 TEST(EpisodeNoiseSeed, DependsOnBothInputs) {
   EXPECT_NE(EpisodeNoiseSeed(22, 0), EpisodeNoiseSeed(22, 1));
   EXPECT_NE(EpisodeNoiseSeed(22, 0), EpisodeNoiseSeed(42, 0));
