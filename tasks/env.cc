@@ -16,8 +16,8 @@ void EnvConfig::Validate() const {
     if (std::find(modes.begin(), modes.end(), control_mode) == modes.end()) {
       std::string known;
       for (const auto& m : modes) known += (known.empty() ? "" : ", ") + m;
-      throw InputError(
-          Msg("env.control_mode: unknown control mode '", control_mode, "' (known: ", known, ")"));
+      throw InputError(Msg("env.control_mode: unknown control mode '", control_mode,
+                           "' (known: ", known, ")"));
     }
   }
   const auto conds = ConditionNames();
@@ -36,11 +36,11 @@ Eigen::VectorXd Observation::AgentState() const {
   return s;
 }
 
-Env::Env(const EnvConfig& config, sim::Renderer* renderer) : config_(config), renderer_(renderer) {
+Env::Env(const EnvConfig& config, sim::Renderer* renderer)
+    : config_(config), renderer_(renderer) {
   config_.Validate();
   task_ = MakeTask(config_.task);
-  control_mode_ =
-      config_.control_mode.empty() ? task_->default_control_mode() : config_.control_mode;
+  control_mode_ = config_.control_mode.empty() ? task_->default_control_mode() : config_.control_mode;
   world_ = std::make_unique<sim::World>(config_.world);
   task_->Load(*world_);
   controller_ = sim::MakeController(control_mode_);

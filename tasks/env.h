@@ -26,8 +26,8 @@ std::vector<std::string> ConditionNames();
 
 struct EnvConfig {
   std::string task = "PushCube";
-  std::string control_mode;         // "" = the task's default control mode
-  std::string condition = "clean";  // visual perturbation (see ConditionNames())
+  std::string control_mode;        // "" = the task's default control mode
+  std::string condition = "clean"; // visual perturbation (see ConditionNames())
   sim::WorldConfig world;
   // Throws InputError naming the bad field (unknown task, control mode or condition).
   void Validate() const;
@@ -35,11 +35,11 @@ struct EnvConfig {
 
 // What a policy sees (tasks.md "Observations"), plus nothing privileged.
 struct Observation {
-  cv::Mat rgb;               // 128 x 128 CV_8UC3 RGB from the policy camera; empty w/o renderer
-  Eigen::VectorXd qpos;      // 9
-  Eigen::VectorXd qvel;      // 9
-  Eigen::VectorXd tcp_pose;  // 7: x, y, z, qw, qx, qy, qz (world frame)
-  Eigen::VectorXd goal_pos;  // 3 for tasks whose agent state includes the goal, else empty
+  cv::Mat rgb;                 // 128 x 128 CV_8UC3 RGB from the policy camera; empty w/o renderer
+  Eigen::VectorXd qpos;        // 9
+  Eigen::VectorXd qvel;        // 9
+  Eigen::VectorXd tcp_pose;    // 7: x, y, z, qw, qx, qy, qz (world frame)
+  Eigen::VectorXd goal_pos;    // 3 for tasks whose agent state includes the goal, else empty
   // qpos, qvel, tcp_pose (, goal_pos) concatenated: 25 or 28 values.
   Eigen::VectorXd AgentState() const;
 };
@@ -50,7 +50,7 @@ struct StepResult {
   double normalized_reward = 0.0;  // reward / task max reward
   Flags flags;
   bool success = false;
-  bool truncated = false;  // elapsed steps reached max_episode_steps
+  bool truncated = false;          // elapsed steps reached max_episode_steps
   int elapsed_steps = 0;
 };
 
@@ -121,8 +121,8 @@ class Env {
   std::unique_ptr<sim::Controller> controller_;
   sim::Renderer* renderer_ = nullptr;
   sim::VisualPerturbation perturbation_;  // of the current episode (lights, extras, post-process)
-  bool scene_has_extras_ = false;         // the renderer's scene includes distractor bodies
-  sim::SceneDescription rendered_scene_;  // what the renderer holds
+  bool scene_has_extras_ = false;          // the renderer's scene includes distractor bodies
+  sim::SceneDescription rendered_scene_;   // what the renderer holds
   sim::ScenePoses poses_;
   int elapsed_steps_ = 0;
   std::uint64_t seed_ = 0;

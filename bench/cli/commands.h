@@ -8,19 +8,21 @@
 
 namespace mtp::cli {
 
-void AddEnvCommand(CLI::App& app);           // physics / task stepping as JSON lines
-void AddRenderCommand(CLI::App& app);        // render one frame (+ depth, segmentation, GT flow)
-void AddVideoCommand(CLI::App& app);         // MP4 of an episode
-void AddDemosCommand(CLI::App& app);         // scripted-expert datasets
-void AddReplayCommand(CLI::App& app);        // re-simulate a dataset
-void AddFlowCommand(CLI::App& app);          // optical flow between two images
-void AddTrainCommand(CLI::App& app);         // train a policy
+void AddEnvCommand(CLI::App& app);     // physics / task stepping as JSON lines
+void AddRenderCommand(CLI::App& app);  // render one frame (+ depth, segmentation, GT flow)
+void AddVideoCommand(CLI::App& app);   // MP4 of an episode
+void AddDemosCommand(CLI::App& app);   // scripted-expert datasets
+void AddReplayCommand(CLI::App& app);  // re-simulate a dataset
+void AddFlowCommand(CLI::App& app);    // optical flow between two images
+void AddTrainCommand(CLI::App& app);   // train a policy
 void AddFlowAccuracyCommand(CLI::App& app);  // flow-accuracy suite -> results/flow_accuracy.md
-void AddEvalCommand(CLI::App& app);          // roll a checkpoint out: one record per sampling seed
-void AddSuiteCommand(CLI::App& app);         // a suite: demos, training, evaluation, tables, plots
-void AddTablesCommand(CLI::App& app);        // results tables from records
-void AddPlotCommand(CLI::App& app);          // gnuplot figures from records
-void AddRunCommand(CLI::App& app);           // the main job: the quick suite
+
+// Evaluation (bench/eval): rollouts, suites, tables, plots, the main job.
+void AddEvalCommand(CLI::App& app);    // roll a checkpoint out: one record per sampling seed
+void AddSuiteCommand(CLI::App& app);   // a suite: demos, training, evaluation, tables, plots
+void AddTablesCommand(CLI::App& app);  // results tables from records
+void AddPlotCommand(CLI::App& app);    // gnuplot figures from records
+void AddRunCommand(CLI::App& app);     // the main job: the quick suite
 
 // Shared by `suite` and `run`: the suite file, its options and the run itself.
 struct SuiteArgs {
