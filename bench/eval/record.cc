@@ -8,13 +8,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/build_info.h"
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "common/machine.h"
-
-#ifndef MTP_GIT_DESCRIBE
-#define MTP_GIT_DESCRIBE "unknown"
-#endif
 
 namespace mtp::eval {
 namespace fs = std::filesystem;
@@ -48,8 +45,6 @@ std::string HashFile(const std::string& path) {
   }
   return "fnv1a64:" + Hex(h);
 }
-
-std::string BuildCommit() { return MTP_GIT_DESCRIBE; }
 
 std::string UtcNow() {
   std::time_t t = std::time(nullptr);

@@ -33,8 +33,6 @@ struct CellIdentity {
 std::string HashText(const std::string& text);
 // FNV-1a of a file's bytes ("fnv1a64:<hex>"); SystemError if unreadable.
 std::string HashFile(const std::string& path);
-// `git describe --always --dirty` at configure time ("unknown" outside a git checkout).
-std::string BuildCommit();
 // Current UTC time as "2026-12-16T08:00:00Z".
 std::string UtcNow();
 
