@@ -85,6 +85,22 @@ at::Tensor Policy::SelectActions(const std::vector<Observation>& obs, Generators
   return action;
 }
 
+at::Tensor Policy::SampleHead(bool flow_matching, const DdpmSchedule& schedule,
+                              const Denoiser& denoiser, int64_t b, Generators& gens) const {
+  const auto& c = config_;
+  const std::vector<int64_t> shape = {b, c.obs.pred_horizon, c.action_dim};
+  const auto options = at::TensorOptions().device(device_).dtype(at::kFloat);
+  if (flow_matching) {
+    return SampleFlowEuler(denoiser, shape, options, c.flow_matching.n_steps,
+                           c.flow_matching.time_scale, gens);
+  }
+  if (c.diffusion.sampler == "ddim") {
+    return SampleDdim(schedule, denoiser, shape, options, c.diffusion.ddim_steps,
+                      c.diffusion.ddim_eta, gens, c.diffusion.clip_sample);
+  }
+  return SampleDdpm(schedule, denoiser, shape, options, gens, c.diffusion.clip_sample);
+}
+
 void Policy::CheckBatch(const Batch& batch) const {
   const int64_t b = batch.rgb.size(0);
   const int n_obs = config_.obs.n_obs_steps, crop = config_.obs.CropSize();

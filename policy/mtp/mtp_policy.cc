@@ -157,19 +157,8 @@ at::Tensor MtpPolicy::Predict(const ObsWindow& window, const at::Tensor& tokens_
     ScopedStage s(stage_times_, "sampler_step");
     return net_->forward(x, time, cond);
   };
-  const std::vector<int64_t> shape = {b, c.obs.pred_horizon, c.action_dim};
-  const auto options = at::TensorOptions().device(device_).dtype(at::kFloat);
-  at::Tensor x;
-  if (c.mtp.head == "flow_matching") {
-    x = SampleFlowEuler(denoiser, shape, options, c.flow_matching.n_steps,
-                        c.flow_matching.time_scale, gens);
-  } else if (c.diffusion.sampler == "ddim") {
-    x = SampleDdim(schedule_, denoiser, shape, options, c.diffusion.ddim_steps,
-                   c.diffusion.ddim_eta, gens, c.diffusion.clip_sample);
-  } else {
-    x = SampleDdpm(schedule_, denoiser, shape, options, gens, c.diffusion.clip_sample);
-  }
-  return normalizer_.UnnormalizeAction(x);
+  return normalizer_.UnnormalizeAction(
+      SampleHead(c.mtp.head == "flow_matching", schedule_, denoiser, b, gens));
 }
 
 LossOutput MtpPolicy::ComputeLoss(const Batch& batch, at::Generator& gen) {

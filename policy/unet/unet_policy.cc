@@ -67,19 +67,8 @@ at::Tensor UnetPolicy::PredictChunk(const ObsWindow& window, Generators& gen) {
     ScopedStage s(stage_times_, "sampler_step");
     return net_->forward(x, t, obs);
   };
-  const std::vector<int64_t> shape = {b, config_.obs.pred_horizon, config_.action_dim};
-  const auto options = at::TensorOptions().device(device_).dtype(at::kFloat);
-  at::Tensor x;
-  if (objective_ == Objective::kFlowMatching) {
-    x = SampleFlowEuler(denoiser, shape, options, config_.flow_matching.n_steps,
-                        config_.flow_matching.time_scale, gen);
-  } else if (config_.diffusion.sampler == "ddim") {
-    x = SampleDdim(schedule_, denoiser, shape, options, config_.diffusion.ddim_steps,
-                   config_.diffusion.ddim_eta, gen, config_.diffusion.clip_sample);
-  } else {
-    x = SampleDdpm(schedule_, denoiser, shape, options, gen, config_.diffusion.clip_sample);
-  }
-  return normalizer_.UnnormalizeAction(x);
+  return normalizer_.UnnormalizeAction(
+      SampleHead(objective_ == Objective::kFlowMatching, schedule_, denoiser, b, gen));
 }
 
 LossOutput UnetPolicy::ComputeLoss(const Batch& batch, at::Generator& gen) {
