@@ -9,4 +9,4 @@ add_library(mtp_common config.cc config_fields.cc machine.cc progress.cc ${git_i
 add_dependencies(mtp_common mtp_git_info)
 target_include_directories(mtp_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(mtp_common PRIVATE MTP_SOURCE_DIR="${MTP_SOURCE_DIR}")
-target_link_libraries(mtp_common PUBLIC yaml-cpp spdlog::spdlog Eigen3::Eigen)
+target_link_libraries(mtp_common PUBLIC yaml-cpp spdlog::spdlog Eigen3::Eigen ${CMAKE_DL_LIBS})

@@ -1,5 +1,6 @@
 #include "common/machine.h"
 
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -9,17 +10,23 @@
 namespace mtp {
 
 std::string LoadedBlas() {
+  // The library that provides dgemm_ to the process's global symbol lookup is the one libtorch
+  // calls (several BLAS builds can be mapped at once: OpenBLAS also backs liblapack.so.3).
+  if (void* sym = ::dlsym(RTLD_DEFAULT, "dgemm_")) {
+    Dl_info info;
+    if (::dladdr(sym, &info) != 0 && info.dli_fname != nullptr) {
+      std::error_code ec;
+      const auto real = std::filesystem::canonical(info.dli_fname, ec);
+      return ec ? std::string(info.dli_fname) : real.string();
+    }
+  }
   std::ifstream maps("/proc/self/maps");
   for (std::string line; std::getline(maps, line);) {
     const auto slash = line.find('/');
     if (slash == std::string::npos) continue;
     const std::string path = line.substr(slash);
     const std::string name = std::filesystem::path(path).filename().string();
-    if (name.rfind("libblas.so", 0) == 0 || name.rfind("libopenblas", 0) == 0) {
-      std::error_code ec;
-      const auto real = std::filesystem::canonical(path, ec);
-      return ec ? path : real.string();
-    }
+    if (name.rfind("libblas.so", 0) == 0 || name.rfind("libopenblas", 0) == 0) return path;
   }
   return "none loaded";
 }

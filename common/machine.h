@@ -11,14 +11,14 @@ struct MachineInfo {
   std::string host;   // gethostname()
   std::string cpu;    // /proc/cpuinfo "model name"
   int cores = 0;      // std::thread::hardware_concurrency()
-  std::string blas;   // the resolved path of the loaded libblas / libopenblas, or "none loaded"
+  std::string blas;   // the BLAS library libtorch calls (LoadedBlas())
 };
 
 // Reads the facts now (the BLAS entry reflects the libraries mapped into this process).
 MachineInfo CurrentMachine();
 
-// The real path of the BLAS shared library mapped into this process (from /proc/self/maps), or
-// "none loaded".
+// The real path of the BLAS library whose dgemm_ this process calls (dlsym + dladdr; else the
+// first BLAS in /proc/self/maps), or "none loaded".
 std::string LoadedBlas();
 
 }  // namespace mtp
