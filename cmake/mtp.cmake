@@ -1,5 +1,5 @@
 # mtp_add_library(NAME GLOB <pattern>... DEPS <targets>...)
-# One static library per source folder (design.md); sources are the folder's .cc files, so adding
+# One static library per source folder; sources are the folder's .cc files, so adding
 # a file (a new task or policy folder) needs no CMake edit.
 function(mtp_add_library name)
   cmake_parse_arguments(ARG "" "" "GLOB;DEPS" ${ARGN})

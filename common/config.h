@@ -1,4 +1,4 @@
-// Helpers for plain config structs read from YAML (design.md "Configuration"): every key read
+// Helpers for plain config structs read from YAML: every key read
 // through these names itself in the error when its value is missing, of the wrong type or out of
 // range, and unknown keys are rejected so that a typo never silently falls back to a default.
 #pragma once

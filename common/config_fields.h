@@ -1,4 +1,4 @@
-// One config mechanism for every config struct (design.md "Configuration"): a struct lists its
+// One config mechanism for every config struct: a struct lists its
 // fields once, in a member `void Describe(ConfigFields* f)`, one row per field:
 //
 //   void ObsConfig::Describe(ConfigFields* f) {

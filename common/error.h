@@ -1,4 +1,4 @@
-// Error tiers (design.md):
+// Error tiers:
 //   - MTP_CHECK: a broken internal invariant; prints the message and aborts.
 //   - InputError: bad user input (config, file contents, action values); the message names the
 //     input and what was wrong. The CLI prints it as one line and exits non-zero.

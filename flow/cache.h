@@ -1,5 +1,5 @@
-// Dataset flow cache (protocol.md: "Training flows are computed once per dataset and cached on
-// disk next to it"). Flows of every consecutive frame pair of every episode, computed once per
+// Dataset flow cache (training flows are computed once per dataset and cached on
+// disk next to it). Flows of every consecutive frame pair of every episode, computed once per
 // dataset and flow method in parallel over episodes, stored beside the dataset in
 //   <dataset>.flow.<method>.<16 hex digits of FlowParamsHash>.bin
 // and rebuilt when the method, its parameters or the frames change. The API takes plain frame

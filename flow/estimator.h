@@ -1,4 +1,4 @@
-// Dense optical-flow estimators behind one interface (spec: protocol.md "Optical-flow stage").
+// Dense optical-flow estimators behind one interface.
 //
 //   tvl1       OpenCV contrib cv::optflow::DualTVL1OpticalFlow, default parameters: the paper's
 //              reference (Zach/Pock/Bischof TV-L1 as in Sanchez/Meinhardt/Facciolo, IPOL 2013).

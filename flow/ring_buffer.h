@@ -1,4 +1,4 @@
-// The run-time flow history (protocol.md "Optical-flow stage"): the last T flows between
+// The run-time flow history: the last T flows between
 // consecutive observations. Exactly one new flow is computed per control step, between the
 // newest two frames; older flows are kept, never recomputed.
 #pragma once

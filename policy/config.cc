@@ -44,7 +44,7 @@ void PolicyConfig::Validate(bool need_dims) const {
   if (encoder.type == "small") {
     Require(!encoder.channels.empty(), "encoder.channels", "a non-empty list", "[]");
     for (int ch : encoder.channels) {
-      // GroupNorm uses channels/16 groups (policies.md), so channels must be multiples of 16.
+      // GroupNorm uses channels/16 groups, so channels must be multiples of 16.
       Require(ch >= 16 && ch % 16 == 0, "encoder.channels", "multiples of 16",
               JoinInts(encoder.channels));
     }

@@ -1,4 +1,4 @@
-// Policy and training configuration (policies.md "Presets", design.md "Configuration"): plain
+// Policy and training configuration: plain
 // structs with default values, read from YAML (unknown keys rejected), checked by Validate(), and
 // written back fully expanded so that every run records exactly what it used. No torch here, so
 // the CLI and the config tests compile fast.
@@ -17,7 +17,7 @@ class ConfigFields;
 
 namespace mtp::policy {
 
-// Observation and action windows (policies.md "horizons", "image normalisation").
+// Observation and action windows.
 struct ObsConfig {
   int n_obs_steps = 2;         // observation history length fed to the network
   int pred_horizon = 16;       // actions predicted per chunk
@@ -29,7 +29,7 @@ struct ObsConfig {
   void Describe(ConfigFields* f);
 };
 
-// Image encoder (policies.md "image encoder resnet18" / "small").
+// Image encoder ("resnet18" / "small", docs/policy.md).
 struct EncoderConfig {
   std::string type = "resnet18";              // "resnet18" | "small"
   int in_channels = 3;                        // 3 for RGB, 2 for optical flow
@@ -39,7 +39,7 @@ struct EncoderConfig {
   void Describe(ConfigFields* f);
 };
 
-// Diffusion Policy's ConditionalUnet1D (policies.md "conditional 1-D U-Net").
+// Diffusion Policy's ConditionalUnet1D.
 struct UnetConfig {
   std::vector<int> down_dims = {256, 512, 1024};
   int kernel_size = 5;
@@ -65,7 +65,7 @@ struct FlowMatchingConfig {
   void Describe(ConfigFields* f);
 };
 
-// MTP and the two-stream variants (policies.md "MTP"; policy/mtp/). The flow tokens come from
+// MTP and the two-stream variants (policy/mtp/). The flow tokens come from
 // one image encoder with 2 input channels shared by the T flows (the encoder block's type,
 // channels and keypoints; its output width is d_model).
 struct MtpConfig {
@@ -92,7 +92,7 @@ struct MtpConfig {
   void Describe(ConfigFields* f);
 };
 
-// Optimiser, schedule, EMA and the loop (policies.md "optimiser", "training seed").
+// Optimiser, schedule, EMA and the loop.
 struct TrainConfig {
   int iterations = 30000;
   int batch_size = 128;

@@ -1,5 +1,4 @@
-// Training data and normalisation (policies.md "image normalisation", "state and action
-// normalisation", "padding"): per-dimension min-max statistics, the (observation window,
+// Training data and normalisation: per-dimension min-max statistics, the (observation window,
 // action chunk) samples of a demonstration dataset, and a background batch loader.
 #pragma once
 

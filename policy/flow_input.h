@@ -1,4 +1,4 @@
-// The optical-flow input path shared by training and inference (policies.md "MTP"): frames are
+// The optical-flow input path shared by training and inference: frames are
 // resized to obs.image_size with the RGB path's area filter before the flow is computed, each
 // flow becomes the network's 2 channels (dx, dy) clipped to +/- clip_px and divided by clip_px,
 // and is cropped exactly like the RGB frame it ends at.

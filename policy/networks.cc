@@ -43,7 +43,7 @@ torch::Tensor SpatialSoftmaxImpl::forward(const torch::Tensor& features) {
 namespace {
 
 nn::GroupNorm GroupNorm16(int channels) {
-  // policies.md: every BatchNorm becomes GroupNorm with channels/16 groups.
+  // every BatchNorm becomes GroupNorm with channels/16 groups.
   return nn::GroupNorm(nn::GroupNormOptions(std::max(1, channels / 16), channels));
 }
 

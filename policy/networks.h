@@ -1,4 +1,4 @@
-// Network modules (policies.md "Shared pieces"): the image encoders ("resnet18", "small") ending
+// Network modules: the image encoders ("resnet18", "small") ending
 // in a spatial softmax, and Diffusion Policy's ConditionalUnet1D with FiLM conditioning.
 // Every module is device-agnostic: it lives wherever Module::to() puts it.
 #pragma once

@@ -1,4 +1,4 @@
-// Optical flow as a policy input (policies.md "MTP", protocol.md "Optical-flow stage"): the
+// Optical flow as a policy input: the
 // `optical_flow:` config block of every policy with a temporal stream. Flows are computed between
 // consecutive frames resized to obs.image_size (the RGB path's area filter), cropped exactly like
 // the RGB frames, and fed to the network as 2 channels (dx, dy) clipped to +/- clip_px and divided

@@ -1,4 +1,4 @@
-// The policy contract (design.md, after LeRobot): Reset() at episode start, PredictChunk() from an
+// The policy contract (after LeRobot): Reset() at episode start, PredictChunk() from an
 // observation window, SelectAction() from a queue of act_horizon actions, ComputeLoss() on a
 // training batch. A policy owns its network (a torch module: the optimiser, EMA and checkpoint
 // work on it) and its normaliser (statistics stored in the checkpoint). Inputs and outputs are

@@ -51,7 +51,7 @@ std::function<void(PolicyConfig*)> TwoStream(const char* fusion, int steps = 8,
 }  // namespace
 
 const std::vector<PolicyInfo>& RegisteredPolicies() {
-  // n_obs_steps of the multi-obs variants is T+1 with T = 8 flow steps (policies.md).
+  // n_obs_steps of the multi-obs variants is T+1 with T = 8 flow steps.
   static const std::vector<PolicyInfo> kPolicies = {
       {"dp", "Diffusion Policy: DDPM U-Net on 2 RGB + state steps", NoChange, kDp, kUnetChecks},
       {"fp", "Flow Matching Policy: CFM U-Net, Euler sampling", NoChange, kFp, kUnetChecks},

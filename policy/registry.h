@@ -1,4 +1,4 @@
-// The policy registry (design.md: one explicit list, no static self-registration). Tests and
+// The policy registry (one explicit list, no static self-registration). Tests and
 // benchmarks loop over it, so a new policy or ablation variant is covered by adding one line in
 // registry.cc: a policy family is one folder (policy/unet/ for DP and FP, ...) holding its
 // modules and its class; each entry names its factory and the config values of its variant.

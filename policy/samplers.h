@@ -1,4 +1,4 @@
-// Samplers for the action head (policies.md "DP", "FP"): the DDPM squared-cosine schedule with
+// Samplers for the action head: the DDPM squared-cosine schedule with
 // its DDPM and DDIM reverse steps (epsilon prediction, x0 clipped to [-1, 1]), and conditional
 // flow matching with Euler integration. Every random draw comes from the caller's generator
 // (a CPU torch::Generator; noise is drawn on the CPU and moved to the sample's device, so a run

@@ -1,4 +1,4 @@
-// The training loop (policies.md "optimiser"): AdamW, cosine schedule with linear warm-up, EMA
+// The training loop: AdamW, cosine schedule with linear warm-up, EMA
 // of the weights, gradient clipping, periodic atomic checkpoints, exact resume, a progress bar
 // and a CSV log of losses.
 #pragma once

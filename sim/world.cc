@@ -32,7 +32,7 @@ constexpr int kGroupGround = 4;
 constexpr int kGroupRobot = 8;
 constexpr int kGroupRobotBase = 16;
 
-// Table and ground (tasks.md "Common scene").
+// Table and ground.
 constexpr double kTableXMin = -0.7245, kTableXMax = 0.4845, kTableHalfY = 1.209;
 constexpr double kTableThickness = 0.9196;
 

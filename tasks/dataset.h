@@ -1,4 +1,4 @@
-// Demonstration datasets in ManiSkill's trajectory layout (tasks.md "Demonstrations"):
+// Demonstration datasets in ManiSkill's trajectory layout:
 // trajectory.rgb.<control_mode>.bullet.h5 plus its JSON. This header is the in-memory form the
 // training code reads.
 //

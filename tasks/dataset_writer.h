@@ -1,4 +1,4 @@
-// Writes demonstration datasets in ManiSkill's trajectory layout (tasks.md "Demonstrations"):
+// Writes demonstration datasets in ManiSkill's trajectory layout:
 //   <dir>/trajectory.rgb.<control_mode>.bullet.h5 with one group traj_<i> per episode:
 //     actions [T, A] f32; terminated, truncated, success [T] bool (HDF5 enum, as h5py writes);
 //     env_states/actors/<name> [T+1, 13] f64; env_states/articulations/panda [T+1, 31] f64;

@@ -14,7 +14,7 @@
 
 namespace mtp::tasks {
 
-// Demonstration seeds stay below this; evaluation seeds start here (protocol.md).
+// Demonstration seeds stay below this; evaluation seeds start here.
 inline constexpr std::uint64_t kFirstEvalSeed = 10000;
 
 // The generator of the expert's own variation in the episode of `seed`, apart from the task's

@@ -1,5 +1,5 @@
 // Env = Task + World + Controller + (optional) Renderer + visual perturbation condition: the
-// unit the experts, the dataset writer, the evaluation runner and the CLI step (design.md
+// unit the experts, the dataset writer, the evaluation runner and the CLI step (
 // "The main path a datum walks"). Without a renderer the observation's rgb is empty, so code
 // that needs no pixels (tests, experts, replay) runs without a GL context.
 #pragma once
@@ -25,7 +25,7 @@ class ConfigFields;
 
 namespace mtp::tasks {
 
-// The visual conditions of protocol.md (sim::KnownConditions()); "clean" is unperturbed.
+// The visual conditions (sim::KnownConditions()); "clean" is unperturbed.
 std::vector<std::string> ConditionNames();
 
 struct EnvConfig {
@@ -38,7 +38,7 @@ struct EnvConfig {
   void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
-// What a policy sees (tasks.md "Observations"), plus nothing privileged.
+// What a policy sees, plus nothing privileged.
 struct Observation {
   cv::Mat rgb;                 // 128 x 128 CV_8UC3 RGB from the policy camera; empty w/o renderer
   Eigen::VectorXd qpos;        // 9

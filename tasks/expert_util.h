@@ -10,7 +10,7 @@
 
 namespace mtp::tasks {
 
-// Gripper action values (tasks.md: -1 closed and squeezing, +1 open).
+// Gripper action values (-1 closed and squeezing, +1 open).
 inline constexpr double kGripperOpen = 1.0;
 inline constexpr double kGripperClosed = -1.0;
 

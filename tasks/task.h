@@ -1,4 +1,4 @@
-// The task interface (design.md "Units"): a task loads its objects into a sim::World once,
+// The task interface: a task loads its objects into a sim::World once,
 // randomises each episode from a caller-seeded generator, evaluates named flags (success and
 // helpers; success logic lives in Evaluate() only), builds its dense reward from those flags,
 // exposes privileged state for experts/rewards/tests, and names its cameras.
@@ -68,7 +68,7 @@ class Task {
 
   // Adds the task's actors to the world and resolves their ids (set-up time, once).
   virtual void Load(sim::World& world) = 0;
-  // Places robot and objects for a new episode from `rng` (tasks.md "The five tasks"). Resets
+  // Places robot and objects for a new episode from `rng`. Resets
   // any per-episode task state (e.g. RollBall's "reached" latch).
   virtual void Initialize(sim::World& world, std::mt19937_64& rng) = 0;
   // Success and helper flags of the current world state.
@@ -146,7 +146,7 @@ double WrapAngle(double a);
 // Pose as 7 values (x, y, z, qw, qx, qy, qz).
 Eigen::VectorXd PoseVector(const sim::Pose& pose);
 
-// The two default cameras of tasks.md.
+// The two default cameras.
 sim::Camera MakeCamera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int size,
                        double fovy);
 

@@ -1,4 +1,4 @@
-// `mtpbench demos`: scripted-expert demonstration datasets (tasks.md "Demonstrations").
+// `mtpbench demos`: scripted-expert demonstration datasets.
 //   mtpbench demos --task PushCube --episodes 50 --out demos/PushCube [--seed-start 0] [--force]
 //   mtpbench demos --task RollBall --measure 200      # expert success rate, nothing written
 #include <nlohmann/json.hpp>

@@ -76,7 +76,7 @@ bool RenderSession::Step() {
 
 sim::Camera RenderSession::policy_camera() const {
   if (env_) return env_->task().policy_camera();
-  return sim::Camera{};  // PushCube's base camera (tasks.md), for the default scene
+  return sim::Camera{};  // PushCube's base camera, for the default scene
 }
 
 sim::Camera RenderSession::human_camera() const {

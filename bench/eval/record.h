@@ -1,4 +1,4 @@
-// Run records (protocol.md "Results layout"): one JSON file per evaluation cell, written
+// Run records: one JSON file per evaluation cell, written
 // atomically (temporary file + rename) when the cell finishes, holding its per-episode outcomes,
 // the fully expanded policy config, the evaluation settings, the checkpoint's content hash and
 // the provenance (commit, machine, BLAS, date, wall time). Tables are generated from these only.

@@ -1,4 +1,4 @@
-// Results tables (protocol.md "Tables and figure to regenerate") from run records only: one table
+// Results tables from run records only: one table
 // per (paper table, condition), rows = methods, columns = tasks + the mean over tasks. A cell
 // shows the mean success rate over the sampling seeds +/- their standard deviation (sample,
 // n - 1) and a 95% Wilson interval over the pooled episodes; the best mean of each column is bold;

@@ -1,4 +1,4 @@
-// Rendering microbenchmarks (protocol.md "microbenchmarks"): one policy-camera RGB render with
+// Rendering microbenchmarks: one policy-camera RGB render with
 // readback, the same with depth + segmentation, and a physics control step followed by a render
 // (what one environment step costs). The scene is the World's PushCube-like scene: table, ground,
 // the Panda's link meshes, a 2 cm cube and the goal target.

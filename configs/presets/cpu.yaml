@@ -1,4 +1,4 @@
-# Results on a 2-core CPU (policies.md "Presets"): the small encoder at 64 x 64 (crop 58),
+# Results on a 2-core CPU: the small encoder at 64 x 64 (crop 58),
 # a narrower U-Net and fewer iterations, so that a whole table finishes in hours.
 obs:
   n_obs_steps: 2

@@ -1,4 +1,4 @@
-# The paper's scale (policies.md "Presets"), for a GPU: ResNet18 encoders at 128 x 128,
+# The paper's scale, for a GPU: ResNet18 encoders at 128 x 128,
 # U-Net down_dims 256/512/1024, 30k iterations at batch 128.
 obs:
   n_obs_steps: 2

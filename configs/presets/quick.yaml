@@ -1,4 +1,4 @@
-# The main job and CI smoke runs (policies.md "Presets"): the smallest settings that still show
+# The main job and CI smoke runs: the smallest settings that still show
 # learning, minutes per policy on 2 cores.
 obs:
   n_obs_steps: 2

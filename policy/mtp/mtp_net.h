@@ -1,4 +1,4 @@
-// The MTP network (policies.md "MTP"): a spatial stream (image encoder on the current RGB frame),
+// The MTP network: a spatial stream (image encoder on the current RGB frame),
 // a temporal stream (one image encoder with 2 input channels shared by the T flows, + a learned
 // temporal position embedding), a fusion of the T flow tokens into f_opt (TempoFormer and the
 // ablations of MtpConfig::fusion), and Diffusion Policy's conditional U-Net conditioned on

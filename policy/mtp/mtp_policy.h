@@ -1,4 +1,4 @@
-// MTP and its variants (policies.md "MTP", "Ablation variants"): the two-stream policy whose
+// MTP and its variants: the two-stream policy whose
 // temporal stream is the optical flow of the last T + 1 frames. One class serves every variant;
 // MtpConfig picks the fusion (TempoFormer, concat, average, cross-attention, or the plain
 // two-stream concatenation of the DP/FP baselines) and the head (conditional flow matching with

@@ -1,4 +1,4 @@
-// DP and FP (policies.md "DP", "FP"): the shared observation path (one image encoder per
+// DP and FP: the shared observation path (one image encoder per
 // observation step + agent state) and Diffusion Policy's conditional U-Net, trained as a DDPM
 // noise predictor (DP) or a conditional flow-matching velocity field (FP).
 #pragma once

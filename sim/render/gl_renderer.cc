@@ -271,7 +271,7 @@ class GlRenderer final : public Renderer {
         GpuGeom gg;
         gg.body = static_cast<int>(b);
         gg.local = g.local.ToIsometry().matrix().cast<float>();
-        // The target's ring colours are its identity (tasks.md): a geom colour would tint the
+        // The target's ring colours are its identity: a geom colour would tint the
         // white rings, so it is ignored there.
         gg.color = g.shape.type == ShapeType::kTarget ? Eigen::Vector3f::Ones()
                                                       : Eigen::Vector3f(g.color.r, g.color.g, g.color.b);

@@ -1,4 +1,4 @@
-// Visual perturbations of the evaluation protocol (protocol.md "Visual perturbations"): each
+// Visual perturbations of the evaluation protocol: each
 // condition name maps to changed lights, extra render-only bodies, and an image post-process.
 // Physics is never involved: nothing here sees a World, and the extra bodies exist only in the
 // renderer's scene description.

@@ -12,7 +12,7 @@
 namespace mtp::sim {
 namespace {
 
-constexpr double kHalf = 0.02;  // tasks.md: cube half size 0.02 (rests at z = 0.02)
+constexpr double kHalf = 0.02;  // cube half size 0.02 (rests at z = 0.02)
 
 ActorSpec Cube(const std::string& name, const Eigen::Vector3d& p) {
   ActorSpec s;

@@ -1,5 +1,5 @@
 // Success flags and dense rewards of each task on constructed states (objects teleported, no
-// stepping), just inside and just outside every threshold of tasks.md; and the randomisation
+// stepping), just inside and just outside every threshold; and the randomisation
 // ranges over 1,000 seeded resets.
 #include <gtest/gtest.h>
 
