@@ -1,5 +1,5 @@
 // `mtpbench train`: trains a registered policy on a demonstration dataset.
-//   mtpbench train --policy dp --task PushCube --preset quick --data demos/PushCube \
+//   mtpbench train --policy dp --task PushCube --preset quick --data demos/PushCube
 //       --out runs/PushCube/dp.ckpt [--resume] [--iterations N] [--device cpu|cuda]
 //       [--config FILE]
 //   mtpbench train --list      (every registered policy with its one-line description)
@@ -35,7 +35,7 @@ std::string FindDataset(const std::string& dir, const std::string& task) {
   namespace fs = std::filesystem;
   if (fs::is_regular_file(dir)) return dir;
   if (!fs::is_directory(dir)) throw InputError(Msg("--data '", dir, "' does not exist"));
-  for (const fs::path folder : {fs::path(dir), fs::path(dir) / task}) {
+  for (const fs::path& folder : {fs::path(dir), fs::path(dir) / task}) {
     if (!fs::is_directory(folder)) continue;
     std::vector<std::string> found;
     for (const auto& entry : fs::directory_iterator(folder)) {
