@@ -41,8 +41,6 @@ btScalar AverageFriction(const btCollisionObject* a, const btCollisionObject* b)
   return 0.5 * (a->getFriction() + b->getFriction());
 }
 
-bool AllFinite(const Eigen::VectorXd& v) { return v.allFinite(); }
-
 }  // namespace
 
 void WorldConfig::Describe(ConfigFields* f) {
