@@ -1,5 +1,5 @@
-// The evaluation runner's core: one cell = (task, policy,
-// condition, sampling seed) = `episodes` episodes, episode i on env seed first_env_seed + i,
+// The evaluation runner's core: one cell = (task, policy, condition, sampling seed) =
+// `episodes` episodes, episode i on env seed first_env_seed + i,
 // each `episode_steps` control steps long with no early reset, the condition applied to the
 // policy camera only. Episodes run as batches of environments stepped in lockstep, with one
 // batched policy call per chunk boundary; episode i draws all of its policy noise from its own

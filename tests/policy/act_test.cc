@@ -109,7 +109,9 @@ TEST(ActTest, OutputShapesUnderEveryPreset) {
     if (preset == "paper") continue;  // a paper-size backward pass is slow on a shared CPU
     const int crop = c.obs.CropSize();
     Batch batch{at::randint(0, 256, {3, 1, 3, crop, crop}, gen, at::kByte),
-                at::rand({3, 1, c.state_dim}, gen) * 2 - 1, at::rand({3, 30, 4}, gen) * 2 - 1};
+                at::rand({3, 1, c.state_dim}, gen) * 2 - 1,
+                at::rand({3, 30, 4}, gen) * 2 - 1,
+                {}};
     auto out = policy->ComputeLoss(batch, gen);
     EXPECT_EQ(out.loss.dim(), 0);
     EXPECT_TRUE(std::isfinite(out.metrics.at("l1")) && std::isfinite(out.metrics.at("kl")));

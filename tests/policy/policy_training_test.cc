@@ -135,7 +135,7 @@ TEST(PolicyContractTest, SelectActionQueuesTheExecutedSliceOfOneChunk) {
     ASSERT_EQ(chunk.sizes(), at::IntArrayRef({16, kA}));
     policy->Reset();
     for (int i = 0; i < c.obs.act_horizon; ++i) {
-      auto a = policy->SelectAction({frame, state}, g2);
+      auto a = policy->SelectAction({frame, state, {}}, g2);
       EXPECT_TRUE(at::allclose(a, chunk[n_obs - 1 + i], 1e-5, 1e-6)) << i;
     }
   }
