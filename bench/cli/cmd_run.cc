@@ -1,5 +1,6 @@
 // `mtpbench run`: the main job, the quick suite (configs/suites/quick.yaml) from nothing into
-// results/quick/ (records, tables, plots), skipping whatever an earlier run finished.
+// results/quick/ (records, tables, plots), skipping whatever an earlier run finished and redoing
+// records that do not match this run's checkpoints.
 #include "bench/cli/commands.h"
 #include "common/config.h"
 
@@ -14,6 +15,11 @@ void AddRunCommand(CLI::App& app) {
   cmd->callback([args] {
     SuiteArgs a = *args;
     if (a.file.empty()) a.file = ProjectRoot() + "/configs/suites/quick.yaml";
+    // The main job regenerates its results: a fresh clone has the committed records but no
+    // checkpoint store, so records that do not match this run's checkpoints are redone, not
+    // refused (`mtpbench suite` refuses them unless --force). Records that match (an
+    // interrupted run restarted) are kept.
+    a.options.force = true;
     RunSuiteCommand(a);
   });
 }

@@ -69,6 +69,13 @@ n=$(ls "$tmp/a/tiny/records" | wc -l)
 "$bin" suite "$tmp/ok.yaml" --out "$tmp/a/tiny" --plan >"$tmp/plan.log" 2>&1 || fail "plan failed"
 grep -q "evaluate  0 of 6 cells" "$tmp/plan.log" || { cat "$tmp/plan.log"; fail "plan of a finished suite is not empty"; }
 
+# ---- `run` on a fresh clone: the committed records without their checkpoint store ----
+mkdir -p "$tmp/f/tiny"
+cp -r "$tmp/a/tiny/records" "$tmp/f/tiny/"
+"$bin" run --suite "$tmp/ok.yaml" --out "$tmp/f/tiny" --no-progress >"$tmp/f.log" 2>&1 || { cat "$tmp/f.log"; fail "run with records but no store failed"; }
+[ "$(ls "$tmp/f/tiny/records" | wc -l)" -eq 6 ] || fail "run on a fresh clone did not regenerate the 6 records"
+[ -s "$tmp/f/tiny/tables.md" ] || fail "run on a fresh clone wrote no tables"
+
 # ---- killed with SIGKILL after the first record, restarted (own store: trains again) ----
 "$bin" suite "$tmp/ok.yaml" --out "$tmp/b/tiny" --no-progress >"$tmp/b.log" 2>&1 &
 pid=$!
