@@ -13,7 +13,7 @@ PACKAGES=(
   libhdf5-dev
   libtorch-dev
   # libtorch calls whatever libblas.so.3 the system provides; without OpenBLAS that is the
-  # reference BLAS (about 6 GFLOP/s: one quick U-Net call 4.99 ms instead of 0.93 ms).
+  # reference BLAS (one quick U-Net call 4.33 ms instead of 1.11 ms; README "Latest measured numbers").
   libopenblas0-openmp
   gnuplot-nox
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev

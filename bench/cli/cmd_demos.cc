@@ -1,10 +1,9 @@
 // `mtpbench demos`: scripted-expert demonstration datasets.
 //   mtpbench demos --task PushCube --episodes 50 --out demos/PushCube [--seed-start 0] [--force]
 //   mtpbench demos --task RollBall --measure 200      # expert success rate, nothing written
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 
 #include "bench/cli/commands.h"
 #include "common/error.h"
@@ -77,9 +76,9 @@ void Run(const DemosArgs& a) {
     renderer = sim::Renderer::Create(rc);
   }
   ProgressBar bar("demos " + a.demo.task, a.demo.episodes);
-  const tasks::DemoStats st = tasks::GenerateDemos(a.demo, renderer.get(), [&](int kept, int tried) {
-    bar.Update(kept, Msg("success ", kept, "/", tried, " tried"));
-  });
+  const tasks::DemoStats st = tasks::GenerateDemos(
+      a.demo, renderer.get(),
+      [&](int kept, int tried) { bar.Update(kept, Msg("success ", kept, "/", tried, " tried")); });
   bar.Finish(Msg("success ", st.kept, "/", st.tried, " tried"));
   nlohmann::json j = {{"file", st.h5_path},
                       {"episodes", st.kept},

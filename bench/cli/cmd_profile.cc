@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/cli/commands.h"
+#include "bench/eval/observation.h"
 #include "common/error.h"
 #include "common/machine.h"
 #include "policy/checkpoint.h"
@@ -40,16 +41,6 @@ struct ProfileArgs {
   uint64_t sampling_seed = 42;
   int threads = 0;  // torch intra-op threads; 0 = leave the default
 };
-
-// The observation as the policy takes it: the frame and the agent state as float tensors.
-policy::Observation ToPolicyObservation(const tasks::Observation& o) {
-  policy::Observation p;
-  p.rgb = at::from_blob(o.rgb.data, {o.rgb.rows, o.rgb.cols, 3}, at::kByte).clone();
-  const Eigen::VectorXd s = o.AgentState();
-  p.state = at::empty({s.size()}, at::kFloat);
-  for (int i = 0; i < s.size(); ++i) p.state[i] = static_cast<float>(s[i]);
-  return p;
-}
 
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -112,10 +103,12 @@ void RunProfile(const ProfileArgs& a) {
     at::Tensor action;
     {
       policy::ScopedStage s(t, "policy");
-      action = policy->SelectAction(ToPolicyObservation(obs), gen);
+      action = policy->SelectAction(
+          {eval::ImageTensor(obs.rgb), eval::StateTensor(obs.AgentState()), {}}, gen);
     }
-    Eigen::VectorXd act(action.numel());
-    for (int i = 0; i < act.size(); ++i) act[i] = action[i].item<double>();
+    const at::Tensor action_d = action.to(at::kDouble).contiguous();
+    const Eigen::VectorXd act =
+        Eigen::Map<const Eigen::VectorXd>(action_d.data_ptr<double>(), action_d.numel());
     tasks::StepResult r;
     {
       policy::ScopedStage s(t, "physics");

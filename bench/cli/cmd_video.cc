@@ -51,12 +51,14 @@ void RunVideo(const VideoArgs& a) {
 
 void AddVideoCommand(CLI::App& app) {
   auto args = std::make_shared<VideoArgs>();
-  auto* cmd = app.add_subcommand("video", "MP4 of a scripted-expert episode: human | policy camera");
+  auto* cmd =
+      app.add_subcommand("video", "MP4 of a scripted-expert episode: human | policy camera");
   auto* task = cmd->add_option("--task", args->session.task, "task name (PushCube, ...)");
   auto* scene = cmd->add_option("--scene", args->session.scene, "physics scene name (default)");
   task->excludes(scene);
   cmd->add_option("--seed", args->session.seed, "episode seed")->required();
-  cmd->add_option("--condition", args->session.condition, "visual condition")->capture_default_str();
+  cmd->add_option("--condition", args->session.condition, "visual condition")
+      ->capture_default_str();
   cmd->add_option("--episode", args->session.episode, "episode index (saturation factor)")
       ->capture_default_str();
   cmd->add_option("--device", args->session.device, "EGL device")->capture_default_str();

@@ -35,7 +35,8 @@ RenderSession::RenderSession(const RenderSessionOptions& o) : options_(o) {
     expert_->Reset(env_->world(), rng);
     max_steps_ = env_->max_episode_steps();
   } else {
-    if (o.scene != "default") throw InputError(Msg("unknown scene '", o.scene, "' (known: default)"));
+    if (o.scene != "default")
+      throw InputError(Msg("unknown scene '", o.scene, "' (known: default)"));
     world_ = std::make_unique<sim::World>();
     MakeDefaultScene(*world_, o.seed);
     controller_ = sim::MakeController("pd_ee_delta_pos");

@@ -1,5 +1,7 @@
 #include "bench/eval/rollout.h"
 
+#include "bench/eval/observation.h"
+
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 
@@ -60,20 +62,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
-}
-
-// [H, W, 3] uint8 copy of an RGB image.
-at::Tensor ImageTensor(const cv::Mat& rgb) {
-  MTP_CHECK(rgb.type() == CV_8UC3 && !rgb.empty(), "policy camera frame must be CV_8UC3");
-  cv::Mat c = rgb.isContinuous() ? rgb : rgb.clone();
-  return at::from_blob(c.data, {c.rows, c.cols, 3}, at::kByte).clone();
-}
-
-at::Tensor StateTensor(const Eigen::VectorXd& s) {
-  auto t = at::empty({s.size()}, at::kFloat);
-  float* p = t.data_ptr<float>();
-  for (int i = 0; i < s.size(); ++i) p[i] = static_cast<float>(s[i]);
-  return t;
 }
 
 // Per-env state needed for ground-truth flow: the previous policy frame's buffers and poses.

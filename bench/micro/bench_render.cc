@@ -63,11 +63,15 @@ void BM_Render(benchmark::State& state) {
     r.Render(poses, cam, Lights{}, req, &out);
     benchmark::DoNotOptimize(out.rgb.data);
   }
-  state.counters["renders_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                       benchmark::Counter::kIsRate);
+  state.counters["renders_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel(r.device_description());
 }
-BENCHMARK(BM_Render)->ArgsProduct({{128, 512}, {0, 1}})->ArgNames({"px", "aux"})->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Render)
+    ->ArgsProduct({{128, 512}, {0, 1}})
+    ->ArgNames({"px", "aux"})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 // The fixed cost of a frame (clears, synchronisation, readback) and the cost per draw call:
 // N tiny boxes (1 cm, a few pixels each), 128 x 128 RGB. Arg: N.
@@ -82,7 +86,8 @@ void BM_RenderFixedCost(benchmark::State& state) {
     scene.bodies[i].geoms[0].shape.size = Eigen::Vector3d::Constant(0.005);
   }
   mtp::sim::ScenePoses poses(n);
-  for (int i = 0; i < n; ++i) poses[i].p = Eigen::Vector3d(-0.1 + 0.01 * (i % 8), 0.02 * (i / 8), 0.1);
+  for (int i = 0; i < n; ++i)
+    poses[i].p = Eigen::Vector3d(-0.1 + 0.01 * (i % 8), 0.02 * (i / 8), 0.1);
   mtp::sim::Renderer& r = SharedRenderer();
   r.SetScene(scene);
   RenderOutput out;
@@ -92,10 +97,15 @@ void BM_RenderFixedCost(benchmark::State& state) {
     r.Render(poses, cam, Lights{}, RenderRequest{}, &out);
     benchmark::DoNotOptimize(out.rgb.data);
   }
-  state.counters["renders_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                       benchmark::Counter::kIsRate);
+  state.counters["renders_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_RenderFixedCost)->Arg(1)->Arg(16)->ArgName("draws")->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_RenderFixedCost)
+    ->Arg(1)
+    ->Arg(16)
+    ->ArgName("draws")
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 // Args: 0 = control step only (5 physics substeps), 1 = control step + 128 x 128 RGB render.
 void BM_ControlStepRender(benchmark::State& state) {
@@ -122,10 +132,15 @@ void BM_ControlStepRender(benchmark::State& state) {
       state.ResumeTiming();
     }
   }
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()),
-                                                     benchmark::Counter::kIsRate);
+  state.counters["steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ControlStepRender)->Arg(0)->Arg(1)->ArgName("render")->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_ControlStepRender)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("render")
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 }  // namespace
 

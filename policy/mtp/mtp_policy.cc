@@ -5,6 +5,7 @@
 
 #include "common/config.h"
 #include "common/error.h"
+#include "policy/action_head.h"
 #include "policy/flow_input.h"
 #include "policy/unet/unet_policy.h"
 
@@ -181,16 +182,10 @@ LossOutput MtpPolicy::ComputeLoss(const Batch& batch, at::Generator& gen) {
   auto tokens = net_->EncodeFlows(batch.flow.to(device_).flatten(0, 1)).view({b, t, -1});
   auto cond = net_->Condition(spatial, tokens, state);
   LossOutput out;
-  if (c.mtp.head == "flow_matching") {
-    auto pair = MakeFlowMatchingPair(actions, c.flow_matching.time_scale, gen);
-    out.loss = at::mse_loss(net_->forward(pair.z_t, pair.time, cond), pair.target);
-  } else {
-    auto noise = NoiseLike(actions, gen);
-    auto steps = at::randint(0, schedule_.steps, {actions.size(0)}, gen,
-                             at::TensorOptions().dtype(at::kLong));
-    auto noisy = AddNoise(schedule_, actions, noise, steps);
-    out.loss = at::mse_loss(net_->forward(noisy, steps.to(device_, at::kFloat), cond), noise);
-  }
+  out.loss = ActionHeadLoss(
+      c.mtp.head == "flow_matching", schedule_, c.flow_matching.time_scale, actions,
+      [&](const at::Tensor& x, const at::Tensor& time) { return net_->forward(x, time, cond); },
+      gen);
   out.metrics["loss"] = out.loss.item<double>();
   return out;
 }

@@ -5,6 +5,7 @@
 
 #include "common/config.h"
 #include "common/error.h"
+#include "policy/action_head.h"
 
 namespace mtp::policy {
 
@@ -79,16 +80,9 @@ LossOutput UnetPolicy::ComputeLoss(const Batch& batch, at::Generator& gen) {
   auto actions = normalizer_.NormalizeAction(batch.action.to(device_));
   auto obs = net_->EncodeObs(images, state);
   LossOutput out;
-  if (objective_ == Objective::kFlowMatching) {
-    auto pair = MakeFlowMatchingPair(actions, config_.flow_matching.time_scale, gen);
-    out.loss = at::mse_loss(net_->forward(pair.z_t, pair.time, obs), pair.target);
-  } else {
-    auto noise = NoiseLike(actions, gen);
-    auto t = at::randint(0, schedule_.steps, {actions.size(0)}, gen,
-                         at::TensorOptions().dtype(at::kLong));
-    auto noisy = AddNoise(schedule_, actions, noise, t);
-    out.loss = at::mse_loss(net_->forward(noisy, t.to(device_, at::kFloat), obs), noise);
-  }
+  out.loss = ActionHeadLoss(
+      objective_ == Objective::kFlowMatching, schedule_, config_.flow_matching.time_scale, actions,
+      [&](const at::Tensor& x, const at::Tensor& t) { return net_->forward(x, t, obs); }, gen);
   out.metrics["loss"] = out.loss.item<double>();
   return out;
 }
