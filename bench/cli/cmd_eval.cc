@@ -1,6 +1,6 @@
 // `mtpbench eval`: rolls a trained checkpoint out in a task, one cell per sampling seed.
 //   mtpbench eval --checkpoint CKPT --task T [--condition C] [--seeds 22,42,62] [--episodes N]
-//       [--episode-steps N] [--batch B] [--out RECORD.json] [--video DIR --video-episodes 0,3]
+//       [--episode-steps N] [--first-env-seed S] [--batch B] [--out RECORD.json] [--video DIR --video-episodes 0,3]
 // Prints one summary line per seed and writes one record per seed (several seeds: RECORD.json
 // becomes RECORD.seed<N>.json).
 #include <spdlog/spdlog.h>
@@ -122,6 +122,9 @@ void AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--episode-steps", args->settings.episode_steps,
                   "control steps per episode (0 = 2 x the task's max)")
+      ->capture_default_str();
+  cmd->add_option("--first-env-seed", args->settings.first_env_seed,
+                  "environment seed of episode 0 (episode i: + i; demonstrations use 0, 1, ...)")
       ->capture_default_str();
   cmd->add_option("--batch", args->settings.batch, "episodes stepped in lockstep (0 = all)")
       ->capture_default_str();

@@ -231,7 +231,10 @@ struct CostModel {
   double TrainStep(const std::string& policy, const std::string& preset) const {
     auto it = train_step.find(policy + "_" + preset);
     if (it != train_step.end()) return it->second;
-    return preset == "quick" ? 0.08 : preset == "cpu" ? 0.5 : 30.0;
+    if (preset != "quick" && preset != "cpu") return 30.0;
+    // quick and cpu share their networks (batch 32, one thread): DP/FP/ACT 0.07-0.11 s, the
+    // temporal-stream policies (T = 8 flows per sample through the flow encoder) ~0.3 s.
+    return policy::FindPolicy(policy).temporal_stream ? 0.3 : 0.1;
   }
 };
 
@@ -295,6 +298,14 @@ struct PlannedCell {
   bool done = false;
 };
 
+}  // namespace
+
+namespace {
+// Control steps of one episode of `task` in this suite.
+int EpisodeSteps(const Suite& suite, const std::string& task) {
+  return suite.episode_steps > 0 ? suite.episode_steps
+                                 : 2 * tasks::MakeTask(task)->max_episode_steps();
+}
 }  // namespace
 
 SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
@@ -371,10 +382,7 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
               if (!ckpt_hash.count(ckpt)) ckpt_hash[ckpt] = HashFile(ckpt);
               const auto meta = policy::ReadCheckpointMeta(ckpt);
               EvalSettings s = base_settings;
-              const int steps = rec["settings"]["episode_steps"].get<int>();
-              const int want_steps = suite.episode_steps > 0
-                                         ? suite.episode_steps
-                                         : 2 * tasks::MakeTask(task)->max_episode_steps();
+              const int want_steps = EpisodeSteps(suite, task);
               const int want_batch =
                   suite.batch > 0 ? std::min(suite.batch, suite.episodes) : suite.episodes;
               const std::string fp = RecordFingerprint(ToYamlText(meta.config), ckpt_hash[ckpt], s,
@@ -386,7 +394,6 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
                                 ckpt_hash[ckpt], ")")
                           : std::string("it was made with another config or evaluation settings");
               }
-              (void)steps;
             }
             if (why.empty()) {
               c.done = true;
@@ -424,8 +431,7 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
     if (c.done) continue;
     ++todo;
     const SuiteMethod& m = suite.methods[c.method];
-    const int steps = suite.episode_steps > 0 ? suite.episode_steps
-                                              : 2 * tasks::MakeTask(c.id.task)->max_episode_steps();
+    const int steps = EpisodeSteps(suite, c.id.task);
     eval_est += suite.episodes * steps * costs.EvalStep(m.policy, m.preset);
   }
   est += eval_est;
@@ -482,72 +488,76 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
   }
   renderer.reset();
 
-  // ---- Training (resumes from the last checkpoint). ----
-  for (const auto& t : trainings) {
-    const SuiteMethod& m = suite.methods[t.method];
-    tasks::ReadOptions read;
-    read.expect_task = t.task;
-    const tasks::Dataset data =
-        tasks::ReadDataset(DemosFile(DemosDir(store, t.task, suite.demos)), read);
-    policy::TrainOptions to;
-    to.out_path = t.ckpt;
-    to.resume = t.done_steps > 0;
-    to.progress = options.progress;
-    fs::create_directories(fs::path(t.ckpt).parent_path());
-    spdlog::info("train {} {}/{} -> {}{}", t.task, m.policy, m.preset, t.ckpt,
-                 to.resume ? Msg(" (resuming at step ", t.done_steps, ")") : "");
-    const auto ts = policy::Train(MethodConfig(suite, m, t.task), data, to);
-    spdlog::info("train {} {}: loss {:.3f} -> {:.3f} in {:.0f} s", t.task, m.name, ts.first_loss,
-                 ts.last_loss, ts.seconds);
-    ++summary.trainings_run;
-  }
-
-  // ---- Evaluation cells, one policy load per (task, method). ----
+  // ---- Per (task, method): training (resumes from the last checkpoint), then its cells. The
+  // records of a pair land as soon as it is evaluated, so a long suite's tables fill in as it
+  // goes (they are rewritten after every pair).
   const EvalSettings settings = base_settings;
-  long total_steps = 0;
-  for (const auto& c : cells) {
-    if (c.done) continue;
-    total_steps += static_cast<long>(suite.episodes) *
-                   (suite.episode_steps > 0 ? suite.episode_steps
-                                            : 2 * tasks::MakeTask(c.id.task)->max_episode_steps());
-  }
-  ProgressBar bar("eval", std::max<long>(1, total_steps));
-  long steps_before = 0;
-  int successes = 0, episodes_done = 0, cells_done = 0;
-  std::string loaded;
-  std::unique_ptr<policy::Policy> pol;
-  std::string config_yaml, hash;
-  for (const auto& c : cells) {
-    if (c.done) continue;
-    const std::string& ckpt = ckpt_of[{c.id.task, c.method}];
-    if (loaded != ckpt) {
-      pol = policy::LoadPolicy(ckpt, at::Device(settings.device));
-      config_yaml = ToYamlText(policy::ReadCheckpointMeta(ckpt).config);
-      hash = HashFile(ckpt);
-      loaded = ckpt;
+  int cells_done = 0;
+  for (const auto& task : suite.tasks) {
+    for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
+      const SuiteMethod& m = suite.methods[mi];
+      const std::string& ckpt = ckpt_of[{task, mi}];
+      const auto t = std::find_if(trainings.begin(), trainings.end(),
+                                  [&](const Training& x) { return x.ckpt == ckpt; });
+      if (t != trainings.end()) {
+        tasks::ReadOptions read;
+        read.expect_task = task;
+        const tasks::Dataset data =
+            tasks::ReadDataset(DemosFile(DemosDir(store, task, suite.demos)), read);
+        policy::TrainOptions to;
+        to.out_path = ckpt;
+        to.resume = t->done_steps > 0;
+        to.progress = options.progress;
+        fs::create_directories(fs::path(ckpt).parent_path());
+        spdlog::info("train {} {}/{} -> {}{}", task, m.policy, m.preset, ckpt,
+                     to.resume ? Msg(" (resuming at step ", t->done_steps, ")") : "");
+        const auto ts = policy::Train(MethodConfig(suite, m, task), data, to);
+        spdlog::info("train {} {}: loss {:.3f} -> {:.3f} in {:.0f} s", task, m.name,
+                     ts.first_loss, ts.last_loss, ts.seconds);
+        ++summary.trainings_run;
+      }
+      std::vector<const PlannedCell*> pair_cells;
+      long pair_steps = 0;
+      for (const auto& c : cells) {
+        if (c.done || c.method != mi || c.id.task != task) continue;
+        pair_cells.push_back(&c);
+        pair_steps += static_cast<long>(suite.episodes) * EpisodeSteps(suite, task);
+      }
+      if (pair_cells.empty()) continue;
+      const auto pol = policy::LoadPolicy(ckpt, at::Device(settings.device));
+      const std::string config_yaml = ToYamlText(policy::ReadCheckpointMeta(ckpt).config);
+      const std::string hash = HashFile(ckpt);
+      ProgressBar bar(Msg("eval ", task, " ", m.name), std::max<long>(1, pair_steps));
+      long steps_before = 0;
+      int successes = 0, episodes_done = 0;
+      for (const PlannedCell* c : pair_cells) {
+        VideoOptions video;
+        if (!suite.video_episodes.empty()) {
+          const std::string file = RecordFileName(c->id);
+          video.dir = (fs::path(out) / "videos").string();
+          video.episodes = suite.video_episodes;
+          video.prefix = file.substr(0, file.size() - 5);
+        }
+        const CellSpec spec{c->id.task, c->id.condition, c->id.sampling_seed};
+        const CellResult r = RunCell(*pol, spec, settings, video, [&](long done, long, int succ) {
+          bar.Update(steps_before + done,
+                     Msg("cells ", cells_done, "/", todo, ", success ", successes + succ, "/",
+                         episodes_done + (done > 0 ? suite.episodes : 0)));
+        });
+        steps_before += static_cast<long>(suite.episodes) * r.episode_steps;
+        successes += r.successes();
+        episodes_done += suite.episodes;
+        ++cells_done;
+        WriteJsonAtomic(c->record_path, MakeRecord(c->id, config_yaml, ckpt, hash, settings, r));
+        spdlog::info("cell {} {} {} seed {}: success {}/{} ({:.0f} s)", c->id.task, c->id.method,
+                     c->id.condition, c->id.sampling_seed, r.successes(), suite.episodes,
+                     r.wall_seconds);
+        ++summary.cells_run;
+      }
+      bar.Finish(Msg("cells ", cells_done, "/", todo, ", success ", successes, "/", episodes_done));
+      WriteTables(out);
     }
-    VideoOptions video;
-    if (!suite.video_episodes.empty()) {
-      video.dir = (fs::path(out) / "videos").string();
-      video.episodes = suite.video_episodes;
-      video.prefix = RecordFileName(c.id).substr(0, RecordFileName(c.id).size() - 5);
-    }
-    const CellSpec spec{c.id.task, c.id.condition, c.id.sampling_seed};
-    const CellResult r = RunCell(*pol, spec, settings, video, [&](long done, long, int succ) {
-      bar.Update(steps_before + done,
-                 Msg("cells ", cells_done, "/", todo, ", success ", successes + succ, "/",
-                     episodes_done + (done > 0 ? suite.episodes : 0)));
-    });
-    steps_before += static_cast<long>(suite.episodes) * r.episode_steps;
-    successes += r.successes();
-    episodes_done += suite.episodes;
-    ++cells_done;
-    WriteJsonAtomic(c.record_path, MakeRecord(c.id, config_yaml, ckpt, hash, settings, r));
-    spdlog::info("cell {} {} {} seed {}: success {}/{} ({:.0f} s)", c.id.task, c.id.method,
-                 c.id.condition, c.id.sampling_seed, r.successes(), suite.episodes, r.wall_seconds);
-    ++summary.cells_run;
   }
-  bar.Finish(Msg("cells ", cells_done, "/", todo, ", success ", successes, "/", episodes_done));
 
   // ---- Tables and plots. ----
   WriteTables(out);

@@ -1,21 +1,25 @@
-# Results on a 2-core CPU: the small encoder at 64 x 64 (crop 58),
-# a narrower U-Net and fewer iterations, so that a whole table finishes in hours.
+# Results on a 2-core CPU (Tables I-V, Fig. 5): the quick preset's networks (48 px, the small
+# encoder, a narrow U-Net) trained 10x longer, so that Table I (20 trainings and their 60 cells)
+# fits in about 8 hours on one core. Measured on PushCube (docs/policy.md, "Tuning the cpu
+# preset"): the 64 px / wider preset cost 4x per sample and learned no better at equal steps;
+# success on unseen seeds comes with epochs (DP 600 -> 10000 steps: 24% -> 34%, its own
+# training seeds 24% -> 96%).
 obs:
   n_obs_steps: 2
   pred_horizon: 16
   act_horizon: 8
-  image_size: 64
+  image_size: 48
   crop_fraction: 0.9
 encoder:
   type: small
-  feature_dim: 64
-  num_keypoints: 32
-  channels: [32, 64, 128]
+  feature_dim: 32
+  num_keypoints: 16
+  channels: [16, 32, 32]
 unet:
-  down_dims: [64, 128, 256]
+  down_dims: [32, 64, 128]
   kernel_size: 5
   n_groups: 8
-  time_embed_dim: 64
+  time_embed_dim: 32
 diffusion:
   train_steps: 100
   sampler: ddpm
@@ -31,27 +35,29 @@ optical_flow:
 mtp:
   layers: 2
   heads: 8
-  d_model: 64
-  d_opt: 64
+  d_model: 32
+  d_opt: 32
   mlp_ratio: 4
   dropout: 0
   # The flow encoder is narrower than the RGB encoder (ours, for the 2-core budget: it runs on
   # T = 8 flows per sample); [] = the encoder block's channels.
-  flow_channels: [16, 32, 64]
+  flow_channels: [16, 16, 32]
   cache_flow_features: true
 train:
-  iterations: 4000
-  batch_size: 64
-  lr: 3.0e-4
+  iterations: 6000
+  batch_size: 32
+  lr: 1.0e-3
   warmup_steps: 200
   checkpoint_every: 500
   log_every: 20
   seed: 42
+  # One intra-op thread (see quick.yaml); suites run beside other work on this box.
+  num_threads: 1
 # ACT scaled down so that a training step costs about what FP's does on this preset.
 act:
-  d_model: 128
-  heads: 8
-  ff_dim: 512
+  d_model: 64
+  heads: 4
+  ff_dim: 256
   enc_layers: 2
   dec_layers: 1
   cvae_layers: 2
