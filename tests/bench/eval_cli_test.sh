@@ -76,6 +76,15 @@ cp -r "$tmp/a/tiny/records" "$tmp/f/tiny/"
 [ "$(ls "$tmp/f/tiny/records" | wc -l)" -eq 6 ] || fail "run on a fresh clone did not regenerate the 6 records"
 [ -s "$tmp/f/tiny/tables.md" ] || fail "run on a fresh clone wrote no tables"
 
+# ---- two methods: the first is trained and evaluated before the second is trained ----
+suite "$tmp/two.yaml"
+sed -i 's/^  - {policy: fp, preset: quick, label: FP}$/  - {policy: fp, preset: quick, label: FP}\n  - {policy: dp, preset: quick, label: DP}/' "$tmp/two.yaml"
+sed -i 's/^conditions: .*/conditions: [clean]/; s/^seeds: .*/seeds: [22]/' "$tmp/two.yaml"
+"$bin" suite "$tmp/two.yaml" --out "$tmp/g/tiny" --store "$tmp/g/store" --no-progress >"$tmp/g.log" 2>&1 || { cat "$tmp/g.log"; fail "two-method suite failed"; }
+order=$(grep -oE "\] (train PushCube (fp|dp)/|cell PushCube (fp|dp) )" "$tmp/g.log" |
+  awk '{sub("/", "", $4); print $2 "-" $4}' | tr '\n' ' ')
+[ "$order" = "train-fp cell-fp train-dp cell-dp " ] || { cat "$tmp/g.log"; fail "suite order is '$order', want each method trained then evaluated"; }
+
 # ---- killed with SIGKILL after the first record, restarted (own store: trains again) ----
 "$bin" suite "$tmp/ok.yaml" --out "$tmp/b/tiny" --no-progress >"$tmp/b.log" 2>&1 &
 pid=$!
