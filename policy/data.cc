@@ -10,6 +10,7 @@
 
 #include "common/error.h"
 #include "flow/cache.h"
+#include "policy/flow_input.h"
 #include "policy/registry.h"
 
 namespace mtp::policy {
@@ -125,11 +126,16 @@ TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& co
   if (dataset.episodes.empty()) throw InputError(Msg(name, " has no episodes"));
   if (h < 1 || w < 1) throw InputError(Msg(name, " has image size ", h, "x", w));
   const bool temporal = config.HasTemporalStream();
-  if (temporal && config.optical_flow.ground_truth()) {
-    throw InputError(Msg(name, ": policy ", config.policy,
-                         " reads the renderer's ground-truth flow (optical_flow.method gt), which "
-                         "datasets do not store; gt policies cannot be trained (train with an "
-                         "estimated method, e.g. fast)"));
+  const bool gt = temporal && config.optical_flow.ground_truth();
+  if (gt) {
+    for (const auto& ep : dataset.episodes) {
+      if (ep.gt_flow.size() != static_cast<size_t>(ep.num_steps) * h * w * 2) {
+        throw InputError(Msg(name, " episode ", ep.episode_id, ": policy ", config.policy,
+                             " trains on the renderer's ground-truth flow (optical_flow.method "
+                             "gt), which datasets do not store; replay the dataset first "
+                             "(mtpbench train and suites do)"));
+      }
+    }
   }
   int64_t frames = 0, actions = 0;
   for (const auto& ep : dataset.episodes) {
@@ -179,7 +185,17 @@ TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& co
                 sizeof(float) * t * a_dim);
     for (int i = 0; i < t; ++i) samples_.emplace_back(static_cast<int>(e), i);
   }
-  if (temporal) {
+  if (gt) {
+    for (const auto& ep : dataset.episodes) {
+      auto& flows = gt_flows_.emplace_back();
+      for (int j = 0; j < ep.num_steps; ++j) {
+        const auto f = at::from_blob(const_cast<float*>(ep.gt_flow.data()) +
+                                         static_cast<size_t>(j) * h * w * 2,
+                                     {h, w, 2}, at::kFloat);
+        flows.push_back(ResizeGroundTruthFlow(f, size_));
+      }
+    }
+  } else if (temporal) {
     // Flows between the frames the network sees (resized), as HWC sequences for flow/.
     std::vector<at::Tensor> hwc;
     std::vector<flow::FrameSequence> sequences;
@@ -247,7 +263,7 @@ Batch TrainingData::MakeBatch(const std::vector<int64_t>& samples,
       }
     }
   }
-  if (flow_cache_) {
+  if (flow_cache_ || !gt_flows_.empty()) {
     const int steps = config_.optical_flow.steps;
     const float clip = static_cast<float>(config_.optical_flow.clip_px), inv = 1.0f / clip;
     batch.flow = at::zeros({b, steps, 2, c, c}, at::kFloat);
@@ -258,7 +274,7 @@ Batch TrainingData::MakeBatch(const std::vector<int64_t>& samples,
       for (int k = 0; k < steps; ++k) {
         const int j = t - steps + k;  // flow j: frame j -> j + 1; before the start: zero
         if (j < 0) continue;
-        const cv::Mat f = flow_cache_->Flow(e, j);
+        const cv::Mat f = FlowAt(e, j);
         float* dx = flow_out + ((i * steps + k) * 2LL) * c * c;
         float* dy = dx + c * c;
         for (int y = 0; y < c; ++y) {
@@ -272,6 +288,10 @@ Batch TrainingData::MakeBatch(const std::vector<int64_t>& samples,
     }
   }
   return batch;
+}
+
+cv::Mat TrainingData::FlowAt(int e, int j) const {
+  return gt_flows_.empty() ? flow_cache_->Flow(e, j) : gt_flows_.at(e).at(j);
 }
 
 Batch TrainingData::RandomBatch(uint64_t seed, int64_t step, int batch_size) const {

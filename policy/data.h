@@ -3,6 +3,7 @@
 #pragma once
 
 #include <ATen/core/Tensor.h>
+#include <opencv2/core.hpp>
 
 #include <condition_variable>
 #include <cstdint>
@@ -70,7 +71,9 @@ void ResolveDims(const tasks::Dataset& dataset, PolicyConfig* config);
 // For policies with a temporal stream the optical flows of the resized frames come from the
 // dataset's flow cache (flow::LoadOrBuildFlowCache beside the dataset file, as
 // <dataset>.<image_size>px.flow.<method>.<hash>.bin; built on first use in parallel, rebuilt when
-// the flow parameters or frames differ; in-memory datasets compute them without a file).
+// the flow parameters or frames differ; in-memory datasets compute them without a file); with
+// optical_flow.method gt from every episode's `gt_flow` (the renderer's exact flow, filled by
+// eval::AttachGroundTruthFlow), resized to image_size as inference resizes it.
 class TrainingData {
  public:
   // Validates sizes and finiteness (InputError naming the dataset, episode and step).
@@ -98,7 +101,10 @@ class TrainingData {
   at::Tensor actions_;  // [M, A] float
   std::vector<int64_t> frame_begin_, action_begin_, length_;
   std::vector<std::pair<int, int>> samples_;           // (episode, t)
-  std::shared_ptr<const flow::FlowCache> flow_cache_;  // temporal-stream policies only
+  std::shared_ptr<const flow::FlowCache> flow_cache_;  // estimated flow (temporal stream)
+  std::vector<std::vector<cv::Mat>> gt_flows_;  // per episode, CV_32FC2 px at size (method gt)
+  // Flow j (frame j -> j + 1) of episode e at image_size, px.
+  cv::Mat FlowAt(int e, int j) const;
 };
 
 // Prepares the batches of steps first_step, first_step+1, ... on a background thread (at most

@@ -24,6 +24,10 @@ struct EpisodeData {
   // Only with ReadOptions::load_env_states: [T + 1, env_state_dim] float64 world states, each
   // row the actors in DatasetInfo::actor_names order (13 values each) then the Panda (31).
   std::vector<double> env_states;
+  // Never stored in the file: the renderer's exact flow [T, height, width, 2] float px, frame t ->
+  // t + 1, filled by replaying the episode (eval::AttachGroundTruthFlow) for policies that train
+  // on ground-truth flow; empty otherwise.
+  std::vector<float> gt_flow;
 
   const float* action(int t, int action_dim) const { return actions.data() + t * action_dim; }
   const std::uint8_t* frame(int t, int height, int width) const {

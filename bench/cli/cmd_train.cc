@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/cli/commands.h"
+#include "bench/eval/gt_flow.h"
 #include "common/error.h"
 #include "policy/config.h"
 #include "policy/registry.h"
@@ -22,6 +23,7 @@ namespace {
 
 struct TrainArgs {
   std::string policy, task, preset = "quick", data, out, device = "cpu", config_file;
+  std::string egl_device = "auto";
   int iterations = 0;
   int max_episodes = -1;
   bool resume = false;
@@ -88,7 +90,10 @@ void RunTrain(const TrainArgs& a) {
   tasks::ReadOptions read;
   read.expect_task = a.task;
   read.max_episodes = a.max_episodes;
-  const tasks::Dataset dataset = tasks::ReadDataset(FindDataset(a.data, a.task), read);
+  tasks::Dataset dataset = tasks::ReadDataset(FindDataset(a.data, a.task), read);
+  // Ground-truth flow is not in the file: replay the episodes through the renderer.
+  if (config.HasTemporalStream() && config.optical_flow.ground_truth())
+    eval::AttachGroundTruthFlow(&dataset, a.egl_device);
 
   policy::TrainOptions options;
   options.out_path = a.out;
@@ -126,6 +131,9 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_flag("--resume", args->resume, "continue from --out exactly where it stopped");
   cmd->add_option("--iterations", args->iterations, "override the preset's train.iterations");
   cmd->add_option("--device", args->device, "cpu | cuda | cuda:N")->capture_default_str();
+  cmd->add_option("--egl-device", args->egl_device,
+                  "EGL device for replaying demonstrations (ground-truth-flow policies)")
+      ->capture_default_str();
   cmd->add_option("--config", args->config_file, "YAML overrides applied over the preset");
   cmd->add_option("--max-episodes", args->max_episodes, "use only the first N episodes");
   cmd->add_flag("--no-progress", args->no_progress, "no progress bar");

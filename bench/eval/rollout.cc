@@ -1,5 +1,6 @@
 #include "bench/eval/rollout.h"
 
+#include "bench/eval/gt_flow.h"
 #include "bench/eval/observation.h"
 
 #include <ATen/ATen.h>
@@ -15,7 +16,6 @@
 #include "common/error.h"
 #include "policy/policy.h"
 #include "policy/samplers.h"
-#include "sim/render/gt_flow.h"
 #include "tasks/env.h"
 
 namespace mtp::eval {
@@ -62,37 +62,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
-}
-
-// Per-env state needed for ground-truth flow: the previous policy frame's buffers and poses.
-struct FlowFrame {
-  cv::Mat depth, seg;
-  sim::ScenePoses poses;
-  bool valid = false;
-};
-
-// Renders env's policy camera with depth + segmentation; fills `obs` with the frame and the
-// exact flow from the previous frame (zeros on an episode's first frame).
-void ObserveWithGtFlow(tasks::Env& env, FlowFrame* prev, policy::Observation* obs) {
-  sim::RenderRequest req;
-  req.depth = req.segmentation = true;
-  sim::RenderOutput out;
-  sim::ScenePoses poses;
-  env.RenderPolicyCamera(req, &out, &poses);
-  obs->rgb = ImageTensor(out.rgb);
-  if (prev->valid) {
-    const sim::GtFlow gt =
-        sim::ComputeGtFlow(env.rendered_scene(), prev->poses, poses, env.task().policy_camera(),
-                           prev->depth, prev->seg, out.depth, out.segmentation);
-    cv::Mat f = gt.flow.isContinuous() ? gt.flow : gt.flow.clone();
-    obs->flow = at::from_blob(f.data, {f.rows, f.cols, 2}, at::kFloat).clone();
-  } else {
-    obs->flow = at::zeros({out.rgb.rows, out.rgb.cols, 2}, at::kFloat);
-  }
-  prev->depth = out.depth.clone();
-  prev->seg = out.segmentation.clone();
-  prev->poses = poses;
-  prev->valid = true;
 }
 
 }  // namespace
@@ -142,7 +111,7 @@ CellResult RunCell(policy::Policy& policy, const CellSpec& cell, const EvalSetti
     policy.Reset(n);
     policy::Generators gens;
     std::vector<policy::Observation> pobs(n);
-    std::vector<FlowFrame> flow_frames(n);
+    std::vector<GtFlowTracker> flow_trackers(n);
     std::vector<tasks::Observation> obs(n);
     std::vector<std::unique_ptr<Mp4Writer>> writers(n);
     for (int b = 0; b < n; ++b) {
@@ -162,7 +131,9 @@ CellResult RunCell(policy::Policy& policy, const CellSpec& cell, const EvalSetti
       for (int b = 0; b < n; ++b) {
         pobs[b].state = StateTensor(obs[b].AgentState());
         if (gt_flow) {
-          ObserveWithGtFlow(*envs[b], &flow_frames[b], &pobs[b]);
+          cv::Mat rgb;
+          pobs[b].flow = flow_trackers[b].Observe(*envs[b], &rgb);
+          pobs[b].rgb = ImageTensor(rgb);
         } else {
           pobs[b].rgb = ImageTensor(obs[b].rgb);
         }

@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "bench/eval/gt_flow.h"
 #include "bench/eval/plot.h"
 #include "bench/eval/record.h"
 #include "bench/eval/tables.h"
@@ -502,8 +503,11 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
       if (t != trainings.end()) {
         tasks::ReadOptions read;
         read.expect_task = task;
-        const tasks::Dataset data =
+        tasks::Dataset data =
             tasks::ReadDataset(DemosFile(DemosDir(store, task, suite.demos)), read);
+        const policy::PolicyConfig config = MethodConfig(suite, m, task);
+        if (config.HasTemporalStream() && config.optical_flow.ground_truth())
+          AttachGroundTruthFlow(&data, options.egl_device);
         policy::TrainOptions to;
         to.out_path = ckpt;
         to.resume = t->done_steps > 0;
@@ -511,7 +515,7 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
         fs::create_directories(fs::path(ckpt).parent_path());
         spdlog::info("train {} {}/{} -> {}{}", task, m.policy, m.preset, ckpt,
                      to.resume ? Msg(" (resuming at step ", t->done_steps, ")") : "");
-        const auto ts = policy::Train(MethodConfig(suite, m, task), data, to);
+        const auto ts = policy::Train(config, data, to);
         spdlog::info("train {} {}: loss {:.3f} -> {:.3f} in {:.0f} s", task, m.name,
                      ts.first_loss, ts.last_loss, ts.seconds);
         ++summary.trainings_run;

@@ -292,7 +292,7 @@ TEST_F(MtpTest, BadInputIsOneLineNamingTheFile) {
       EXPECT_NE(what.find(want), std::string::npos) << what;
     }
   };
-  // Ground-truth flow is not in datasets: gt variants cannot be trained.
+  // Ground-truth flow is not in datasets: a gt variant trains only on a replayed dataset.
   auto gt = TinyConfig("mtp_gt");
   expect_error([&] { Train(gt, ds, Options("gt.ckpt")); }, "demo.h5");
   // A dataset without the frames its flows need.

@@ -192,8 +192,8 @@ bool WeightsDiffer(Policy& a, Policy& b) {
 }
 
 // Every registered policy trains a few steps, saves, loads and predicts to the bit, and the
-// loaded weights are the trained ones (not a fresh policy's). gt variants cannot be trained
-// (datasets hold no ground-truth flow): their weights are perturbed and saved directly.
+// loaded weights are the trained ones (not a fresh policy's). gt variants need a dataset replayed
+// through the renderer (tests/bench/gt_flow_replay_test.cc): their weights are perturbed and saved here.
 TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
@@ -240,7 +240,7 @@ TEST_F(PolicyTrainingTest, ResumeEqualsAnUninterruptedRun) {
   for (const auto& info : RegisteredPolicies()) {
     SCOPED_TRACE(info.name);
     auto c = TinyConfig(info.name);
-    if (c.optical_flow.ground_truth()) continue;  // cannot be trained (see BadInput tests)
+    if (c.optical_flow.ground_truth()) continue;  // needs a replayed dataset (gt_flow_replay_test)
     c.train.iterations = 4;
     c.train.checkpoint_every = 2;
     c.train.log_every = 1;
