@@ -18,6 +18,8 @@ PACKAGES=(
   gnuplot-nox
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libbenchmark-dev libgtest-dev libgmock-dev
+  # OpenMPI: `mpirun -np N mtpbench suite ...` spreads a suite's jobs over processes (optional).
+  libopenmpi-dev openmpi-bin
 )
 
 missing=()

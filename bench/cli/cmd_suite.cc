@@ -1,5 +1,6 @@
-// `mtpbench suite FILE.yaml [--out DIR] [--plan]`: runs everything a suite still misses
-// (demonstrations, training, evaluation cells, tables, plots), skipping what is done.
+// `mtpbench suite FILE.yaml [--out DIR] [--plan [--ranks N]]`: runs everything a suite still
+// misses (demonstrations, training, evaluation cells, tables, plots), skipping what is done; under
+// `mpirun -np N` the jobs are spread over the ranks.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
@@ -16,7 +17,7 @@ void RunSuiteCommand(const SuiteArgs& a) {
   eval::SuiteOptions o = a.options;
   o.progress = !a.no_progress;
   const auto s = eval::RunSuite(suite, o);
-  if (o.plan_only) return;
+  if (o.plan_only || !s.root) return;
   std::printf(
       "suite %s done in %.1f min: %d demo sets, %d trainings, %d cells run, %d already done -> "
       "%s/tables.md\n",
@@ -29,6 +30,10 @@ void AddSuiteOptions(CLI::App* cmd, SuiteArgs* args) {
   cmd->add_option("--store", args->options.store_dir,
                   "demonstrations and checkpoints shared by suites (default <out>/../store)");
   cmd->add_flag("--plan", args->options.plan_only, "list what would run, with a time estimate");
+  cmd->add_option("--ranks", args->options.plan_ranks,
+                  "with --plan: simulate the schedule on N MPI ranks (wall time, idle share)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--force", args->options.force,
                 "redo cells whose record disagrees with its checkpoint or config");
   cmd->add_option("--threads", args->options.threads,

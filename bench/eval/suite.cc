@@ -4,13 +4,20 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 
+#include "bench/eval/job_graph.h"
+#include "bench/eval/mpi_comm.h"
 #include "bench/eval/plot.h"
 #include "bench/eval/record.h"
 #include "bench/eval/tables.h"
@@ -298,46 +305,55 @@ struct PlannedCell {
   bool done = false;
 };
 
-}  // namespace
+struct Training {
+  std::string task, ckpt;
+  size_t method;
+  int64_t done_steps = 0, total_steps = 0;
+};
 
-namespace {
 // Control steps of one episode of `task` in this suite.
 int EpisodeSteps(const Suite& suite, const std::string& task) {
   return suite.episode_steps > 0 ? suite.episode_steps
                                  : 2 * tasks::MakeTask(task)->max_episode_steps();
 }
-}  // namespace
 
-SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
-  const auto t0 = Clock::now();
-  SuiteSummary summary;
-  const std::string out = options.out_dir.empty() ? "results/" + suite.name : options.out_dir;
-  const std::string store =
-      options.store_dir.empty()
-          ? (fs::absolute(out).lexically_normal().parent_path() / "store").string()
-          : options.store_dir;
-  summary.out_dir = out;
-  const std::string records_dir = (fs::path(out) / "records").string();
-  const EvalSettings base_settings = [&] {
-    EvalSettings s = suite.Settings();
-    s.threads = options.threads;
-    s.egl_device = options.egl_device;
-    return s;
-  }();
+// Everything RunSuite decided before doing any work: paths, what is done, the missing jobs.
+struct SuitePlan {
+  std::string out, store, records_dir;
+  EvalSettings settings;
+  std::vector<std::string> demos_missing;
+  std::vector<Training> trainings;
+  std::vector<PlannedCell> cells;
+  std::map<std::pair<std::string, size_t>, std::string> ckpt_of;
+  std::vector<SuiteJob> jobs;  // the missing work in plan order (demos, then per pair)
+  int todo = 0;                // missing cells
+  double estimated_seconds = 0.0;
+};
+
+// Checks every input and existing record, lists the missing jobs with their costs and (when
+// `print`) prints the plan.
+SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) {
+  SuitePlan p;
+  p.out = options.out_dir.empty() ? "results/" + suite.name : options.out_dir;
+  p.store = options.store_dir.empty()
+                ? (fs::absolute(p.out).lexically_normal().parent_path() / "store").string()
+                : options.store_dir;
+  const std::string& out = p.out;
+  const std::string& store = p.store;
+  p.records_dir = (fs::path(out) / "records").string();
+  p.settings = suite.Settings();
+  p.settings.threads = options.threads;
+  p.settings.egl_device = options.egl_device;
+  const EvalSettings& base_settings = p.settings;
   const CostModel costs =
       MeasureCosts(fs::absolute(out).lexically_normal().parent_path().string(), store);
 
   // ---- Plan: what exists, what is missing; every existing record checked first. ----
-  struct Training {
-    std::string task, ckpt;
-    size_t method;
-    int64_t done_steps = 0, total_steps = 0;
-  };
-  std::vector<std::string> demos_missing;
+  auto& demos_missing = p.demos_missing;
   for (const auto& task : suite.tasks)
     if (DemosFile(DemosDir(store, task, suite.demos)).empty()) demos_missing.push_back(task);
-  std::vector<Training> trainings;
-  std::map<std::pair<std::string, size_t>, std::string> ckpt_of;
+  auto& trainings = p.trainings;
+  auto& ckpt_of = p.ckpt_of;
   for (const auto& task : suite.tasks) {
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
       const SuiteMethod& m = suite.methods[mi];
@@ -348,7 +364,7 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
       if (t.done_steps < t.total_steps) trainings.push_back(t);
     }
   }
-  std::vector<PlannedCell> cells;
+  auto& cells = p.cells;
   std::map<std::string, std::string> ckpt_hash;  // checkpoint -> content hash (finished ones)
   for (const auto& task : suite.tasks) {
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
@@ -369,7 +385,7 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
                   suite.table,
                   m.figure_x,
                   static_cast<int>(mi)};
-          c.record_path = (fs::path(records_dir) / RecordFileName(c.id)).string();
+          c.record_path = (fs::path(p.records_dir) / RecordFileName(c.id)).string();
           if (fs::exists(c.record_path)) {
             const auto rec = ReadRecord(c.record_path);
             const std::string& ckpt = ckpt_of[{task, mi}];
@@ -408,47 +424,100 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
     }
   }
 
-  // ---- Estimate and print the plan. ----
-  double est = 0.0;
-  std::printf("suite %s -> %s (store %s)\n", suite.name.c_str(), out.c_str(), store.c_str());
+  // ---- The job graph, in the order one process runs it. ----
+  std::map<std::string, int> demos_job;
   for (const auto& task : demos_missing) {
-    const double s = suite.demos * 0.3;  // 50 PushCube demos with 128 px frames: 15 s, loaded
-    est += s;
-    std::printf("  demos     %-15s %3d episodes                      ~%s\n", task.c_str(),
-                suite.demos, FormatDuration(s).c_str());
+    SuiteJob j;
+    j.kind = SuiteJob::Kind::kDemos;
+    j.name = Msg("demos ", task);
+    j.task = task;
+    j.cost = suite.demos * 0.3;  // 50 PushCube demos with 128 px frames: 15 s, loaded
+    demos_job[task] = static_cast<int>(p.jobs.size());
+    p.jobs.push_back(j);
   }
-  for (const auto& t : trainings) {
+  for (const auto& task : suite.tasks) {
+    for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
+      const SuiteMethod& m = suite.methods[mi];
+      int train_job = -1;
+      for (size_t ti = 0; ti < trainings.size(); ++ti) {
+        const Training& t = trainings[ti];
+        if (t.task != task || t.method != mi) continue;
+        SuiteJob j;
+        j.kind = SuiteJob::Kind::kTrain;
+        j.name = Msg("train ", task, " ", m.name);
+        j.task = task;
+        j.method = mi;
+        j.index = ti;
+        j.cost = (t.total_steps - t.done_steps) * costs.TrainStep(m.policy, m.preset);
+        if (demos_job.count(task)) j.deps.push_back(demos_job[task]);
+        train_job = static_cast<int>(p.jobs.size());
+        p.jobs.push_back(j);
+      }
+      for (size_t ci = 0; ci < cells.size(); ++ci) {
+        const PlannedCell& c = cells[ci];
+        if (c.done || c.method != mi || c.id.task != task) continue;
+        SuiteJob j;
+        j.kind = SuiteJob::Kind::kCell;
+        j.name = Msg("cell ", task, " ", m.name, " ", c.id.condition, " seed ", c.id.sampling_seed);
+        j.task = task;
+        j.method = mi;
+        j.index = ci;
+        j.cost = suite.episodes * EpisodeSteps(suite, task) * costs.EvalStep(m.policy, m.preset);
+        if (train_job >= 0) j.deps.push_back(train_job);
+        p.jobs.push_back(j);
+        ++p.todo;
+      }
+    }
+  }
+
+  // ---- Estimate and print the plan. ----
+  // Summed as demos, trainings, cells: the printed estimate does not depend on the job order.
+  double est = 0.0, eval_est = 0.0;
+  for (const auto kind : {SuiteJob::Kind::kDemos, SuiteJob::Kind::kTrain})
+    for (const auto& j : p.jobs)
+      if (j.kind == kind) est += j.cost;
+  for (const auto& j : p.jobs)
+    if (j.kind == SuiteJob::Kind::kCell) eval_est += j.cost;
+  est += eval_est;
+  p.estimated_seconds = est;
+  if (!print) return p;
+  std::printf("suite %s -> %s (store %s)\n", suite.name.c_str(), out.c_str(), store.c_str());
+  for (const auto& j : p.jobs) {
+    if (j.kind == SuiteJob::Kind::kDemos) {
+      std::printf("  demos     %-15s %3d episodes                      ~%s\n", j.task.c_str(),
+                  suite.demos, FormatDuration(j.cost).c_str());
+    }
+  }
+  for (const auto& j : p.jobs) {
+    if (j.kind != SuiteJob::Kind::kTrain) continue;
+    const Training& t = trainings[j.index];
     const SuiteMethod& m = suite.methods[t.method];
-    const double s = (t.total_steps - t.done_steps) * costs.TrainStep(m.policy, m.preset);
-    est += s;
     std::printf("  train     %-15s %-22s %6lld/%lld steps  ~%s\n", t.task.c_str(),
                 (m.policy + "/" + m.preset).c_str(), static_cast<long long>(t.done_steps),
-                static_cast<long long>(t.total_steps), FormatDuration(s).c_str());
+                static_cast<long long>(t.total_steps), FormatDuration(j.cost).c_str());
   }
-  int todo = 0;
-  double eval_est = 0.0;
-  for (const auto& c : cells) {
-    if (c.done) continue;
-    ++todo;
-    const SuiteMethod& m = suite.methods[c.method];
-    const int steps = EpisodeSteps(suite, c.id.task);
-    eval_est += suite.episodes * steps * costs.EvalStep(m.policy, m.preset);
-  }
-  est += eval_est;
-  std::printf("  evaluate  %d of %zu cells (%d episodes each)         ~%s\n", todo, cells.size(),
+  std::printf("  evaluate  %d of %zu cells (%d episodes each)         ~%s\n", p.todo, cells.size(),
               suite.episodes, FormatDuration(eval_est).c_str());
   std::printf("  estimated %s (per-step costs from %s)\n", FormatDuration(est).c_str(),
               costs.eval_step.empty() && costs.train_step.empty()
                   ? "built-in 2-core defaults"
                   : "earlier records/training logs, built-in defaults elsewhere");
+  if (options.plan_only) {
+    const SimulatedSchedule s = SimulateSchedule(p.jobs, options.plan_ranks);
+    std::printf("  schedule  %zu jobs on %d rank%s: ~%s wall, %.1f%% idle\n", p.jobs.size(),
+                s.ranks, s.ranks == 1 ? "" : "s", FormatDuration(s.wall_seconds).c_str(),
+                100.0 * s.idle_share);
+  }
   std::fflush(stdout);
-  summary.estimated_seconds = est;
-  summary.cells_skipped = static_cast<int>(cells.size()) - todo;
-  if (options.plan_only) return summary;
+  return p;
+}
 
+// Removes temporary records of a run killed mid-write and writes plan.json (once per run,
+// before any job).
+void PrepareOutputs(const Suite& suite, const SuitePlan& p) {
   // Temporary files of a run killed mid-write (records are renamed into place when complete).
   std::error_code ec;
-  for (auto it = fs::directory_iterator(records_dir, ec); !ec && it != fs::directory_iterator();
+  for (auto it = fs::directory_iterator(p.records_dir, ec); !ec && it != fs::directory_iterator();
        it.increment(ec)) {
     if (it->path().filename().string().find(".json.tmp.") != std::string::npos)
       fs::remove(it->path(), ec);
@@ -456,116 +525,452 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
 
   // The plan (every cell of the suite) lets tables mark the cells still missing.
   nlohmann::json plan = nlohmann::json::array();
-  for (const auto& c : cells) plan.push_back(CellIdentityJson(c.id));
-  WriteJsonAtomic((fs::path(out) / "plan.json").string(), {{"suite", suite.name},
-                                                           {"table", suite.table},
-                                                           {"title", suite.title},
-                                                           {"tasks", suite.tasks},
-                                                           {"conditions", suite.conditions},
-                                                           {"cells", plan}});
+  for (const auto& c : p.cells) plan.push_back(CellIdentityJson(c.id));
+  WriteJsonAtomic((fs::path(p.out) / "plan.json").string(), {{"suite", suite.name},
+                                                             {"table", suite.table},
+                                                             {"title", suite.title},
+                                                             {"tasks", suite.tasks},
+                                                             {"conditions", suite.conditions},
+                                                             {"cells", plan}});
+}
 
-  // ---- Demonstrations (written to a temporary folder, renamed when complete). ----
-  std::unique_ptr<sim::Renderer> renderer;
-  for (const auto& task : demos_missing) {
-    if (!renderer) {
-      sim::RendererConfig rc;
-      rc.device = options.egl_device;
-      renderer = sim::Renderer::Create(rc);
-    }
-    const std::string dir = DemosDir(store, task, suite.demos);
-    tasks::DemoConfig dc;
-    dc.task = task;
-    dc.episodes = suite.demos;
-    dc.out_dir = dir + ".partial";
-    dc.force = true;
-    fs::remove_all(dc.out_dir, ec);
-    ProgressBar bar("demos " + task, suite.demos);
-    const auto st =
-        tasks::GenerateDemos(dc, renderer.get(), [&](int kept, int tried) { bar.Update(kept); });
-    bar.Finish(Msg(st.kept, "/", st.tried, " kept"));
-    fs::rename(dc.out_dir, dir);
-    ++summary.demos_made;
-  }
-  renderer.reset();
-
-  // ---- Per (task, method): training (resumes from the last checkpoint), then its cells. The
-  // records of a pair land as soon as it is evaluated, so a long suite's tables fill in as it
-  // goes (they are rewritten after every pair).
-  const EvalSettings settings = base_settings;
-  int cells_done = 0;
-  for (const auto& task : suite.tasks) {
-    for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
-      const SuiteMethod& m = suite.methods[mi];
-      const std::string& ckpt = ckpt_of[{task, mi}];
-      const auto t = std::find_if(trainings.begin(), trainings.end(),
-                                  [&](const Training& x) { return x.ckpt == ckpt; });
-      if (t != trainings.end()) {
-        tasks::ReadOptions read;
-        read.expect_task = task;
-        const tasks::Dataset data =
-            tasks::ReadDataset(DemosFile(DemosDir(store, task, suite.demos)), read);
-        policy::TrainOptions to;
-        to.out_path = ckpt;
-        to.resume = t->done_steps > 0;
-        to.progress = options.progress;
-        fs::create_directories(fs::path(ckpt).parent_path());
-        spdlog::info("train {} {}/{} -> {}{}", task, m.policy, m.preset, ckpt,
-                     to.resume ? Msg(" (resuming at step ", t->done_steps, ")") : "");
-        const auto ts = policy::Train(MethodConfig(suite, m, task), data, to);
-        spdlog::info("train {} {}: loss {:.3f} -> {:.3f} in {:.0f} s", task, m.name,
-                     ts.first_loss, ts.last_loss, ts.seconds);
-        ++summary.trainings_run;
-      }
-      std::vector<const PlannedCell*> pair_cells;
-      long pair_steps = 0;
-      for (const auto& c : cells) {
-        if (c.done || c.method != mi || c.id.task != task) continue;
-        pair_cells.push_back(&c);
-        pair_steps += static_cast<long>(suite.episodes) * EpisodeSteps(suite, task);
-      }
-      if (pair_cells.empty()) continue;
-      const auto pol = policy::LoadPolicy(ckpt, at::Device(settings.device));
-      const std::string config_yaml = ToYamlText(policy::ReadCheckpointMeta(ckpt).config);
-      const std::string hash = HashFile(ckpt);
-      ProgressBar bar(Msg("eval ", task, " ", m.name), std::max<long>(1, pair_steps));
-      long steps_before = 0;
-      int successes = 0, episodes_done = 0;
-      for (const PlannedCell* c : pair_cells) {
-        VideoOptions video;
-        if (!suite.video_episodes.empty()) {
-          const std::string file = RecordFileName(c->id);
-          video.dir = (fs::path(out) / "videos").string();
-          video.episodes = suite.video_episodes;
-          video.prefix = file.substr(0, file.size() - 5);
-        }
-        const CellSpec spec{c->id.task, c->id.condition, c->id.sampling_seed};
-        const CellResult r = RunCell(*pol, spec, settings, video, [&](long done, long, int succ) {
-          bar.Update(steps_before + done,
-                     Msg("cells ", cells_done, "/", todo, ", success ", successes + succ, "/",
-                         episodes_done + (done > 0 ? suite.episodes : 0)));
-        });
-        steps_before += static_cast<long>(suite.episodes) * r.episode_steps;
-        successes += r.successes();
-        episodes_done += suite.episodes;
-        ++cells_done;
-        WriteJsonAtomic(c->record_path, MakeRecord(c->id, config_yaml, ckpt, hash, settings, r));
-        spdlog::info("cell {} {} {} seed {}: success {}/{} ({:.0f} s)", c->id.task, c->id.method,
-                     c->id.condition, c->id.sampling_seed, r.successes(), suite.episodes,
-                     r.wall_seconds);
-        ++summary.cells_run;
-      }
-      bar.Finish(Msg("cells ", cells_done, "/", todo, ", success ", successes, "/", episodes_done));
-      WriteTables(out);
-    }
-  }
-
-  // ---- Tables and plots. ----
+// Tables and plots, once at the end.
+void FinishOutputs(const std::string& out) {
   WriteTables(out);
   std::string why;
   if (GnuplotAvailable(&why)) {
     WritePlots(out);
   } else {
     spdlog::warn("plots skipped: {}", why);
+  }
+}
+
+// Held while a record is written; a rank told to stop takes it for good before it exits, so a
+// record is either complete or absent.
+std::mutex& CommitMutex() {
+  static std::mutex m;
+  return m;
+}
+
+// Runs single jobs: the same functions, outputs and logs in one process and on every rank.
+class JobRunner {
+ public:
+  // `rank` >= 0: this is rank `rank` of an MPI run (records note it in their provenance).
+  JobRunner(const Suite& suite, const SuiteOptions& options, const SuitePlan& plan, int rank)
+      : suite_(suite), options_(options), plan_(plan), rank_(rank) {}
+
+  // Demonstrations, written to a temporary folder and renamed when complete.
+  void RunDemos(const SuiteJob& job) {
+    const std::string& task = job.task;
+    if (!renderer_) {
+      sim::RendererConfig rc;
+      rc.device = options_.egl_device;
+      renderer_ = sim::Renderer::Create(rc);
+    }
+    const std::string dir = DemosDir(plan_.store, task, suite_.demos);
+    tasks::DemoConfig dc;
+    dc.task = task;
+    dc.episodes = suite_.demos;
+    dc.out_dir = dir + ".partial";
+    dc.force = true;
+    std::error_code ec;
+    fs::remove_all(dc.out_dir, ec);
+    ProgressBar bar("demos " + task, suite_.demos);
+    const auto st =
+        tasks::GenerateDemos(dc, renderer_.get(), [&](int kept, int tried) { bar.Update(kept); });
+    bar.Finish(Msg(st.kept, "/", st.tried, " kept"));
+    fs::rename(dc.out_dir, dir);
+  }
+
+  void ReleaseRenderer() { renderer_.reset(); }
+
+  // Training, resuming from the last checkpoint.
+  void RunTrain(const SuiteJob& job) {
+    const Training& t = plan_.trainings[job.index];
+    const SuiteMethod& m = suite_.methods[t.method];
+    const std::string& task = t.task;
+    const std::string& ckpt = t.ckpt;
+    tasks::ReadOptions read;
+    read.expect_task = task;
+    const tasks::Dataset data =
+        tasks::ReadDataset(DemosFile(DemosDir(plan_.store, task, suite_.demos)), read);
+    policy::TrainOptions to;
+    to.out_path = ckpt;
+    to.resume = t.done_steps > 0;
+    to.progress = options_.progress;
+    fs::create_directories(fs::path(ckpt).parent_path());
+    spdlog::info("train {} {}/{} -> {}{}", task, m.policy, m.preset, ckpt,
+                 to.resume ? Msg(" (resuming at step ", t.done_steps, ")") : "");
+    const auto ts = policy::Train(MethodConfig(suite_, m, task), data, to);
+    spdlog::info("train {} {}: loss {:.3f} -> {:.3f} in {:.0f} s", task, m.name, ts.first_loss,
+                 ts.last_loss, ts.seconds);
+  }
+
+  // Loads the trained policy of (task, method) unless it is the one loaded last.
+  void EnsurePolicy(const SuiteJob& job) {
+    const std::string& ckpt = plan_.ckpt_of.at({job.task, job.method});
+    if (policy_ && ckpt == policy_ckpt_) return;
+    policy_.reset();
+    policy_ = policy::LoadPolicy(ckpt, at::Device(plan_.settings.device));
+    config_yaml_ = ToYamlText(policy::ReadCheckpointMeta(ckpt).config);
+    hash_ = HashFile(ckpt);
+    policy_ckpt_ = ckpt;
+  }
+
+  // One evaluation cell and its record.
+  CellResult RunCellJob(const SuiteJob& job, const CellProgress& progress) {
+    EnsurePolicy(job);
+    const PlannedCell& c = plan_.cells[job.index];
+    VideoOptions video;
+    if (!suite_.video_episodes.empty()) {
+      const std::string file = RecordFileName(c.id);
+      video.dir = (fs::path(plan_.out) / "videos").string();
+      video.episodes = suite_.video_episodes;
+      video.prefix = file.substr(0, file.size() - 5);
+    }
+    const CellSpec spec{c.id.task, c.id.condition, c.id.sampling_seed};
+    const CellResult r = RunCell(*policy_, spec, plan_.settings, video, progress);
+    nlohmann::json rec = MakeRecord(c.id, config_yaml_, policy_ckpt_, hash_, plan_.settings, r);
+    if (rank_ >= 0) rec["provenance"]["rank"] = rank_;
+    {
+      std::lock_guard<std::mutex> lock(CommitMutex());
+      WriteJsonAtomic(c.record_path, rec);
+    }
+    spdlog::info("cell {} {} {} seed {}: success {}/{} ({:.0f} s)", c.id.task, c.id.method,
+                 c.id.condition, c.id.sampling_seed, r.successes(), suite_.episodes,
+                 r.wall_seconds);
+    return r;
+  }
+
+  // Any job, without progress bars (the MPI ranks).
+  void Run(const SuiteJob& job) {
+    switch (job.kind) {
+      case SuiteJob::Kind::kDemos:
+        RunDemos(job);
+        break;
+      case SuiteJob::Kind::kTrain:
+        ReleaseRenderer();
+        RunTrain(job);
+        break;
+      case SuiteJob::Kind::kCell:
+        ReleaseRenderer();
+        RunCellJob(job, nullptr);
+        break;
+    }
+  }
+
+ private:
+  const Suite& suite_;
+  const SuiteOptions& options_;
+  const SuitePlan& plan_;
+  const int rank_;
+  std::unique_ptr<sim::Renderer> renderer_;
+  std::unique_ptr<policy::Policy> policy_;
+  std::string policy_ckpt_, config_yaml_, hash_;
+};
+
+// One process: the jobs in plan order, one progress bar per (task, method), tables rewritten
+// after each pair's cells so a long suite's tables fill in as it goes.
+void RunSequential(const Suite& suite, const SuiteOptions& options, const SuitePlan& p,
+                   SuiteSummary* summary) {
+  JobRunner runner(suite, options, p, -1);
+  const auto& jobs = p.jobs;
+  int cells_done = 0;
+  std::unique_ptr<ProgressBar> bar;
+  long steps_before = 0;
+  int successes = 0, episodes_done = 0;
+  for (size_t ji = 0; ji < jobs.size(); ++ji) {
+    const SuiteJob& job = jobs[ji];
+    if (job.kind == SuiteJob::Kind::kDemos) {
+      runner.RunDemos(job);
+      ++summary->demos_made;
+      continue;
+    }
+    runner.ReleaseRenderer();
+    if (job.kind == SuiteJob::Kind::kTrain) {
+      runner.RunTrain(job);
+      ++summary->trainings_run;
+      continue;
+    }
+    auto same_pair = [&](size_t k) {
+      return k < jobs.size() && jobs[k].kind == SuiteJob::Kind::kCell && jobs[k].task == job.task &&
+             jobs[k].method == job.method;
+    };
+    if (!bar) {
+      runner.EnsurePolicy(job);
+      long pair_steps = 0;
+      for (size_t k = ji; same_pair(k); ++k)
+        pair_steps += static_cast<long>(suite.episodes) * EpisodeSteps(suite, job.task);
+      bar =
+          std::make_unique<ProgressBar>(Msg("eval ", job.task, " ", suite.methods[job.method].name),
+                                        std::max<long>(1, pair_steps));
+      steps_before = 0;
+      successes = 0;
+      episodes_done = 0;
+    }
+    const CellResult r = runner.RunCellJob(job, [&](long done, long, int succ) {
+      bar->Update(steps_before + done,
+                  Msg("cells ", cells_done, "/", p.todo, ", success ", successes + succ, "/",
+                      episodes_done + (done > 0 ? suite.episodes : 0)));
+    });
+    steps_before += static_cast<long>(suite.episodes) * r.episode_steps;
+    successes += r.successes();
+    episodes_done += suite.episodes;
+    ++cells_done;
+    ++summary->cells_run;
+    if (!same_pair(ji + 1)) {
+      bar->Finish(
+          Msg("cells ", cells_done, "/", p.todo, ", success ", successes, "/", episodes_done));
+      bar.reset();
+      WriteTables(p.out);
+    }
+  }
+}
+
+// The exit code main() gives an exception (bench/cli/main.cc).
+int ExitCodeOf(const std::exception& e) {
+  if (dynamic_cast<const InputError*>(&e)) return 2;
+  if (dynamic_cast<const SystemError*>(&e)) return 3;
+  return 1;
+}
+
+// A persistent thread that runs the jobs handed to this rank, so the MPI thread stays free to
+// poll (rank 0 schedules and works at once).
+class LocalWorker {
+ public:
+  LocalWorker(JobRunner* runner, const std::vector<SuiteJob>* jobs)
+      : runner_(runner), jobs_(jobs), thread_([this] { Loop(); }) {}
+  ~LocalWorker() {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      quit_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  void Submit(int job) {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      MTP_CHECK(pending_ < 0 && running_ < 0 && !has_result_);
+      pending_ = job;
+    }
+    cv_.notify_all();
+  }
+  // True once the submitted job has ended, with its index, exit code (0 = ok) and error.
+  bool TakeResult(int* job, int* code, std::string* error) {
+    std::lock_guard<std::mutex> l(mu_);
+    if (!has_result_) return false;
+    has_result_ = false;
+    *job = result_job_;
+    *code = result_code_;
+    *error = result_error_;
+    return true;
+  }
+
+ private:
+  void Loop() {
+    std::unique_lock<std::mutex> l(mu_);
+    while (true) {
+      cv_.wait(l, [this] { return quit_ || pending_ >= 0; });
+      if (quit_) return;
+      running_ = pending_;
+      pending_ = -1;
+      l.unlock();
+      int code = 0;
+      std::string error;
+      try {
+        runner_->Run((*jobs_)[running_]);
+      } catch (const std::exception& e) {
+        code = ExitCodeOf(e);
+        error = e.what();
+      }
+      l.lock();
+      result_job_ = running_;
+      result_code_ = code;
+      result_error_ = error;
+      has_result_ = true;
+      running_ = -1;
+    }
+  }
+
+  JobRunner* runner_;
+  const std::vector<SuiteJob>* jobs_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int pending_ = -1, running_ = -1;
+  bool quit_ = false, has_result_ = false;
+  int result_job_ = -1, result_code_ = 0;
+  std::string result_error_;
+  std::thread thread_;  // last: starts after the members it reads
+};
+
+constexpr auto kPollSleep = std::chrono::milliseconds(2);
+
+// Every rank: stops at once with `code`, holding the commit lock so no record is half-written.
+[[noreturn]] void StopRank(MpiSession* mpi, int code) {
+  CommitMutex().lock();
+  std::fflush(nullptr);
+  mpi->Finalize();
+  std::_Exit(code);
+}
+
+// Rank 0 of an MPI run: hands the first ready job to each free rank (itself included, on its
+// worker thread), rewrites tables when a pair's cells are all done, stops everyone on a failure.
+void RunScheduler(const Suite& suite, const SuitePlan& p, MpiSession* mpi, JobRunner* runner,
+                  SuiteSummary* summary) {
+  const auto& jobs = p.jobs;
+  const size_t n = jobs.size();
+  std::vector<bool> started(n, false), done(n, false);
+  std::vector<int> running(mpi->size(), -1);
+  std::map<std::pair<std::string, size_t>, int> cells_left;
+  for (const auto& j : jobs)
+    if (j.kind == SuiteJob::Kind::kCell) ++cells_left[{j.task, j.method}];
+  LocalWorker local(runner, &jobs);
+  size_t finished = 0;
+  auto handle = [&](int rank, int job, int code, const std::string& error) {
+    MTP_CHECK(job >= 0 && static_cast<size_t>(job) < n && running[rank] == job);
+    if (code != 0) {
+      for (int r = 1; r < mpi->size(); ++r) mpi->Send(r, kTagStop, code);
+      std::fprintf(stderr, "error: job '%s' failed on rank %d: %s\n", jobs[job].name.c_str(), rank,
+                   error.c_str());
+      StopRank(mpi, code);
+    }
+    running[rank] = -1;
+    done[job] = true;
+    ++finished;
+    const SuiteJob& j = jobs[job];
+    switch (j.kind) {
+      case SuiteJob::Kind::kDemos:
+        ++summary->demos_made;
+        break;
+      case SuiteJob::Kind::kTrain:
+        ++summary->trainings_run;
+        break;
+      case SuiteJob::Kind::kCell:
+        ++summary->cells_run;
+        if (--cells_left[{j.task, j.method}] == 0) WriteTables(p.out);
+        break;
+    }
+  };
+  while (finished < n) {
+    for (int r = 0; r < mpi->size(); ++r) {
+      if (running[r] >= 0) continue;
+      const int j = FirstReadyJob(jobs, started, done);
+      if (j < 0) break;
+      started[j] = true;
+      running[r] = j;
+      if (r == 0) {
+        local.Submit(j);
+      } else {
+        mpi->Send(r, kTagJob, j);
+      }
+    }
+    bool any = false;
+    int job = 0, code = 0;
+    std::string error;
+    if (local.TakeResult(&job, &code, &error)) {
+      any = true;
+      handle(0, job, code, error);
+    }
+    MpiMessage m;
+    while (mpi->Poll(&m)) {
+      any = true;
+      if (m.tag == kTagDone) {
+        handle(m.source, m.value, 0, "");
+      } else if (m.tag == kTagFail) {
+        const auto cut = m.text.find(' ');
+        handle(m.source, m.value, std::atoi(m.text.substr(0, cut).c_str()),
+               cut == std::string::npos ? "" : m.text.substr(cut + 1));
+      }
+    }
+    if (!any) std::this_thread::sleep_for(kPollSleep);
+  }
+  for (int r = 1; r < mpi->size(); ++r) mpi->Send(r, kTagStop, 0);
+}
+
+// Ranks 1..N-1: run the jobs rank 0 sends, report each, until told to stop.
+void RunWorkerRank(const SuitePlan& p, MpiSession* mpi, JobRunner* runner) {
+  LocalWorker local(runner, &p.jobs);
+  while (true) {
+    bool any = false;
+    int job = 0, code = 0;
+    std::string error;
+    if (local.TakeResult(&job, &code, &error)) {
+      any = true;
+      if (code == 0) {
+        mpi->Send(0, kTagDone, job);
+      } else {
+        mpi->Send(0, kTagFail, job, Msg(code, " ", error));
+      }
+    }
+    MpiMessage m;
+    if (mpi->Poll(&m)) {
+      any = true;
+      if (m.tag == kTagJob) local.Submit(m.value);
+      if (m.tag == kTagStop) {
+        if (m.value != 0) StopRank(mpi, m.value);
+        return;
+      }
+    }
+    if (!any) std::this_thread::sleep_for(kPollSleep);
+  }
+}
+
+// An MPI run with more than one rank: every rank plans (the same files give the same plan),
+// rank 0 prints it and prepares the outputs, then rank 0 schedules the jobs.
+void RunParallel(const Suite& suite, SuiteOptions options, MpiSession* mpi, SuiteSummary* summary) {
+  const int rank = mpi->rank();
+  spdlog::set_pattern(Msg("[%H:%M:%S] [%^%l%$] [rank ", rank, "] %v"));
+  options.progress = false;  // N bars on one terminal are unreadable; the log lines remain
+  SuitePlan p;
+  int code = 0;
+  std::string error;
+  try {
+    p = MakePlan(suite, options, rank == 0);
+    if (rank == 0) PrepareOutputs(suite, p);
+  } catch (const std::exception& e) {
+    code = ExitCodeOf(e);
+    error = e.what();
+  }
+  // Nobody starts before rank 0 has checked and prepared everything; if any rank failed, all stop.
+  code = mpi->AllMax(code);
+  if (code != 0) {
+    if (rank == 0)
+      std::fprintf(stderr, "error: %s\n",
+                   error.empty() ? "planning failed on another rank" : error.c_str());
+    StopRank(mpi, code);
+  }
+  summary->out_dir = p.out;
+  summary->estimated_seconds = p.estimated_seconds;
+  summary->cells_skipped = static_cast<int>(p.cells.size()) - p.todo;
+  JobRunner runner(suite, options, p, rank);
+  if (rank == 0) {
+    RunScheduler(suite, p, mpi, &runner, summary);
+    FinishOutputs(p.out);
+  } else {
+    summary->root = false;
+    RunWorkerRank(p, mpi, &runner);
+  }
+}
+
+}  // namespace
+
+SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
+  const auto t0 = Clock::now();
+  SuiteSummary summary;
+  std::unique_ptr<MpiSession> mpi;
+  if (!options.plan_only && LaunchedUnderMpi()) mpi = std::make_unique<MpiSession>();
+  if (mpi && mpi->size() > 1) {
+    RunParallel(suite, options, mpi.get(), &summary);
+  } else {
+    const SuitePlan p = MakePlan(suite, options, true);
+    summary.out_dir = p.out;
+    summary.estimated_seconds = p.estimated_seconds;
+    summary.cells_skipped = static_cast<int>(p.cells.size()) - p.todo;
+    if (options.plan_only) return summary;
+    PrepareOutputs(suite, p);
+    RunSequential(suite, options, p, &summary);
+    FinishOutputs(p.out);
   }
   summary.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return summary;

@@ -2,7 +2,9 @@
 // conditions and sampling seeds to evaluate, with the demonstrations and training seed the
 // checkpoints come from. RunSuite does everything missing, in order (demonstrations, training,
 // evaluation cells, tables, plots) and skips what is done, so a run killed at any point and
-// restarted ends with exactly the records of an uninterrupted run.
+// restarted ends with exactly the records of an uninterrupted run. Started by an MPI launcher
+// with more than one rank (`mpirun -np N mtpbench suite ...`), rank 0 hands the jobs of the same
+// plan (bench/eval/job_graph.h) to free ranks; every rank writes the same atomic outputs.
 #pragma once
 
 #include <cstdint>
@@ -57,6 +59,7 @@ struct SuiteOptions {
   std::string out_dir;     // records, tables, plots; "" = results/<suite name>
   std::string store_dir;   // demonstrations and checkpoints shared by suites; "" = <out>/../store
   bool plan_only = false;  // print the plan with time estimates and stop
+  int plan_ranks = 1;      // with plan_only: simulate the schedule of the missing jobs on N ranks
   bool force = false;      // redo cells whose record disagrees with its checkpoint/config
   bool progress = true;
   int threads = 1;  // torch intra-op threads for evaluation (EvalSettings::threads)
@@ -69,6 +72,7 @@ struct SuiteSummary {
   double estimated_seconds = 0.0;  // of the work that was missing at the start
   double seconds = 0.0;
   std::string out_dir;
+  bool root = true;  // false on MPI ranks other than 0 (they print no summary)
 };
 
 // Runs (or plans) the suite. All inputs and all existing records are checked before any work.
