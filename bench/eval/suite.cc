@@ -816,8 +816,7 @@ constexpr auto kPollSleep = std::chrono::milliseconds(2);
 
 // Rank 0 of an MPI run: hands the first ready job to each free rank (itself included, on its
 // worker thread), rewrites tables when a pair's cells are all done, stops everyone on a failure.
-void RunScheduler(const Suite& suite, const SuitePlan& p, MpiSession* mpi, JobRunner* runner,
-                  SuiteSummary* summary) {
+void RunScheduler(const SuitePlan& p, MpiSession* mpi, LocalWorker* worker, SuiteSummary* summary) {
   const auto& jobs = p.jobs;
   const size_t n = jobs.size();
   std::vector<bool> started(n, false), done(n, false);
@@ -825,7 +824,7 @@ void RunScheduler(const Suite& suite, const SuitePlan& p, MpiSession* mpi, JobRu
   std::map<std::pair<std::string, size_t>, int> cells_left;
   for (const auto& j : jobs)
     if (j.kind == SuiteJob::Kind::kCell) ++cells_left[{j.task, j.method}];
-  LocalWorker local(runner, &jobs);
+  LocalWorker& local = *worker;
   size_t finished = 0;
   auto handle = [&](int rank, int job, int code, const std::string& error) {
     MTP_CHECK(job >= 0 && static_cast<size_t>(job) < n && running[rank] == job);
@@ -885,12 +884,11 @@ void RunScheduler(const Suite& suite, const SuitePlan& p, MpiSession* mpi, JobRu
     }
     if (!any) std::this_thread::sleep_for(kPollSleep);
   }
-  for (int r = 1; r < mpi->size(); ++r) mpi->Send(r, kTagStop, 0);
 }
 
 // Ranks 1..N-1: run the jobs rank 0 sends, report each, until told to stop.
-void RunWorkerRank(const SuitePlan& p, MpiSession* mpi, JobRunner* runner) {
-  LocalWorker local(runner, &p.jobs);
+void RunWorkerRank(MpiSession* mpi, LocalWorker* worker) {
+  LocalWorker& local = *worker;
   while (true) {
     bool any = false;
     int job = 0, code = 0;
@@ -944,12 +942,24 @@ void RunParallel(const Suite& suite, SuiteOptions options, MpiSession* mpi, Suit
   summary->estimated_seconds = p.estimated_seconds;
   summary->cells_skipped = static_cast<int>(p.cells.size()) - p.todo;
   JobRunner runner(suite, options, p, rank);
+  LocalWorker local(&runner, &p.jobs);  // outlives the handler below, which never returns
   if (rank == 0) {
-    RunScheduler(suite, p, mpi, &runner, summary);
-    FinishOutputs(p.out);
+    try {
+      RunScheduler(p, mpi, &local, summary);
+      FinishOutputs(p.out);
+    } catch (const std::exception& e) {
+      // Rank 0's own failure (tables, plots): the others would wait for jobs forever.
+      const int c = ExitCodeOf(e);
+      for (int r = 1; r < mpi->size(); ++r) mpi->Send(r, kTagStop, c);
+      std::fprintf(stderr, "error: %s\n", e.what());
+      StopRank(mpi, c);
+    }
+    // The others wait (polling, asleep) until the tables and plots are written, not in a spinning
+    // MPI_Finalize.
+    for (int r = 1; r < mpi->size(); ++r) mpi->Send(r, kTagStop, 0);
   } else {
     summary->root = false;
-    RunWorkerRank(p, mpi, &runner);
+    RunWorkerRank(mpi, &local);
   }
 }
 
@@ -959,8 +969,12 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
   const auto t0 = Clock::now();
   SuiteSummary summary;
   std::unique_ptr<MpiSession> mpi;
-  if (!options.plan_only && LaunchedUnderMpi()) mpi = std::make_unique<MpiSession>();
-  if (mpi && mpi->size() > 1) {
+  if (LaunchedUnderMpi()) mpi = std::make_unique<MpiSession>();
+  if (mpi && mpi->size() > 1 && options.plan_only && mpi->rank() != 0) {
+    summary.root = false;  // the plan is printed once, by rank 0
+    return summary;
+  }
+  if (mpi && mpi->size() > 1 && !options.plan_only) {
     RunParallel(suite, options, mpi.get(), &summary);
   } else {
     const SuitePlan p = MakePlan(suite, options, true);

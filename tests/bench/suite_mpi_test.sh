@@ -53,9 +53,14 @@ for f in sorted(os.listdir(d)):
 PY
 }
 
-# ---- is this build MPI-enabled? (a build without MPI runs every rank as a whole suite) ----
-"${mpi[@]}" "$bin" suite "$tmp/two.yaml" --out "$tmp/p/tiny" --plan >"$tmp/p.log" 2>&1 ||
+# ---- is this build MPI-enabled? (without MPI every rank would print the plan and run the suite)
+"${mpi[@]}" "$bin" suite "$tmp/two.yaml" --out "$tmp/p/tiny" --plan --ranks 2 >"$tmp/p.log" 2>&1 ||
   { cat "$tmp/p.log"; fail "mpirun --plan failed"; }
+if [ "$(grep -c "^suite tiny ->" "$tmp/p.log")" -ne 1 ]; then
+  echo "suite MPI: skipped (mtpbench built without MPI)"
+  exit 0
+fi
+grep -q "schedule  9 jobs on 2 ranks" "$tmp/p.log" || { cat "$tmp/p.log"; fail "no schedule line in the plan"; }
 
 # ---- reference: one process ----
 "$bin" suite "$tmp/two.yaml" --out "$tmp/a/tiny" --no-progress >"$tmp/a.log" 2>&1 ||
@@ -65,7 +70,6 @@ PY
 # ---- two ranks ----
 "${mpi[@]}" "$bin" suite "$tmp/two.yaml" --out "$tmp/m/tiny" >"$tmp/m.log" 2>&1 ||
   { cat "$tmp/m.log"; fail "mpirun -np 2 suite failed"; }
-grep -q "\[rank 1\]" "$tmp/m.log" || { echo "suite MPI: skipped (mtpbench built without MPI)"; exit 0; }
 [ "$(ls "$tmp/m/tiny/records")" = "$(ls "$tmp/a/tiny/records")" ] || fail "MPI run wrote other record files"
 diff <(strip "$tmp/a/tiny/records") <(strip "$tmp/m/tiny/records") >/dev/null ||
   fail "records of mpirun -np 2 differ from a single-process run"
