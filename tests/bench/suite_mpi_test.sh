@@ -7,8 +7,9 @@
 #     ranks ran jobs;
 #   - rank 1 killed with SIGKILL mid-training (its first checkpoint written: checkpoints every 5
 #     steps), then a rerun on 2 ranks resumes that training and ends with the same records;
-#   - a job that fails (a corrupt demonstration file in the store) stops both ranks: non-zero exit,
-#     one error line naming the job, no temporary record left.
+#   - a job that fails (a corrupt demonstration file in the store; a method override wrong only at
+#     train time, while rank 0 is busy training) stops both ranks: non-zero exit, one error line
+#     naming the job, no temporary record left, no record written after the failure.
 # Skipped (exit 0 with a message) when mpirun is absent or mtpbench was built without MPI.
 set -u
 bin="$1"
@@ -116,4 +117,29 @@ errs=$(grep "error: " "$tmp/x.log")
 grep -qE "error: job 'train PushCube (fp|dp)' failed on rank [01]: .*trajectory.h5" <<<"$errs" ||
   fail "the error line does not name the job and the file: $errs"
 ls "$tmp/x/tiny/records" 2>/dev/null | grep -q tmp && fail "a temporary record file was left"
+
+# ---- a job failing while the other rank is busy: a method whose override (state_dim) is wrong
+# only for the dataset, so it fails at train time, next to a 200-step training on rank 0 ----
+{
+  echo "name: bad"
+  echo "tasks: [PushCube]"
+  echo "methods:"
+  echo "  - {policy: fp, preset: quick}"
+  echo "  - {policy: dp, preset: quick, name: bad, overrides: {state_dim: 3}}"
+  echo "conditions: [clean]"
+  echo "seeds: [22]"
+  echo "episodes: 3"
+  echo "episode_steps: 12"
+  echo "demos: 2"
+  echo "iterations: 200"
+} >"$tmp/bad.yaml"
+timeout 300 "${mpi[@]}" "$bin" suite "$tmp/bad.yaml" --out "$tmp/y/bad" >"$tmp/y.log" 2>&1
+rc=$?
+[ "$rc" -eq 2 ] || { cat "$tmp/y.log"; fail "train-time failure: exit $rc (want 2)"; }
+errs=$(grep "error: " "$tmp/y.log")
+[ "$(grep -c . <<<"$errs")" -eq 1 ] || { cat "$tmp/y.log"; fail "want exactly one error line"; }
+grep -qE "error: job 'train PushCube bad' failed on rank 1: .*state_dim 3" <<<"$errs" ||
+  fail "the error line does not name the job and the problem: $errs"
+grep -q "train PushCube fp: loss" "$tmp/y.log" && echo "note: rank 0 finished its training before the stop"
+ls "$tmp/y/bad/records" 2>/dev/null | grep -q . && fail "records were written after the failure"
 echo "suite MPI: ok"
