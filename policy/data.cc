@@ -189,9 +189,9 @@ TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& co
     for (const auto& ep : dataset.episodes) {
       auto& flows = gt_flows_.emplace_back();
       for (int j = 0; j < ep.num_steps; ++j) {
-        const auto f = at::from_blob(const_cast<float*>(ep.gt_flow.data()) +
-                                         static_cast<size_t>(j) * h * w * 2,
-                                     {h, w, 2}, at::kFloat);
+        const auto f = at::from_blob(
+            const_cast<float*>(ep.gt_flow.data()) + static_cast<size_t>(j) * h * w * 2, {h, w, 2},
+            at::kFloat);
         flows.push_back(ResizeGroundTruthFlow(f, size_));
       }
     }

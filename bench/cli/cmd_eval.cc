@@ -1,6 +1,7 @@
 // `mtpbench eval`: rolls a trained checkpoint out in a task, one cell per sampling seed.
 //   mtpbench eval --checkpoint CKPT --task T [--condition C] [--seeds 22,42,62] [--episodes N]
-//       [--episode-steps N] [--first-env-seed S] [--batch B] [--out RECORD.json] [--video DIR --video-episodes 0,3]
+//       [--episode-steps N] [--first-env-seed S] [--batch B] [--out RECORD.json] [--video DIR
+//       --video-episodes 0,3]
 // Prints one summary line per seed and writes one record per seed (several seeds: RECORD.json
 // becomes RECORD.seed<N>.json).
 #include <spdlog/spdlog.h>

@@ -1,8 +1,5 @@
 #include "bench/eval/rollout.h"
 
-#include "bench/eval/gt_flow.h"
-#include "bench/eval/observation.h"
-
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 
@@ -11,6 +8,8 @@
 #include <filesystem>
 #include <memory>
 
+#include "bench/eval/gt_flow.h"
+#include "bench/eval/observation.h"
 #include "bench/eval/video.h"
 #include "common/config_fields.h"
 #include "common/error.h"
