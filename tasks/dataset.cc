@@ -150,6 +150,8 @@ void DatasetWriter::Add(const EpisodeRecord& e) {
   const hsize_t t = e.num_steps;
   const hsize_t t1 = t + 1;
   MTP_CHECK(e.actions.size() == t * e.action_dim, "actions size");
+  MTP_CHECK(e.executed_actions.empty() || e.executed_actions.size() == e.actions.size(),
+            "executed actions size");
   MTP_CHECK(e.terminated.size() == t && e.truncated.size() == t && e.success.size() == t,
             "flag sizes");
   MTP_CHECK(e.actor_states.size() == info.actor_names.size(), "actor count");
@@ -164,6 +166,9 @@ void DatasetWriter::Add(const EpisodeRecord& e) {
   const hid_t bt = impl_->bool_type.get();
   WriteArray(g, "actions", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {t, hsize_t(e.action_dim)},
              e.actions.data());
+  if (!e.executed_actions.empty())
+    WriteArray(g, "executed_actions", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT,
+               {t, hsize_t(e.action_dim)}, e.executed_actions.data());
   WriteArray(g, "terminated", bt, bt, {t}, e.terminated.data());
   WriteArray(g, "truncated", bt, bt, {t}, e.truncated.data());
   WriteArray(g, "success", bt, bt, {t}, e.success.data());
@@ -380,6 +385,11 @@ Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
     const long t = static_cast<long>(dims[0]);
     e.num_steps = static_cast<int>(t);
     r.Read(ds, H5T_NATIVE_FLOAT, &e.actions, t * info.action_dim, gname + "/actions");
+    if (r.Exists(g.get(), "executed_actions")) {
+      r.Shape(g.get(), gname, "executed_actions", {t, info.action_dim}, &ds);
+      r.Read(ds, H5T_NATIVE_FLOAT, &e.executed_actions, t * info.action_dim,
+             gname + "/executed_actions");
+    }
     r.Shape(g.get(), gname, "success", {t}, &ds);
     std::vector<std::uint8_t> flags;
     r.Read(ds, bool_type.get(), &flags, t, gname + "/success");

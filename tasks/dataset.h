@@ -17,7 +17,10 @@ struct EpisodeData {
   std::uint64_t seed = 0;
   bool success = false;              // success at any step of the episode
   int num_steps = 0;                 // T
-  std::vector<float> actions;        // [T, action_dim]
+  std::vector<float> actions;        // [T, action_dim]: the labels a policy learns
+  // [T, action_dim] what was stepped, when demonstrations were made with action noise (the
+  // labels are then the expert's corrections); empty when they equal the labels.
+  std::vector<float> executed_actions;
   std::vector<std::uint8_t> rgb;     // [T + 1, height, width, 3]
   std::vector<float> state;          // [T + 1, state_dim]: qpos 9, qvel 9, tcp_pose 7 (+ goal 3)
   std::vector<bool> success_flags;   // [T]
@@ -30,6 +33,10 @@ struct EpisodeData {
   std::vector<float> gt_flow;
 
   const float* action(int t, int action_dim) const { return actions.data() + t * action_dim; }
+  // The action that was stepped at t: what a replay must step to reproduce the episode.
+  const float* executed_action(int t, int action_dim) const {
+    return (executed_actions.empty() ? actions.data() : executed_actions.data()) + t * action_dim;
+  }
   const std::uint8_t* frame(int t, int height, int width) const {
     return rgb.data() + static_cast<size_t>(t) * height * width * 3;
   }

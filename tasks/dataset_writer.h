@@ -31,7 +31,10 @@ struct EpisodeRecord {
   std::uint64_t seed = 0;
   int num_steps = 0;                       // T
   int action_dim = 0;
-  std::vector<float> actions;              // [T, A]
+  std::vector<float> actions;              // [T, A]: the expert's labels
+  // [T, A], only when action noise made the stepped actions differ from the labels; empty
+  // otherwise (then the labels are what was stepped).
+  std::vector<float> executed_actions;
   std::vector<std::uint8_t> terminated;    // [T] 0/1
   std::vector<std::uint8_t> truncated;     // [T]
   std::vector<std::uint8_t> success;       // [T]

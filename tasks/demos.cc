@@ -1,5 +1,6 @@
 #include "tasks/demos.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 
@@ -29,8 +30,10 @@ void AppendState(const sim::WorldState& s, EpisodeRecord* r) {
 void AppendObs(const Observation& o, EpisodeRecord* r) {
   for (int i = 0; i < o.qpos.size(); ++i) r->qpos.push_back(static_cast<float>(o.qpos[i]));
   for (int i = 0; i < o.qvel.size(); ++i) r->qvel.push_back(static_cast<float>(o.qvel[i]));
-  for (int i = 0; i < o.tcp_pose.size(); ++i) r->tcp_pose.push_back(static_cast<float>(o.tcp_pose[i]));
-  for (int i = 0; i < o.goal_pos.size(); ++i) r->goal_pos.push_back(static_cast<float>(o.goal_pos[i]));
+  for (int i = 0; i < o.tcp_pose.size(); ++i)
+    r->tcp_pose.push_back(static_cast<float>(o.tcp_pose[i]));
+  for (int i = 0; i < o.goal_pos.size(); ++i)
+    r->goal_pos.push_back(static_cast<float>(o.goal_pos[i]));
   if (!o.rgb.empty()) {
     MTP_CHECK(o.rgb.type() == CV_8UC3 && o.rgb.isContinuous(), "rgb must be continuous CV_8UC3");
     r->rgb.insert(r->rgb.end(), o.rgb.data, o.rgb.data + o.rgb.total() * 3);
@@ -38,12 +41,15 @@ void AppendObs(const Observation& o, EpisodeRecord* r) {
 }
 }  // namespace
 
-ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
-                               EpisodeRecord* record) {
+ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps, EpisodeRecord* record,
+                               double action_noise) {
   Observation obs = env.Reset(seed);
   auto expert = env.task().MakeExpert();
   std::mt19937_64 rng = ExpertRng(seed);
   expert->Reset(env.world(), rng);
+  constexpr std::uint64_t kNoiseSalt = 0xD1B54A32D192ED03ull;  // apart from the expert's stream
+  std::mt19937_64 noise_rng(seed ^ kNoiseSalt);
+  std::normal_distribution<double> noise(0.0, action_noise > 0.0 ? action_noise : 1.0);
   if (record != nullptr) {
     *record = EpisodeRecord();
     record->seed = seed;
@@ -58,12 +64,22 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
     // Actions are stored as float32: step with exactly the stored values so that replay from
     // the file reproduces the episode bit for bit.
     const Eigen::VectorXd action = expert->Act(env.world()).cast<float>().cast<double>();
-    StepResult r = env.Step(action);
+    Eigen::VectorXd executed = action;
+    if (action_noise > 0.0) {
+      for (int i = 0; i + 1 < executed.size(); ++i)  // the last dimension is the gripper
+        executed[i] = std::clamp(executed[i] + noise(noise_rng), -1.0, 1.0);
+      executed = executed.cast<float>().cast<double>();
+    }
+    StepResult r = env.Step(executed);
     ep.steps = t + 1;
     if (r.success && ep.first_success_step < 0) ep.first_success_step = t + 1;
     ep.success = ep.success || r.success;
     if (record != nullptr) {
-      for (int i = 0; i < action.size(); ++i) record->actions.push_back(static_cast<float>(action[i]));
+      for (int i = 0; i < action.size(); ++i)
+        record->actions.push_back(static_cast<float>(action[i]));
+      if (action_noise > 0.0)
+        for (int i = 0; i < executed.size(); ++i)
+          record->executed_actions.push_back(static_cast<float>(executed[i]));
       record->success.push_back(r.success);
       record->terminated.push_back(r.success);
       record->truncated.push_back(r.truncated);
@@ -76,6 +92,11 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
   return ep;
 }
 
+void CheckActionNoise(double sigma) {
+  if (!(sigma >= 0.0 && sigma <= 1.0))  // also rejects NaN
+    throw InputError(Msg("--action-noise must be in [0, 1] (action units), got ", sigma));
+}
+
 void DemoConfig::Describe(ConfigFields* f) {
   f->Add("task", &task);
   f->Add("episodes", &episodes);
@@ -83,17 +104,18 @@ void DemoConfig::Describe(ConfigFields* f) {
   f->Add("out_dir", &out_dir);
   f->Add("force", &force);
   f->Add("extra_steps", &extra_steps);
+  f->Add("action_noise", &action_noise);
 }
 
 void DemoConfig::Validate() const {
   MakeTask(task);
   if (episodes <= 0) throw InputError(Msg("--episodes must be > 0, got ", episodes));
   if (seed_start >= kFirstEvalSeed)
-    throw InputError(Msg("--seed-start must be < ", kFirstEvalSeed,
-                         " (seeds from ", kFirstEvalSeed, " on are evaluation seeds), got ",
-                         seed_start));
+    throw InputError(Msg("--seed-start must be < ", kFirstEvalSeed, " (seeds from ", kFirstEvalSeed,
+                         " on are evaluation seeds), got ", seed_start));
   if (out_dir.empty()) throw InputError("--out must name an output folder");
   if (extra_steps < 0) throw InputError(Msg("extra_steps must be >= 0, got ", extra_steps));
+  CheckActionNoise(action_noise);
 }
 
 void CheckOutputFolder(const std::string& dir, bool force) {
@@ -102,7 +124,8 @@ void CheckOutputFolder(const std::string& dir, bool force) {
   if (!fs::is_directory(dir, ec))
     throw InputError(Msg("output '", dir, "' exists and is not a folder"));
   if (!fs::is_empty(dir, ec) && !force)
-    throw InputError(Msg("output folder '", dir, "' already exists and is not empty "
+    throw InputError(Msg("output folder '", dir,
+                         "' already exists and is not empty "
                          "(use --force to overwrite)"));
 }
 
@@ -140,7 +163,8 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
       throw InputError(Msg("only ", stats.kept, " of ", config.episodes,
                            " successful episodes from demonstration seeds ", config.seed_start,
                            "..", kFirstEvalSeed - 1));
-    const ExpertEpisode ep = RunExpertEpisode(env, seed, config.extra_steps, &record);
+    const ExpertEpisode ep =
+        RunExpertEpisode(env, seed, config.extra_steps, &record, config.action_noise);
     ++stats.tried;
     tried_seeds.push_back(seed);
     if (ep.success) {
@@ -156,23 +180,21 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   stats.mean_steps = stats.kept > 0 ? steps_sum / stats.kept : 0.0;
   nlohmann::json extra;
   extra["source_type"] = "scripted_expert";
-  extra["source_desc"] =
-      "mtpbench closed-loop privileged-state scripted expert (" + info.task +
-      "), Bullet physics; only successful episodes kept";
+  extra["source_desc"] = "mtpbench closed-loop privileged-state scripted expert (" + info.task +
+                         "), Bullet physics; only successful episodes kept";
   extra["seeds_tried"] = tried_seeds;
   extra["seeds_failed"] = stats.failed_seeds;
   extra["rgb"] = renderer != nullptr;
+  extra["action_noise"] = config.action_noise;
   // What made the data: the physics settings and the build, as every run records.
   extra["physics_yaml"] = ToYamlText(env.config().world);
   extra["commit"] = BuildCommit();
   stats.h5_path = writer.Finish(extra);
-  stats.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
 
-std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path,
-                                         const std::string& expect_task,
+std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path, const std::string& expect_task,
                                          const std::string& expect_control_mode) {
   ReadOptions opt;
   opt.expect_task = expect_task;
@@ -211,7 +233,7 @@ std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path,
     env.SetState(s);
     for (int t = 0; t < e.num_steps; ++t) {
       Eigen::VectorXd a(d.info.action_dim);
-      for (int i = 0; i < d.info.action_dim; ++i) a[i] = e.action(t, d.info.action_dim)[i];
+      for (int i = 0; i < d.info.action_dim; ++i) a[i] = e.executed_action(t, d.info.action_dim)[i];
       const StepResult res = env.Step(a);
       r.replayed_success = r.replayed_success || res.success;
       const sim::WorldState now = env.world().GetState();
@@ -221,7 +243,8 @@ std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path,
           r.max_state_deviation =
               std::max(r.max_state_deviation, std::abs(now.actors[k][c] - ref.actors[k][c]));
       for (int c = 0; c < 31; ++c)
-        r.max_state_deviation = std::max(r.max_state_deviation, std::abs(now.robot[c] - ref.robot[c]));
+        r.max_state_deviation =
+            std::max(r.max_state_deviation, std::abs(now.robot[c] - ref.robot[c]));
     }
     out.push_back(r);
   }

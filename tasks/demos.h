@@ -25,13 +25,23 @@ std::mt19937_64 ExpertRng(std::uint64_t seed);
 // One expert episode on `seed`, optionally recorded. The expert draws its own variation from
 // ExpertRng(seed). The episode ends `extra_steps` after the first success or
 // at max_episode_steps.
+//
+// `action_noise` > 0 makes the demonstrations DART-style (noise injection with recovery labels):
+// every step executes the expert's action plus Gaussian noise of that standard deviation on the
+// arm dimensions (action units, clipped to [-1, 1]; the gripper is not perturbed), and records
+// the expert's own action as the label. The expert is closed loop, so its labels are the
+// corrections from the perturbed states a policy will also visit. The noise has its own stream,
+// derived from `seed`, apart from the task's and the expert's.
 struct ExpertEpisode {
   bool success = false;
   int steps = 0;
   int first_success_step = -1;  // 1-based step of the first success, -1 if none
 };
 ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
-                               EpisodeRecord* record = nullptr);
+                               EpisodeRecord* record = nullptr, double action_noise = 0.0);
+
+// InputError unless 0 <= sigma <= 1 (the action noise's standard deviation, action units).
+void CheckActionNoise(double sigma);
 
 struct DemoConfig {
   std::string task = "PushCube";
@@ -40,6 +50,7 @@ struct DemoConfig {
   std::string out_dir;
   bool force = false;                // overwrite an existing output folder
   int extra_steps = 2;               // steps recorded after the first success
+  double action_noise = 0.0;         // DART noise std on the executed arm actions; 0 = off
   void Validate() const;             // InputError naming the bad field
   void Describe(ConfigFields* f);    // its fields for YAML (common/config_fields.h)
 };

@@ -40,7 +40,8 @@ void Measure(const DemosArgs& a) {
   std::vector<std::uint64_t> failed;
   for (int i = 0; i < a.measure; ++i) {
     const std::uint64_t seed = a.demo.seed_start + i;
-    const tasks::ExpertEpisode ep = tasks::RunExpertEpisode(env, seed, 0);
+    const tasks::ExpertEpisode ep =
+        tasks::RunExpertEpisode(env, seed, 0, nullptr, a.demo.action_noise);
     if (ep.success) {
       ++ok;
       steps += ep.first_success_step;
@@ -54,6 +55,7 @@ void Measure(const DemosArgs& a) {
                       {"control_mode", env.control_mode()},
                       {"seed_start", a.demo.seed_start},
                       {"episodes", a.measure},
+                      {"action_noise", a.demo.action_noise},
                       {"success_rate", static_cast<double>(ok) / a.measure},
                       {"mean_steps_to_success", ok ? steps / ok : 0.0},
                       {"max_episode_steps", env.max_episode_steps()},
@@ -64,6 +66,7 @@ void Measure(const DemosArgs& a) {
 void Run(const DemosArgs& a) {
   tasks::MakeTask(a.demo.task);  // unknown task: one-line error before anything else
   if (a.measure > 0) {
+    tasks::CheckActionNoise(a.demo.action_noise);
     Measure(a);
     return;
   }
@@ -102,6 +105,9 @@ void AddDemosCommand(CLI::App& app) {
   cmd->add_option("--seed-start", args->demo.seed_start,
                   "first episode seed (demonstration seeds stay < 10000)");
   cmd->add_flag("--force", args->demo.force, "overwrite an existing output folder");
+  cmd->add_option("--action-noise", args->demo.action_noise,
+                  "DART noise: std of Gaussian noise on the executed arm actions (action units), "
+                  "labels stay the expert's corrections (default 0 = off)");
   cmd->add_flag("--no-rgb", args->no_rgb, "store no images (no EGL needed)");
   cmd->add_option("--device", args->device, "render device: auto, software or an EGL index");
   cmd->add_option("--measure", args->measure,

@@ -57,7 +57,7 @@ void AttachGroundTruthFlow(tasks::Dataset* dataset, const std::string& egl_devic
     ep.gt_flow.assign(static_cast<size_t>(ep.num_steps) * h * w * 2, 0.0f);
     for (int t = 0; t <= ep.num_steps; ++t) {
       if (t > 0) {
-        env.Step(Eigen::Map<const Eigen::VectorXf>(ep.action(t - 1, a_dim), a_dim).cast<double>(),
+        env.Step(Eigen::Map<const Eigen::VectorXf>(ep.executed_action(t - 1, a_dim), a_dim).cast<double>(),
                  /*render=*/false);
         const at::Tensor f = tracker.Observe(env, &rgb);
         std::memcpy(ep.gt_flow.data() + static_cast<size_t>(t - 1) * h * w * 2, f.data_ptr<float>(),

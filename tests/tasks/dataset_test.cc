@@ -1,13 +1,16 @@
 // HDF5 dataset round trip, replay from stored states, and bad-input handling of the reader.
+#include "tasks/dataset.h"
+
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <utility>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "common/error.h"
-#include "tasks/dataset.h"
 #include "tasks/demos.h"
 
 namespace mtp::tasks {
@@ -18,9 +21,10 @@ namespace fs = std::filesystem;
 class DatasetTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("mtp_dataset_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() /
+        ("mtp_dataset_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -29,7 +33,7 @@ class DatasetTest : public ::testing::Test {
   // Writes `n` expert episodes of `task` from seeds seed_start, seed_start + 1, ... (images: a
   // deterministic pattern, no renderer).
   std::string Write(const std::string& task, int n, std::vector<EpisodeRecord>* records,
-                    std::uint64_t seed_start = 100) {
+                    std::uint64_t seed_start = 100, double action_noise = 0.0) {
     EnvConfig cfg;
     cfg.task = task;
     Env env(cfg);
@@ -45,10 +49,11 @@ class DatasetTest : public ::testing::Test {
     DatasetWriter writer(dir_.string(), info);
     for (int i = 0; i < n; ++i) {
       EpisodeRecord r;
-      RunExpertEpisode(env, seed_start + i, 2, &r);
+      RunExpertEpisode(env, seed_start + i, 2, &r, action_noise);
       r.episode_id = i;
       r.rgb.resize(static_cast<size_t>(r.num_steps + 1) * 8 * 8 * 3);
-      for (size_t k = 0; k < r.rgb.size(); ++k) r.rgb[k] = static_cast<std::uint8_t>((k * 7 + i) % 251);
+      for (size_t k = 0; k < r.rgb.size(); ++k)
+        r.rgb[k] = static_cast<std::uint8_t>((k * 7 + i) % 251);
       writer.Add(r);
       records->push_back(r);
     }
@@ -142,10 +147,63 @@ TEST_F(DatasetTest, ReplayReproducesStatesAndSuccess) {
   }
 }
 
+// Action noise (DART): the file keeps the expert's labels and the stepped actions apart; a replay
+// steps the stored executed actions and reproduces the episode exactly, and the labels are the
+// expert's corrections, not the noisy actions. Without noise nothing extra is stored.
+TEST_F(DatasetTest, ActionNoiseStoresExecutedActionsThatReplay) {
+  std::vector<EpisodeRecord> clean, noisy;
+  Write("PushCube", 1, &clean, 100);
+  fs::remove_all(dir_);
+  fs::create_directories(dir_);
+  const std::string path = Write("PushCube", 2, &noisy, 100, 0.1);
+  EXPECT_TRUE(clean[0].executed_actions.empty());
+  const Dataset d = ReadDataset(path);
+  ASSERT_EQ(d.episodes.size(), 2u);
+  const int a_dim = d.info.action_dim;
+  for (const auto& e : d.episodes) {
+    ASSERT_EQ(e.executed_actions.size(), e.actions.size());
+    double max_noise = 0.0, sum_sq = 0.0;
+    int n = 0;
+    for (int t = 0; t < e.num_steps; ++t) {
+      for (int i = 0; i < a_dim; ++i) {
+        const double dn = e.executed_action(t, a_dim)[i] - e.action(t, a_dim)[i];
+        EXPECT_LE(std::abs(e.executed_action(t, a_dim)[i]), 1.0f);
+        if (i == a_dim - 1) {
+          EXPECT_EQ(dn, 0.0) << "the gripper is not perturbed";
+          continue;
+        }
+        max_noise = std::max(max_noise, std::abs(dn));
+        if (std::abs(e.action(t, a_dim)[i]) < 0.8) {  // away from the clip
+          sum_sq += dn * dn;
+          ++n;
+        }
+      }
+    }
+    ASSERT_GT(n, 20);
+    // The unclipped perturbations have about the requested standard deviation.
+    EXPECT_NEAR(std::sqrt(sum_sq / n), 0.1, 0.03);
+    EXPECT_GT(max_noise, 0.1);
+  }
+  // The perturbed episode goes elsewhere than the clean one of the same seed.
+  EXPECT_NE(noisy[0].actions, clean[0].actions);
+  const auto rep = ReplayDataset(path);
+  for (const auto& e : rep) EXPECT_EQ(e.max_state_deviation, 0.0) << "episode " << e.episode_id;
+  // Same seed, same noise: the dataset is reproducible.
+  std::vector<EpisodeRecord> again;
+  fs::remove_all(dir_);
+  fs::create_directories(dir_);
+  Write("PushCube", 1, &again, 100, 0.1);
+  EXPECT_EQ(again[0].executed_actions, noisy[0].executed_actions);
+  EXPECT_EQ(again[0].actions, noisy[0].actions);
+  EXPECT_THROW(CheckActionNoise(-0.1), InputError);
+  EXPECT_THROW(CheckActionNoise(std::nan("")), InputError);
+}
+
 TEST_F(DatasetTest, BadFilesGiveOneLineInputErrors) {
   std::vector<EpisodeRecord> recs;
   const std::string path = Write("PushCube", 1, &recs);
-  auto expect_input_error = [](const std::string& p, const ReadOptions& o, const std::string& what) {
+  auto expect_input_error = [](const std::string& p, const ReadOptions& o,
+                               const std::string& what) {
     try {
       ReadDataset(p, o);
       ADD_FAILURE() << "no error for " << what;
