@@ -5,11 +5,13 @@
 #include <cstring>
 #include <fstream>
 
+#include "common/config_fields.h"
+
 namespace mtp {
 
 YAML::Node LoadYamlFile(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw SystemError(Msg("cannot read config '", path, "': ", std::strerror(errno)));
+  if (!in) throw InputError(Msg("cannot read config '", path, "': ", std::strerror(errno)));
   try {
     return YAML::Load(in);
   } catch (const YAML::Exception& e) {
@@ -23,10 +25,9 @@ void RejectUnknownKeys(const YAML::Node& node, const std::string& where,
   for (const auto& kv : node) {
     const auto key = kv.first.as<std::string>();
     if (!known.count(key)) {
-      std::string list;
-      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-      throw InputError(Msg("unknown config key '", where.empty() ? key : where + "." + key,
-                           "' (known: ", list, ")"));
+      throw InputError(
+          Msg("unknown config key '", where.empty() ? key : where + "." + key,
+              "' (known: ", JoinNames(std::vector<std::string>(known.begin(), known.end())), ")"));
     }
   }
 }

@@ -13,7 +13,7 @@
 
 namespace mtp {
 
-// Loads a YAML file; throws SystemError if unreadable and InputError if malformed.
+// Loads a YAML file; throws InputError if it is missing, unreadable or malformed.
 YAML::Node LoadYamlFile(const std::string& path);
 
 // Reads `node[key]` into `*value` if present (the default stays otherwise). `where` prefixes the

@@ -1,5 +1,7 @@
 #include "flow/cache.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -11,7 +13,6 @@
 #include <mutex>
 #include <opencv2/core/utility.hpp>
 #include <thread>
-#include <unistd.h>
 
 #include "common/error.h"
 #include "common/progress.h"
@@ -67,7 +68,8 @@ cv::Mat FlowCache::Flow(int e, int t) const {
   cv::Mat f(height_, width_, CV_32FC2);
   float* out = f.ptr<float>();
   const float inv = 1.0f / kFlowCacheScale;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(height_) * width_ * 2; ++i) out[i] = d[i] * inv;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(height_) * width_ * 2; ++i)
+    out[i] = d[i] * inv;
   return f;
 }
 
@@ -197,7 +199,7 @@ void WriteFlowCache(const std::string& path, const FlowCache& c) {
 
 FlowCache ReadFlowCache(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw SystemError(Msg("cannot read flow cache '", path, "': ", std::strerror(errno)));
+  if (!in) throw InputError(Msg("cannot read flow cache '", path, "': ", std::strerror(errno)));
   char magic[8] = {};
   in.read(magic, sizeof magic);
   if (!in || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
@@ -206,16 +208,16 @@ FlowCache ReadFlowCache(const std::string& path) {
   FlowCache c;
   Get(in, &version, path);
   if (version != kFlowCacheVersion)
-    throw InputError(Msg("flow cache '", path, "' has version ", version, ", expected ",
-                         kFlowCacheVersion));
+    throw InputError(
+        Msg("flow cache '", path, "' has version ", version, ", expected ", kFlowCacheVersion));
   Get(in, &c.params_hash_, path);
   Get(in, &c.fingerprint_, path);
   Get(in, &h, path);
   Get(in, &w, path);
   Get(in, &n, path);
   if (h < 1 || w < 1 || h > 1 << 14 || w > 1 << 14 || n > 1 << 24)
-    throw InputError(Msg("flow cache '", path, "' has a bad header (", w, "x", h, ", ", n,
-                         " episodes)"));
+    throw InputError(
+        Msg("flow cache '", path, "' has a bad header (", w, "x", h, ", ", n, " episodes)"));
   c.height_ = static_cast<int>(h);
   c.width_ = static_cast<int>(w);
   std::vector<std::uint32_t> counts(n);
@@ -240,9 +242,8 @@ FlowCache ReadFlowCache(const std::string& path) {
 }
 
 FlowCache LoadOrBuildFlowCache(const std::string& dataset_path,
-                               const std::vector<FrameSequence>& episodes,
-                               const FlowConfig& config, int threads, bool progress,
-                               bool* built) {
+                               const std::vector<FrameSequence>& episodes, const FlowConfig& config,
+                               int threads, bool progress, bool* built) {
   const std::string path = FlowCachePath(dataset_path, config);
   if (std::ifstream(path).good()) {
     try {

@@ -73,16 +73,15 @@ FlowCache ComputeFlowCache(const std::vector<FrameSequence>& episodes, const Flo
                            int threads = 2, bool progress = false);
 // Atomic write (temporary file + rename). SystemError on I/O failure.
 void WriteFlowCache(const std::string& path, const FlowCache& cache);
-// Reads a cache file. SystemError if unreadable; InputError naming the file if it is not a
-// flow cache, has another version, or is truncated.
+// Reads a cache file. InputError naming the file if it is missing or unreadable, is not a flow
+// cache, has another version, or is truncated.
 FlowCache ReadFlowCache(const std::string& path);
 
 // Loads the cache beside `dataset_path` if it exists and matches (params hash, fingerprint,
 // episode and flow counts, frame size); otherwise computes it and writes it there. *built (if
 // given) says whether it was computed.
 FlowCache LoadOrBuildFlowCache(const std::string& dataset_path,
-                               const std::vector<FrameSequence>& episodes,
-                               const FlowConfig& config, int threads = 2, bool progress = false,
-                               bool* built = nullptr);
+                               const std::vector<FrameSequence>& episodes, const FlowConfig& config,
+                               int threads = 2, bool progress = false, bool* built = nullptr);
 
 }  // namespace mtp::flow

@@ -46,7 +46,7 @@ void WriteFlo(const std::string& path, const cv::Mat& flow) {
 
 cv::Mat ReadFlo(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw SystemError(Msg("cannot read '", path, "': ", std::strerror(errno)));
+  if (!in) throw InputError(Msg("cannot read '", path, "': ", std::strerror(errno)));
   float magic = 0;
   std::int32_t w = 0, h = 0;
   in.read(reinterpret_cast<char*>(&magic), 4);
@@ -54,7 +54,8 @@ cv::Mat ReadFlo(const std::string& path) {
   in.read(reinterpret_cast<char*>(&h), 4);
   if (!in) throw InputError(Msg("'", path, "' is not a .flo file: shorter than its header"));
   if (magic != kFloMagic)
-    throw InputError(Msg("'", path, "' is not a .flo file: bad magic ", magic, " (want 202021.25)"));
+    throw InputError(
+        Msg("'", path, "' is not a .flo file: bad magic ", magic, " (want 202021.25)"));
   if (w <= 0 || h <= 0 || w > 1 << 15 || h > 1 << 15)
     throw InputError(Msg("'", path, "' has a bad flow size ", w, "x", h));
   cv::Mat flow(h, w, CV_32FC2);
@@ -62,7 +63,8 @@ cv::Mat ReadFlo(const std::string& path) {
   if (!in)
     throw InputError(Msg("'", path, "' is truncated: expected ", w, "x", h, " flow vectors"));
   in.peek();
-  if (!in.eof()) throw InputError(Msg("'", path, "' has trailing bytes after its ", w, "x", h, " flow"));
+  if (!in.eof())
+    throw InputError(Msg("'", path, "' has trailing bytes after its ", w, "x", h, " flow"));
   return flow;
 }
 

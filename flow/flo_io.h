@@ -12,8 +12,8 @@ namespace mtp::flow {
 // Writes `flow` (CV_32FC2) to `path`. InputError for a wrong type or empty flow; SystemError
 // if the file cannot be written.
 void WriteFlo(const std::string& path, const cv::Mat& flow);
-// Reads a .flo file as CV_32FC2. SystemError if unreadable; InputError naming the file if the
-// magic, the size or the length is wrong.
+// Reads a .flo file as CV_32FC2. InputError naming the file if it is missing or unreadable, or
+// if the magic, the size or the length is wrong.
 cv::Mat ReadFlo(const std::string& path);
 
 // Colour-wheel visualisation (Middlebury colour coding): hue = direction, saturation = length

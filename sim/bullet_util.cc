@@ -1,56 +1,39 @@
 #include "sim/bullet_util.h"
 
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 #include <BulletCollision/CollisionDispatch/btBoxBoxDetector.h>
 #include <BulletCollision/CollisionDispatch/btCollisionObjectWrapper.h>
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
 
 #include <algorithm>
+#include <assimp/Importer.hpp>
 #include <cmath>
 
 #include "common/error.h"
-#include "common/config.h"
+#include "sim/mesh_file.h"
 
 namespace mtp::sim::internal {
 namespace {
 
-std::string MeshFile(const std::string& path) {
-  if (path.empty() || path[0] == '/') return path;
-  return AssetPath(path);
-}
-
-// Loads all triangles of a mesh file, scaled; throws InputError if unreadable.
+// Loads all triangles of a mesh file, scaled; throws InputError if missing or unreadable.
 std::vector<Eigen::Vector3d> LoadTriangles(const Shape& shape, const std::string& where) {
   Assimp::Importer importer;
-  const std::string file = MeshFile(shape.mesh_path);
-  const aiScene* scene = importer.ReadFile(file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
-  if (!scene || !scene->mRootNode)
-    throw InputError(Msg(where, ": cannot read mesh '", file, "': ", importer.GetErrorString()));
+  const aiScene& scene =
+      ReadMeshFile(importer, shape.mesh_path, aiProcess_JoinIdenticalVertices, where);
   std::vector<Eigen::Vector3d> tris;
-  // Node transforms are applied so that multi-part files keep their layout.
-  std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack{{scene->mRootNode, aiMatrix4x4()}};
-  while (!stack.empty()) {
-    auto [node, parent] = stack.back();
-    stack.pop_back();
-    aiMatrix4x4 t = parent * node->mTransformation;
-    for (unsigned m = 0; m < node->mNumMeshes; ++m) {
-      const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
-      for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-        const aiFace& face = mesh->mFaces[f];
-        if (face.mNumIndices != 3) continue;
-        for (int k = 0; k < 3; ++k) {
-          aiVector3D v = t * mesh->mVertices[face.mIndices[k]];
-          tris.emplace_back(v.x * shape.size.x(), v.y * shape.size.y(), v.z * shape.size.z());
-        }
+  ForEachMesh(scene, [&](const aiMesh& mesh, const aiMatrix4x4& t) {
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      for (int k = 0; k < 3; ++k) {
+        const aiVector3D v = t * mesh.mVertices[face.mIndices[k]];
+        tris.emplace_back(v.x * shape.size.x(), v.y * shape.size.y(), v.z * shape.size.z());
       }
     }
-    for (unsigned c = 0; c < node->mNumChildren; ++c) stack.push_back({node->mChildren[c], t});
-  }
-  if (tris.empty()) throw InputError(Msg(where, ": mesh '", file, "' has no triangles"));
+  });
   return tris;
 }
 
@@ -62,7 +45,8 @@ void RequirePositive(const Eigen::Vector3d& v, int n, const std::string& where) 
 
 }  // namespace
 
-std::unique_ptr<btCollisionShape> MakeShape(const Shape& shape, double margin, const std::string& where) {
+std::unique_ptr<btCollisionShape> MakeShape(const Shape& shape, double margin,
+                                            const std::string& where) {
   std::unique_ptr<btCollisionShape> s;
   switch (shape.type) {
     case ShapeType::kBox:
@@ -79,7 +63,8 @@ std::unique_ptr<btCollisionShape> MakeShape(const Shape& shape, double margin, c
       return s;
     case ShapeType::kCylinder:
       RequirePositive(shape.size, 2, where);
-      s = std::make_unique<btCylinderShapeZ>(btVector3(shape.size.x(), shape.size.x(), shape.size.y()));
+      s = std::make_unique<btCylinderShapeZ>(
+          btVector3(shape.size.x(), shape.size.x(), shape.size.y()));
       break;
     case ShapeType::kMesh: {
       RequirePositive(shape.size, 3, where);
@@ -104,19 +89,24 @@ std::unique_ptr<btCollisionShape> MakeShape(const Shape& shape, double margin, c
 double ShapeVolume(const Shape& shape, const std::string& where) {
   const Eigen::Vector3d& z = shape.size;
   switch (shape.type) {
-    case ShapeType::kBox: return 8 * z.x() * z.y() * z.z();
-    case ShapeType::kSphere: return 4.0 / 3.0 * M_PI * std::pow(z.x(), 3);
+    case ShapeType::kBox:
+      return 8 * z.x() * z.y() * z.z();
+    case ShapeType::kSphere:
+      return 4.0 / 3.0 * M_PI * std::pow(z.x(), 3);
     case ShapeType::kCapsule:
       return M_PI * z.x() * z.x() * 2 * z.y() + 4.0 / 3.0 * M_PI * std::pow(z.x(), 3);
-    case ShapeType::kCylinder: return M_PI * z.x() * z.x() * 2 * z.y();
+    case ShapeType::kCylinder:
+      return M_PI * z.x() * z.x() * 2 * z.y();
     case ShapeType::kMesh: {
       auto tris = LoadTriangles(shape, where);
       double v = 0;
-      for (size_t i = 0; i + 2 < tris.size(); i += 3) v += tris[i].dot(tris[i + 1].cross(tris[i + 2])) / 6.0;
+      for (size_t i = 0; i + 2 < tris.size(); i += 3)
+        v += tris[i].dot(tris[i + 1].cross(tris[i + 2])) / 6.0;
       return std::abs(v);
     }
     case ShapeType::kPlane:
-    case ShapeType::kTarget: return 0;
+    case ShapeType::kTarget:
+      return 0;
   }
   return 0;
 }
@@ -179,13 +169,14 @@ void ImplicitPdDrive::createConstraintRows(btMultiBodyConstraintArray& rows,
     row.m_appliedImpulse = warm;
     const int ndof = m_bodyA->getNumDofs() + 6;
     const double* unit = &data.m_deltaVelocitiesUnitImpulse[row.m_jacAindex];
-    for (int i = 0; i < ndof; ++i) data.m_deltaVelocities[row.m_deltaVelAindex + i] += unit[i] * warm;
+    for (int i = 0; i < ndof; ++i)
+      data.m_deltaVelocities[row.m_deltaVelAindex + i] += unit[i] * warm;
     m_bodyA->applyDeltaVeeMultiDof2(unit, warm);
   }
 }
 
-SpeculativeJointLimit::SpeculativeJointLimit(btMultiBody* body, int link, double lower, double upper,
-                                             double erp)
+SpeculativeJointLimit::SpeculativeJointLimit(btMultiBody* body, int link, double lower,
+                                             double upper, double erp)
     : btMultiBodyConstraint(body, body, link, link, 2, true, MULTIBODY_CONSTRAINT_LIMIT),
       lower_(lower),
       upper_(upper),
@@ -200,7 +191,8 @@ void SpeculativeJointLimit::finalizeMultiDof() {
 }
 
 int SpeculativeJointLimit::getIslandIdA() const {
-  if (m_bodyA->getLink(m_linkA).m_collider) return m_bodyA->getLink(m_linkA).m_collider->getIslandTag();
+  if (m_bodyA->getLink(m_linkA).m_collider)
+    return m_bodyA->getLink(m_linkA).m_collider->getIslandTag();
   for (int i = 0; i < m_bodyA->getNumLinks(); ++i)
     if (m_bodyA->getLink(i).m_collider) return m_bodyA->getLink(i).m_collider->getIslandTag();
   return -1;
@@ -244,9 +236,14 @@ namespace {
 struct DeflatedResult : public btDiscreteCollisionDetectorInterface::Result {
   btDiscreteCollisionDetectorInterface::Result* out;
   double inflation;
-  void setShapeIdentifiersA(int part, int index) override { out->setShapeIdentifiersA(part, index); }
-  void setShapeIdentifiersB(int part, int index) override { out->setShapeIdentifiersB(part, index); }
-  void addContactPoint(const btVector3& normal_on_b, const btVector3& point_on_b, btScalar depth) override {
+  void setShapeIdentifiersA(int part, int index) override {
+    out->setShapeIdentifiersA(part, index);
+  }
+  void setShapeIdentifiersB(int part, int index) override {
+    out->setShapeIdentifiersB(part, index);
+  }
+  void addContactPoint(const btVector3& normal_on_b, const btVector3& point_on_b,
+                       btScalar depth) override {
     out->addContactPoint(normal_on_b, point_on_b - normal_on_b * inflation, depth + 2 * inflation);
   }
 };
@@ -267,7 +264,8 @@ CompleteBoxBoxAlgorithm::~CompleteBoxBoxAlgorithm() {
 
 void CompleteBoxBoxAlgorithm::processCollision(const btCollisionObjectWrapper* a,
                                                const btCollisionObjectWrapper* b,
-                                               const btDispatcherInfo& info, btManifoldResult* result) {
+                                               const btDispatcherInfo& info,
+                                               btManifoldResult* result) {
   if (!manifold_) return;
   const auto* box_a = static_cast<const btBoxShape*>(a->getCollisionShape());
   const auto* box_b = static_cast<const btBoxShape*>(b->getCollisionShape());
@@ -307,8 +305,10 @@ bool ManifoldLess(const btPersistentManifold* a, const btPersistentManifold* b) 
     const btManifoldPoint& pa = a->getContactPoint(i);
     const btManifoldPoint& pb = b->getContactPoint(i);
     for (int k = 0; k < 3; ++k) {
-      if (pa.m_localPointA[k] != pb.m_localPointA[k]) return pa.m_localPointA[k] < pb.m_localPointA[k];
-      if (pa.m_localPointB[k] != pb.m_localPointB[k]) return pa.m_localPointB[k] < pb.m_localPointB[k];
+      if (pa.m_localPointA[k] != pb.m_localPointA[k])
+        return pa.m_localPointA[k] < pb.m_localPointA[k];
+      if (pa.m_localPointB[k] != pb.m_localPointB[k])
+        return pa.m_localPointB[k] < pb.m_localPointB[k];
     }
   }
   return false;  // identical content: either order gives the same solver arithmetic
@@ -338,7 +338,8 @@ void CanonicalDispatcher::dispatchAllCollisionPairs(btOverlappingPairCache* pair
 
 void CanonicalSolver::SetConstraintOrder(btMultiBodyDynamicsWorld* world) {
   order_.clear();
-  for (int i = 0; i < world->getNumMultiBodyConstraints(); ++i) order_[world->getMultiBodyConstraint(i)] = i;
+  for (int i = 0; i < world->getNumMultiBodyConstraints(); ++i)
+    order_[world->getMultiBodyConstraint(i)] = i;
 }
 
 void CanonicalSolver::solveMultiBodyGroup(btCollisionObject** bodies, int num_bodies,
@@ -348,16 +349,18 @@ void CanonicalSolver::solveMultiBodyGroup(btCollisionObject** bodies, int num_bo
                                           int num_mb_constraints, const btContactSolverInfo& info,
                                           btIDebugDraw* debug, btDispatcher* dispatcher) {
   bodies_.assign(bodies, bodies + num_bodies);
-  std::sort(bodies_.begin(), bodies_.end(), [](const btCollisionObject* a, const btCollisionObject* b) {
-    return a->getWorldArrayIndex() < b->getWorldArrayIndex();
-  });
+  std::sort(bodies_.begin(), bodies_.end(),
+            [](const btCollisionObject* a, const btCollisionObject* b) {
+              return a->getWorldArrayIndex() < b->getWorldArrayIndex();
+            });
   manifolds_.assign(manifolds, manifolds + num_manifolds);
   std::sort(manifolds_.begin(), manifolds_.end(), ManifoldLess);
   mb_constraints_.assign(mb_constraints, mb_constraints + num_mb_constraints);
   std::sort(mb_constraints_.begin(), mb_constraints_.end(),
             [this](const btMultiBodyConstraint* a, const btMultiBodyConstraint* b) {
               auto ia = order_.find(a), ib = order_.find(b);
-              MTP_CHECK(ia != order_.end() && ib != order_.end(), "multibody constraint without order");
+              MTP_CHECK(ia != order_.end() && ib != order_.end(),
+                        "multibody constraint without order");
               return ia->second < ib->second;
             });
   MTP_CHECK(num_constraints == 0, "typed constraints are not used by mtp::sim::World");

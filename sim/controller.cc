@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "sim/kinematics.h"
 #include "sim/robot.h"
@@ -19,13 +20,17 @@ constexpr double kGripperOpen = 0.04;     // m, finger target at action +1
 // Throws InputError unless `a` has `dim` finite entries; returns it clipped to [-1, 1].
 Eigen::VectorXd CheckAndClip(const Eigen::VectorXd& a, int dim, const std::string& mode) {
   if (a.size() != dim)
-    throw InputError(Msg("action for control mode '", mode, "' must have ", dim, " values, got ", a.size()));
+    throw InputError(
+        Msg("action for control mode '", mode, "' must have ", dim, " values, got ", a.size()));
   for (int i = 0; i < dim; ++i)
-    if (!std::isfinite(a[i])) throw InputError(Msg("action[", i, "] is ", a[i], " (must be finite)"));
+    if (!std::isfinite(a[i]))
+      throw InputError(Msg("action[", i, "] is ", a[i], " (must be finite)"));
   return a.cwiseMax(-1.0).cwiseMin(1.0);
 }
 
-double GripperTarget(double a) { return kGripperClosed + (a + 1.0) * 0.5 * (kGripperOpen - kGripperClosed); }
+double GripperTarget(double a) {
+  return kGripperClosed + (a + 1.0) * 0.5 * (kGripperOpen - kGripperClosed);
+}
 
 class ControllerBase : public Controller {
  public:
@@ -46,7 +51,8 @@ class ControllerBase : public Controller {
   int dim_;
 };
 
-// ManiSkill's pd_joint_delta_pos (use_target=False): targets = current qpos + 0.1 a, clipped to limits.
+// ManiSkill's pd_joint_delta_pos (use_target=False): targets = current qpos + 0.1 a, clipped to
+// limits.
 class JointDeltaPos : public ControllerBase {
  public:
   JointDeltaPos() : ControllerBase("pd_joint_delta_pos", 8) {}
@@ -65,9 +71,11 @@ class JointPos : public ControllerBase {
   JointPos() : ControllerBase("pd_joint_pos", 8) {}
   void SetAction(const Eigen::VectorXd& action, Robot& robot) override {
     if (action.size() != dim_)
-      throw InputError(Msg("action for control mode '", name_, "' must have ", dim_, " values, got ", action.size()));
+      throw InputError(Msg("action for control mode '", name_, "' must have ", dim_,
+                           " values, got ", action.size()));
     for (int i = 0; i < dim_; ++i)
-      if (!std::isfinite(action[i])) throw InputError(Msg("action[", i, "] is ", action[i], " (must be finite)"));
+      if (!std::isfinite(action[i]))
+        throw InputError(Msg("action[", i, "] is ", action[i], " (must be finite)"));
     const Eigen::VectorXd lo = robot.lower_limits(), hi = robot.upper_limits();
     Eigen::Matrix<double, 7, 1> arm;
     for (int i = 0; i < 7; ++i) arm[i] = std::clamp(action[i], lo[i], hi[i]);
@@ -118,9 +126,8 @@ std::unique_ptr<Controller> MakeController(const std::string& mode) {
   if (mode == "pd_joint_pos") return std::make_unique<JointPos>();
   if (mode == "pd_ee_delta_pos") return std::make_unique<EeDelta>(false);
   if (mode == "pd_ee_delta_pose") return std::make_unique<EeDelta>(true);
-  std::string known;
-  for (const auto& m : ControllerModes()) known += (known.empty() ? "" : ", ") + m;
-  throw InputError(Msg("unknown control mode '", mode, "' (known: ", known, ")"));
+  throw InputError(
+      Msg("unknown control mode '", mode, "' (known: ", JoinNames(ControllerModes()), ")"));
 }
 
 }  // namespace mtp::sim

@@ -1,10 +1,11 @@
 // The Franka Panda as a btMultiBody built from its URDF (urdfdom), with PD position drives,
 // no gravity on robot links, and KDL kinematics of the same URDF.
-//
-// CONTRACT (sim/ owner implements). Joint order: panda_joint1..7, finger joint 1, finger joint 2.
+// Joint order: panda_joint1..7, finger joint 1, finger joint 2.
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -14,9 +15,22 @@ namespace mtp::sim {
 
 class Kinematics;  // sim/kinematics.h
 
+// The Panda rest pose, ManiSkill's: arm joints (rad) 0, pi/8, 0, -5pi/8, 0, 3pi/4, pi/4; both
+// fingers open at 0.04 m. A new World starts in it; tasks add noise to it at every reset.
+inline constexpr std::array<double, 9> kPandaRestQpos = {
+    0.0, M_PI / 8, 0.0, -5 * M_PI / 8, 0.0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04};
+// kPandaRestQpos as a vector (9 values).
+inline Eigen::VectorXd RestQpos() {
+  return Eigen::Map<const Eigen::VectorXd>(kPandaRestQpos.data(), kPandaRestQpos.size());
+}
+// The default base pose: (-0.615, 0, 0) m, identity rotation (every task but RollBall).
+inline Pose DefaultBasePose() {
+  return Pose{Eigen::Vector3d(-0.615, 0, 0), Eigen::Quaterniond::Identity()};
+}
+
 class Robot {
  public:
-  static constexpr int kDof = 9;      // 7 arm + 2 fingers
+  static constexpr int kDof = 9;  // 7 arm + 2 fingers
   static constexpr int kArmDof = 7;
 
   virtual ~Robot() = default;

@@ -137,8 +137,9 @@ class PandaRobot : public Robot {
         // A moving link without <inertial>: a small placeholder so the articulation is regular.
         m = 0.01;
         inertia = Eigen::Matrix3d::Identity() * 1e-5;
-        if (b != 0) spdlog::warn("robot URDF '{}': body of link '{}' has no mass, using 0.01 kg",
-                                 model_.source, model_.links[body_root[b]].name);
+        if (b != 0)
+          spdlog::warn("robot URDF '{}': body of link '{}' has no mass, using 0.01 kg",
+                       model_.source, model_.links[body_root[b]].name);
       }
       Eigen::Matrix3d rot = Eigen::Matrix3d::Identity();
       Eigen::Vector3d d = inertia.diagonal();
@@ -155,7 +156,8 @@ class PandaRobot : public Robot {
       com_frame_[b].linear() = rot;
       com_frame_[b].translation() = c;
     }
-    for (int l = 0; l < n; ++l) link_offset_.push_back(com_frame_[link_body_[l]].inverse() * link_in_root_[l]);
+    for (int l = 0; l < n; ++l)
+      link_offset_.push_back(com_frame_[link_body_[l]].inverse() * link_in_root_[l]);
 
     mb_ = std::make_unique<btMultiBody>(nb - 1, mass[0], ToBt(diag[0]), /*fixedBase=*/true,
                                         /*canSleep=*/false);
@@ -196,9 +198,9 @@ class PandaRobot : public Robot {
         if (link_body_[l] != b) continue;
         if (l == model_.left_finger_link || l == model_.right_finger_link) finger = true;
         for (const auto& cg : model_.links[l].collisions) {
-          auto shape = internal::MakeShape(cg.shape, cfg.contact_margin,
-                                           Msg("robot URDF '", model_.source, "' link '",
-                                               model_.links[l].name, "'"));
+          auto shape = internal::MakeShape(
+              cg.shape, cfg.contact_margin,
+              Msg("robot URDF '", model_.source, "' link '", model_.links[l].name, "'"));
           compound->addChildShape(ToBt(link_offset_[l] * cg.local.ToIsometry()), shape.get());
           child_shapes_.push_back(std::move(shape));
         }
@@ -232,7 +234,8 @@ class PandaRobot : public Robot {
       world_->addMultiBodyConstraint(drive.get());
       drives_[d] = std::move(drive);
       if (lk.lower > -1e8) {
-        auto limit = std::make_unique<internal::SpeculativeJointLimit>(mb_.get(), link, lk.lower, lk.upper);
+        auto limit =
+            std::make_unique<internal::SpeculativeJointLimit>(mb_.get(), link, lk.lower, lk.upper);
         limit->setMaxAppliedImpulse(1e4);
         world_->addMultiBodyConstraint(limit.get());
         limits_.push_back(std::move(limit));
@@ -240,7 +243,7 @@ class PandaRobot : public Robot {
       lower_[d] = lk.lower;
       upper_[d] = lk.upper;
     }
-    SetBasePose(Pose{Eigen::Vector3d(-0.615, 0, 0), Eigen::Quaterniond::Identity()});
+    SetBasePose(DefaultBasePose());
   }
 
   ~PandaRobot() override {
@@ -272,7 +275,8 @@ class PandaRobot : public Robot {
     dispatcher_->RequestClear();
   }
   // Exact restore of positions, velocities and targets (WorldState).
-  void SetJointState(const double* q, const double* v, const double* targets, const double* impulses) {
+  void SetJointState(const double* q, const double* v, const double* targets,
+                     const double* impulses) {
     for (int d = 0; d < kDof; ++d) {
       mb_->setJointPos(dof_mb_link_[d], q[d]);
       mb_->setJointVel(dof_mb_link_[d], v[d]);
@@ -318,9 +322,9 @@ class PandaRobot : public Robot {
     std::string n = name.rfind("panda/", 0) == 0 ? name.substr(6) : name;
     int i = model_.FindLink(n);
     if (i >= 0) return i;
-    std::string known;
-    for (const auto& l : model_.links) known += (known.empty() ? "" : ", ") + l.name;
-    throw InputError(Msg("robot has no link '", name, "' (links: ", known, ")"));
+    std::vector<std::string> known;
+    for (const auto& l : model_.links) known.push_back(l.name);
+    throw InputError(Msg("robot has no link '", name, "' (links: ", JoinNames(known), ")"));
   }
   Pose LinkPose(int i) const override { return Pose::FromIsometry(LinkIso(i)); }
   int left_finger_link() const override { return model_.left_finger_link; }
@@ -329,7 +333,9 @@ class PandaRobot : public Robot {
 
   // --- used by World ---
   const RobotModel& model() const { return model_; }
-  const btCollisionObject* link_collider(int link) const { return body_collider_[link_body_.at(link)]; }
+  const btCollisionObject* link_collider(int link) const {
+    return body_collider_[link_body_.at(link)];
+  }
   bool IsRobotCollider(const btCollisionObject* o) const {
     for (auto* c : body_collider_)
       if (c == o) return true;
@@ -360,12 +366,13 @@ class PandaRobot : public Robot {
  private:
   Eigen::Isometry3d LinkIso(int l) const {
     const int b = link_body_.at(l);
-    const btTransform t = b == 0 ? mb_->getBaseWorldTransform()
-                                 : mb_->getLink(b - 1).m_cachedWorldTransform;
+    const btTransform t =
+        b == 0 ? mb_->getBaseWorldTransform() : mb_->getLink(b - 1).m_cachedWorldTransform;
     return FromBt(t) * link_offset_[l];
   }
   void CheckVector(const Eigen::VectorXd& v, const char* what) const {
-    if (v.size() != kDof) throw InputError(Msg("robot ", what, " must have 9 values, got ", v.size()));
+    if (v.size() != kDof)
+      throw InputError(Msg("robot ", what, " must have 9 values, got ", v.size()));
     for (int i = 0; i < kDof; ++i)
       if (!std::isfinite(v[i])) throw InputError(Msg("robot ", what, "[", i, "] is ", v[i]));
   }
@@ -375,7 +382,7 @@ class PandaRobot : public Robot {
   RobotModel model_;
   std::unique_ptr<Kinematics> kin_;
   std::unique_ptr<btMultiBody> mb_;
-  std::vector<int> link_body_;                  // URDF link -> body (0 = base)
+  std::vector<int> link_body_;                   // URDF link -> body (0 = base)
   std::vector<Eigen::Isometry3d> link_in_root_;  // URDF link in its body's root link frame
   std::vector<Eigen::Isometry3d> com_frame_;     // body frame in its root link frame
   std::vector<Eigen::Isometry3d> link_offset_;   // URDF link in its body frame
@@ -439,12 +446,13 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   w.cfg = config;
   gCalculateCombinedFrictionCallback = &AverageFriction;
   w.dispatcher = std::make_unique<internal::CanonicalDispatcher>(&w.collision_config);
-  w.dispatcher->registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE, &w.box_box_cf);
+  w.dispatcher->registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE,
+                                            &w.box_box_cf);
   w.dispatcher->SetFreshEveryStep(true);
   w.broadphase = std::make_unique<btDbvtBroadphase>();
   w.solver = std::make_unique<internal::CanonicalSolver>();
   w.world = std::make_unique<btMultiBodyDynamicsWorld>(w.dispatcher.get(), w.broadphase.get(),
-                                                        w.solver.get(), &w.collision_config);
+                                                       w.solver.get(), &w.collision_config);
   // World gravity stays zero so the robot links feel none (ManiSkill disables it on the robot);
   // each actor gets its own gravity instead.
   w.world->setGravity(btVector3(0, 0, 0));
@@ -465,7 +473,8 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   w.table_shape->setMargin(config.contact_margin);
   {
     btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, w.table_shape.get());
-    ci.m_startWorldTransform.setOrigin(btVector3(0.5 * (kTableXMax + kTableXMin), 0, -0.5 * kTableThickness));
+    ci.m_startWorldTransform.setOrigin(
+        btVector3(0.5 * (kTableXMax + kTableXMin), 0, -0.5 * kTableThickness));
     ci.m_friction = config.default_friction;
     ci.m_restitution = config.default_restitution;
     w.table = std::make_unique<btRigidBody>(ci);
@@ -480,11 +489,11 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
     w.ground = std::make_unique<btRigidBody>(ci);
     w.world->addRigidBody(w.ground.get(), kGroupGround, kGroupActor);
   }
-  const std::string urdf = config.robot_urdf.empty() ? AssetPath("robots/panda/panda.urdf") : config.robot_urdf;
-  w.robot = std::make_unique<PandaRobot>(config, w.world.get(), w.dispatcher.get(), LoadRobotModel(urdf));
-  Eigen::VectorXd rest(9);
-  rest << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
-  w.robot->SetQpos(rest);
+  const std::string urdf =
+      config.robot_urdf.empty() ? AssetPath("robots/panda/panda.urdf") : config.robot_urdf;
+  w.robot =
+      std::make_unique<PandaRobot>(config, w.world.get(), w.dispatcher.get(), LoadRobotModel(urdf));
+  w.robot->SetQpos(RestQpos());
   w.solver->SetConstraintOrder(w.world.get());
 }
 
@@ -506,7 +515,8 @@ ActorId World::AddActor(const ActorSpec& spec) {
   if (spec.name.empty()) throw InputError("actor name must not be empty");
   for (const auto& a : w.actors)
     if (a.spec.name == spec.name) throw InputError(Msg(where, ": duplicate actor name"));
-  if (!(spec.friction >= 0)) throw InputError(Msg(where, ": friction must be >= 0, got ", spec.friction));
+  if (!(spec.friction >= 0))
+    throw InputError(Msg(where, ": friction must be >= 0, got ", spec.friction));
   if (!(spec.restitution >= 0 && spec.restitution <= 1))
     throw InputError(Msg(where, ": restitution must be in [0, 1], got ", spec.restitution));
   if (!spec.pose.p.allFinite() || !spec.pose.q.coeffs().allFinite() || spec.pose.q.norm() < 1e-9)
@@ -520,7 +530,8 @@ ActorId World::AddActor(const ActorSpec& spec) {
     double mass = 0;
     btVector3 inertia(0, 0, 0);
     if (spec.type == BodyType::kDynamic) {
-      if (!(spec.density > 0)) throw InputError(Msg(where, ": density must be > 0, got ", spec.density));
+      if (!(spec.density > 0))
+        throw InputError(Msg(where, ": density must be > 0, got ", spec.density));
       mass = spec.density * internal::ShapeVolume(spec.shape, where);
       if (!(mass > 0)) throw InputError(Msg(where, ": has zero volume"));
       rec.shape->calculateLocalInertia(mass, inertia);
@@ -531,9 +542,11 @@ ActorId World::AddActor(const ActorSpec& spec) {
     ci.m_restitution = spec.restitution;
     rec.body = std::make_unique<btRigidBody>(ci);
     rec.mass = mass;
-    int group = kGroupActor, mask = kGroupActor | kGroupStatic | kGroupGround | kGroupRobot | kGroupRobotBase;
+    int group = kGroupActor,
+        mask = kGroupActor | kGroupStatic | kGroupGround | kGroupRobot | kGroupRobotBase;
     if (spec.type == BodyType::kKinematic) {
-      rec.body->setCollisionFlags(rec.body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      rec.body->setCollisionFlags(rec.body->getCollisionFlags() |
+                                  btCollisionObject::CF_KINEMATIC_OBJECT);
     } else if (spec.type == BodyType::kStatic) {
       group = kGroupStatic;
       mask = kGroupActor | kGroupRobot;
@@ -549,12 +562,13 @@ ActorId World::AddActor(const ActorSpec& spec) {
 }
 
 ActorId World::FindActor(const std::string& name) const {
-  std::string known;
+  std::vector<std::string> known;
   for (size_t i = 0; i < impl_->actors.size(); ++i) {
     if (impl_->actors[i].spec.name == name) return static_cast<ActorId>(i);
-    known += (known.empty() ? "" : ", ") + impl_->actors[i].spec.name;
+    known.push_back(impl_->actors[i].spec.name);
   }
-  throw InputError(Msg("no actor named '", name, "' (actors: ", known.empty() ? "none" : known, ")"));
+  throw InputError(
+      Msg("no actor named '", name, "' (actors: ", known.empty() ? "none" : JoinNames(known), ")"));
 }
 
 int World::num_actors() const { return static_cast<int>(impl_->actors.size()); }
@@ -592,7 +606,8 @@ void World::SetActorPose(ActorId id, const Pose& pose) {
   impl_->dispatcher->RequestClear();
 }
 
-void World::SetActorVelocity(ActorId id, const Eigen::Vector3d& linear, const Eigen::Vector3d& angular) {
+void World::SetActorVelocity(ActorId id, const Eigen::Vector3d& linear,
+                             const Eigen::Vector3d& angular) {
   ActorRecord& a = impl_->actors.at(id);
   if (!linear.allFinite() || !angular.allFinite())
     throw InputError(Msg("actor '", a.spec.name, "': velocity is not finite"));
@@ -639,7 +654,7 @@ WorldState World::GetState() const {
     Eigen::Vector3d lin = ActorLinearVelocity(static_cast<ActorId>(i));
     Eigen::Vector3d ang = ActorAngularVelocity(static_cast<ActorId>(i));
     const btQuaternion q = a.body ? a.q : ToBt(a.pose.q);
-    v = {p.p.x(), p.p.y(), p.p.z(), q.w(), q.x(), q.y(), q.z(),
+    v = {p.p.x(), p.p.y(), p.p.z(), q.w(),   q.x(),   q.y(),  q.z(),
          lin.x(), lin.y(), lin.z(), ang.x(), ang.y(), ang.z()};
   }
   const Pose base = w.robot->base_pose();
@@ -660,13 +675,16 @@ WorldState World::GetState() const {
 void World::SetState(const WorldState& s) {
   Impl& w = *impl_;
   if (s.actors.size() != w.actors.size())
-    throw InputError(Msg("world state has ", s.actors.size(), " actors, the world has ", w.actors.size()));
+    throw InputError(
+        Msg("world state has ", s.actors.size(), " actors, the world has ", w.actors.size()));
   for (size_t i = 0; i < s.actors.size(); ++i)
     for (int k = 0; k < 13; ++k)
       if (!std::isfinite(s.actors[i][k]))
-        throw InputError(Msg("world state actor '", w.actors[i].spec.name, "' value ", k, " is ", s.actors[i][k]));
+        throw InputError(Msg("world state actor '", w.actors[i].spec.name, "' value ", k, " is ",
+                             s.actors[i][k]));
   for (int k = 0; k < 31; ++k)
-    if (!std::isfinite(s.robot[k])) throw InputError(Msg("world state robot value ", k, " is ", s.robot[k]));
+    if (!std::isfinite(s.robot[k]))
+      throw InputError(Msg("world state robot value ", k, " is ", s.robot[k]));
   for (int k = 0; k < 9; ++k)
     if (!std::isfinite(s.drive_targets[k]) || !std::isfinite(s.drive_impulses[k]))
       throw InputError(Msg("world state drive target/impulse ", k, " is not finite"));
@@ -685,7 +703,8 @@ void World::SetState(const WorldState& s) {
   const Pose base{Eigen::Vector3d(s.robot[0], s.robot[1], s.robot[2]),
                   Eigen::Quaterniond(s.robot[3], s.robot[4], s.robot[5], s.robot[6])};
   w.robot->SetBasePose(base);
-  w.robot->SetJointState(&s.robot[13], &s.robot[22], s.drive_targets.data(), s.drive_impulses.data());
+  w.robot->SetJointState(&s.robot[13], &s.robot[22], s.drive_targets.data(),
+                         s.drive_impulses.data());
   // Contact caches (persistent points, warm-start impulses) are dropped, so the restored world
   // steps exactly like a freshly built world in this state.
   w.dispatcher->ClearNow(w.world->getBroadphase()->getOverlappingPairCache());
@@ -728,8 +747,10 @@ bool World::ActorTouchesRobot(ActorId actor) const {
   for (int m = 0; m < w.dispatcher->getNumManifolds(); ++m) {
     const btPersistentManifold* pm = w.dispatcher->getManifoldByIndexInternal(m);
     const btCollisionObject* other = nullptr;
-    if (pm->getBody0() == a) other = pm->getBody1();
-    else if (pm->getBody1() == a) other = pm->getBody0();
+    if (pm->getBody0() == a)
+      other = pm->getBody1();
+    else if (pm->getBody1() == a)
+      other = pm->getBody0();
     if (!other || !w.robot->IsRobotCollider(other)) continue;
     for (int c = 0; c < pm->getNumContacts(); ++c)
       if (pm->getContactPoint(c).getDistance() <= 1e-3) return true;
@@ -746,7 +767,8 @@ void World::Impl::BuildScene() const {
     b.segmentation_id = seg++;
     VisualGeom g;
     g.shape.type = ShapeType::kBox;
-    g.shape.size = Eigen::Vector3d(0.5 * (kTableXMax - kTableXMin), kTableHalfY, 0.5 * kTableThickness);
+    g.shape.size =
+        Eigen::Vector3d(0.5 * (kTableXMax - kTableXMin), kTableHalfY, 0.5 * kTableThickness);
     g.color = Color{0.82, 0.66, 0.47, 1};
     g.texture = "wood";
     b.geoms.push_back(g);
@@ -799,7 +821,8 @@ void World::ScenePosesInto(ScenePoses* poses) const {
   if (w.scene_dirty) w.BuildScene();
   poses->clear();
   poses->reserve(w.scene.bodies.size());
-  poses->push_back(Pose{Eigen::Vector3d(0.5 * (kTableXMax + kTableXMin), 0, -0.5 * kTableThickness), Eigen::Quaterniond::Identity()});
+  poses->push_back(Pose{Eigen::Vector3d(0.5 * (kTableXMax + kTableXMin), 0, -0.5 * kTableThickness),
+                        Eigen::Quaterniond::Identity()});
   poses->push_back(Pose{Eigen::Vector3d(0, 0, -kTableThickness), Eigen::Quaterniond::Identity()});
   const RobotModel& m = w.robot->model();
   for (size_t l = 0; l < m.links.size(); ++l)

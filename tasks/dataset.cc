@@ -1,4 +1,6 @@
 // HDF5 (C API) writer and reader of ManiSkill-layout trajectory files.
+#include "tasks/dataset.h"
+
 #include <hdf5.h>
 #include <unistd.h>
 
@@ -12,7 +14,6 @@
 
 #include "common/error.h"
 #include "sim/controller.h"
-#include "tasks/dataset.h"
 #include "tasks/dataset_writer.h"
 #include "tasks/registry.h"
 
@@ -130,8 +131,8 @@ DatasetWriter::DatasetWriter(const std::string& dir, const DatasetInfo& info)
   impl_->h5_tmp = TempName(impl_->h5_path);
   impl_->json_path = DatasetJsonPath(impl_->h5_path);
   impl_->json_tmp = TempName(impl_->json_path);
-  impl_->file = H5Id(H5Fcreate(impl_->h5_tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                     H5Fclose);
+  impl_->file =
+      H5Id(H5Fcreate(impl_->h5_tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
   if (!impl_->file.ok())
     throw SystemError(Msg("cannot create '", impl_->h5_tmp, "': ", std::strerror(errno)));
   impl_->bool_type = BoolType();
@@ -199,7 +200,8 @@ void DatasetWriter::Add(const EpisodeRecord& e) {
   }
   // "Success at any step", the protocol's metric (RollBall's ball may roll on out of the goal
   // in the steps recorded after the first success).
-  const bool success = std::any_of(e.success.begin(), e.success.end(), [](auto v) { return v != 0; });
+  const bool success =
+      std::any_of(e.success.begin(), e.success.end(), [](auto v) { return v != 0; });
   impl_->episodes.push_back({{"episode_id", e.episode_id},
                              {"episode_seed", e.seed},
                              {"reset_kwargs", {{"seed", e.seed}}},
@@ -227,9 +229,11 @@ std::string DatasetWriter::Finish(const nlohmann::json& extra) {
   for (auto it = extra.begin(); it != extra.end(); ++it) j[it.key()] = it.value();
   {
     std::ofstream out(impl_->json_tmp);
-    if (!out) throw SystemError(Msg("cannot write '", impl_->json_tmp, "': ", std::strerror(errno)));
+    if (!out)
+      throw SystemError(Msg("cannot write '", impl_->json_tmp, "': ", std::strerror(errno)));
     out << j.dump(2) << "\n";
-    if (!out) throw SystemError(Msg("cannot write '", impl_->json_tmp, "': ", std::strerror(errno)));
+    if (!out)
+      throw SystemError(Msg("cannot write '", impl_->json_tmp, "': ", std::strerror(errno)));
   }
   // The .h5 lands first: a reader opening the .h5 requires the JSON, and a JSON without its
   // .h5 cannot be mistaken for a dataset.
@@ -312,8 +316,7 @@ Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
   Reader r;
   r.path = h5_path;
   std::error_code ec;
-  if (!fs::exists(h5_path, ec))
-    throw SystemError(Msg("dataset '", h5_path, "': no such file"));
+  if (!fs::exists(h5_path, ec)) throw InputError(Msg("dataset '", h5_path, "': no such file"));
   if (H5Fis_hdf5(h5_path.c_str()) <= 0) r.Fail("not an HDF5 file (truncated or corrupt)");
   r.file = H5Id(H5Fopen(h5_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!r.file.ok()) r.Fail("cannot open as HDF5 (truncated or corrupt)");
@@ -338,7 +341,8 @@ Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
     info.control_mode = env_info.at("env_kwargs").at("control_mode").get<std::string>();
     meta.at("episodes").get<nlohmann::json::array_t>();
   } catch (const std::exception& e) {
-    r.Fail(Msg("metadata '", json_path, "' lacks env_info.env_id / max_episode_steps / "
+    r.Fail(Msg("metadata '", json_path,
+               "' lacks env_info.env_id / max_episode_steps / "
                "env_kwargs.control_mode or episodes"));
   }
   info.task = info.env_id;
@@ -391,8 +395,8 @@ Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
       const char* name;
       int dim;
     };
-    std::vector<Part> parts = {{"obs/agent/qpos", 9}, {"obs/agent/qvel", 9},
-                               {"obs/extra/tcp_pose", 7}};
+    std::vector<Part> parts = {
+        {"obs/agent/qpos", 9}, {"obs/agent/qvel", 9}, {"obs/extra/tcp_pose", 7}};
     if (has_goal) parts.push_back({"obs/extra/goal_pos", 3});
     e.state.assign((t + 1) * info.state_dim, 0.f);
     int col = 0;

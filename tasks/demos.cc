@@ -29,8 +29,10 @@ void AppendState(const sim::WorldState& s, EpisodeRecord* r) {
 void AppendObs(const Observation& o, EpisodeRecord* r) {
   for (int i = 0; i < o.qpos.size(); ++i) r->qpos.push_back(static_cast<float>(o.qpos[i]));
   for (int i = 0; i < o.qvel.size(); ++i) r->qvel.push_back(static_cast<float>(o.qvel[i]));
-  for (int i = 0; i < o.tcp_pose.size(); ++i) r->tcp_pose.push_back(static_cast<float>(o.tcp_pose[i]));
-  for (int i = 0; i < o.goal_pos.size(); ++i) r->goal_pos.push_back(static_cast<float>(o.goal_pos[i]));
+  for (int i = 0; i < o.tcp_pose.size(); ++i)
+    r->tcp_pose.push_back(static_cast<float>(o.tcp_pose[i]));
+  for (int i = 0; i < o.goal_pos.size(); ++i)
+    r->goal_pos.push_back(static_cast<float>(o.goal_pos[i]));
   if (!o.rgb.empty()) {
     MTP_CHECK(o.rgb.type() == CV_8UC3 && o.rgb.isContinuous(), "rgb must be continuous CV_8UC3");
     r->rgb.insert(r->rgb.end(), o.rgb.data, o.rgb.data + o.rgb.total() * 3);
@@ -38,32 +40,45 @@ void AppendObs(const Observation& o, EpisodeRecord* r) {
 }
 }  // namespace
 
+ExpertRunner::ExpertRunner(Env& env, std::uint64_t seed)
+    : ExpertRunner(env, seed, ExpertRng(seed)) {}
+
+ExpertRunner::ExpertRunner(Env& env, std::uint64_t seed, std::mt19937_64 expert_rng)
+    : env_(env), expert_(env.task().MakeExpert()) {
+  reset_obs_ = env_.Reset(seed);
+  expert_->Reset(env_.world(), expert_rng);
+}
+
+StepResult ExpertRunner::Step() {
+  MTP_CHECK(!done(), "expert episode stepped past max_episode_steps");
+  // Actions are stored as float32: step with exactly the stored values so that replay from
+  // the file reproduces the episode bit for bit.
+  action_ = expert_->Act(env_.world()).cast<float>().cast<double>();
+  ++steps_;
+  return env_.Step(action_);
+}
+
 ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
                                EpisodeRecord* record) {
-  Observation obs = env.Reset(seed);
-  auto expert = env.task().MakeExpert();
-  std::mt19937_64 rng = ExpertRng(seed);
-  expert->Reset(env.world(), rng);
+  ExpertRunner runner(env, seed);
   if (record != nullptr) {
     *record = EpisodeRecord();
     record->seed = seed;
     record->action_dim = env.action_dim();
     record->actor_states.resize(env.world().num_actors());
     AppendState(env.reset_state(), record);
-    AppendObs(obs, record);
+    AppendObs(runner.reset_observation(), record);
   }
   ExpertEpisode ep;
-  const int max_steps = env.max_episode_steps();
-  for (int t = 0; t < max_steps; ++t) {
-    // Actions are stored as float32: step with exactly the stored values so that replay from
-    // the file reproduces the episode bit for bit.
-    const Eigen::VectorXd action = expert->Act(env.world()).cast<float>().cast<double>();
-    StepResult r = env.Step(action);
+  for (int t = 0; !runner.done(); ++t) {
+    StepResult r = runner.Step();
+    const Eigen::VectorXd& action = runner.last_action();
     ep.steps = t + 1;
     if (r.success && ep.first_success_step < 0) ep.first_success_step = t + 1;
     ep.success = ep.success || r.success;
     if (record != nullptr) {
-      for (int i = 0; i < action.size(); ++i) record->actions.push_back(static_cast<float>(action[i]));
+      for (int i = 0; i < action.size(); ++i)
+        record->actions.push_back(static_cast<float>(action[i]));
       record->success.push_back(r.success);
       record->terminated.push_back(r.success);
       record->truncated.push_back(r.truncated);
@@ -89,9 +104,8 @@ void DemoConfig::Validate() const {
   MakeTask(task);
   if (episodes <= 0) throw InputError(Msg("--episodes must be > 0, got ", episodes));
   if (seed_start >= kFirstEvalSeed)
-    throw InputError(Msg("--seed-start must be < ", kFirstEvalSeed,
-                         " (seeds from ", kFirstEvalSeed, " on are evaluation seeds), got ",
-                         seed_start));
+    throw InputError(Msg("--seed-start must be < ", kFirstEvalSeed, " (seeds from ", kFirstEvalSeed,
+                         " on are evaluation seeds), got ", seed_start));
   if (out_dir.empty()) throw InputError("--out must name an output folder");
   if (extra_steps < 0) throw InputError(Msg("extra_steps must be >= 0, got ", extra_steps));
 }
@@ -102,7 +116,8 @@ void CheckOutputFolder(const std::string& dir, bool force) {
   if (!fs::is_directory(dir, ec))
     throw InputError(Msg("output '", dir, "' exists and is not a folder"));
   if (!fs::is_empty(dir, ec) && !force)
-    throw InputError(Msg("output folder '", dir, "' already exists and is not empty "
+    throw InputError(Msg("output folder '", dir,
+                         "' already exists and is not empty "
                          "(use --force to overwrite)"));
 }
 
@@ -156,9 +171,8 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   stats.mean_steps = stats.kept > 0 ? steps_sum / stats.kept : 0.0;
   nlohmann::json extra;
   extra["source_type"] = "scripted_expert";
-  extra["source_desc"] =
-      "mtpbench closed-loop privileged-state scripted expert (" + info.task +
-      "), Bullet physics; only successful episodes kept";
+  extra["source_desc"] = "mtpbench closed-loop privileged-state scripted expert (" + info.task +
+                         "), Bullet physics; only successful episodes kept";
   extra["seeds_tried"] = tried_seeds;
   extra["seeds_failed"] = stats.failed_seeds;
   extra["rgb"] = renderer != nullptr;
@@ -166,13 +180,11 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   extra["physics_yaml"] = ToYamlText(env.config().world);
   extra["commit"] = BuildCommit();
   stats.h5_path = writer.Finish(extra);
-  stats.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
 
-std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path,
-                                         const std::string& expect_task,
+std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path, const std::string& expect_task,
                                          const std::string& expect_control_mode) {
   ReadOptions opt;
   opt.expect_task = expect_task;
@@ -221,7 +233,8 @@ std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path,
           r.max_state_deviation =
               std::max(r.max_state_deviation, std::abs(now.actors[k][c] - ref.actors[k][c]));
       for (int c = 0; c < 31; ++c)
-        r.max_state_deviation = std::max(r.max_state_deviation, std::abs(now.robot[c] - ref.robot[c]));
+        r.max_state_deviation =
+            std::max(r.max_state_deviation, std::abs(now.robot[c] - ref.robot[c]));
     }
     out.push_back(r);
   }

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -22,9 +23,36 @@ inline constexpr std::uint64_t kFirstEvalSeed = 10000;
 // so an episode of a seed is the same everywhere.
 std::mt19937_64 ExpertRng(std::uint64_t seed);
 
-// One expert episode on `seed`, optionally recorded. The expert draws its own variation from
-// ExpertRng(seed). The episode ends `extra_steps` after the first success or
-// at max_episode_steps.
+// The expert episode of a seed, one step at a time: resets `env` on the seed, seeds the task's
+// expert with ExpertRng(seed) and steps with its actions rounded to float32 (as the dataset
+// stores them), so every tool that re-runs an expert episode (demos, render, video,
+// flow-accuracy) steps exactly the dataset's episode of that seed.
+class ExpertRunner {
+ public:
+  ExpertRunner(Env& env, std::uint64_t seed);
+  // The same with an explicit expert generator in place of ExpertRng(seed) (tests).
+  ExpertRunner(Env& env, std::uint64_t seed, std::mt19937_64 expert_rng);
+
+  // The observation of the reset.
+  const Observation& reset_observation() const { return reset_obs_; }
+  // Whether the episode has reached the env's max_episode_steps.
+  bool done() const { return steps_ >= env_.max_episode_steps(); }
+  // One control step with the expert's next action (call only while !done()).
+  StepResult Step();
+  // The action of the last Step() (float32 values), and the number of steps so far.
+  const Eigen::VectorXd& last_action() const { return action_; }
+  int steps() const { return steps_; }
+
+ private:
+  Env& env_;
+  std::unique_ptr<Expert> expert_;
+  Observation reset_obs_;
+  Eigen::VectorXd action_;
+  int steps_ = 0;
+};
+
+// One expert episode on `seed` (ExpertRunner), optionally recorded. The episode ends
+// `extra_steps` after the first success or at max_episode_steps.
 struct ExpertEpisode {
   bool success = false;
   int steps = 0;
@@ -35,20 +63,20 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps,
 
 struct DemoConfig {
   std::string task = "PushCube";
-  int episodes = 50;                 // successful episodes to keep
+  int episodes = 50;  // successful episodes to keep
   std::uint64_t seed_start = 0;
   std::string out_dir;
-  bool force = false;                // overwrite an existing output folder
-  int extra_steps = 2;               // steps recorded after the first success
-  void Validate() const;             // InputError naming the bad field
-  void Describe(ConfigFields* f);    // its fields for YAML (common/config_fields.h)
+  bool force = false;              // overwrite an existing output folder
+  int extra_steps = 2;             // steps recorded after the first success
+  void Validate() const;           // InputError naming the bad field
+  void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
 struct DemoStats {
   int kept = 0;
   int tried = 0;
   std::vector<std::uint64_t> failed_seeds;
-  double mean_steps = 0.0;           // over kept episodes
+  double mean_steps = 0.0;  // over kept episodes
   double seconds = 0.0;
   std::string h5_path;
 };

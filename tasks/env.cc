@@ -28,8 +28,8 @@ void EnvConfig::Validate() const {
   }
   const auto conds = ConditionNames();
   if (std::find(conds.begin(), conds.end(), condition) == conds.end()) {
-    throw InputError(Msg("env.condition: unknown condition '", condition, "' (known: ",
-                         JoinNames(conds), ")"));
+    throw InputError(
+        Msg("env.condition: unknown condition '", condition, "' (known: ", JoinNames(conds), ")"));
   }
   world.Validate();
 }
@@ -40,11 +40,11 @@ Eigen::VectorXd Observation::AgentState() const {
   return s;
 }
 
-Env::Env(const EnvConfig& config, sim::Renderer* renderer)
-    : config_(config), renderer_(renderer) {
+Env::Env(const EnvConfig& config, sim::Renderer* renderer) : config_(config), renderer_(renderer) {
   config_.Validate();
   task_ = MakeTask(config_.task);
-  control_mode_ = config_.control_mode.empty() ? task_->default_control_mode() : config_.control_mode;
+  control_mode_ =
+      config_.control_mode.empty() ? task_->default_control_mode() : config_.control_mode;
   world_ = std::make_unique<sim::World>(config_.world);
   task_->Load(*world_);
   controller_ = sim::MakeController(control_mode_);
@@ -107,18 +107,21 @@ Observation Env::Observe(bool render) {
   return o;
 }
 
+std::vector<Eigen::Vector3d> DistractorKeepOut(const sim::World& world) {
+  std::vector<Eigen::Vector3d> keep_out;
+  for (int a = 0; a < world.num_actors(); ++a) keep_out.push_back(world.ActorPose(a).p);
+  keep_out.push_back(world.robot().base_pose().p);
+  return keep_out;
+}
+
 void Env::PreparePerturbation(int episode) {
   if (config_.condition == "clean") {
     perturbation_ = sim::VisualPerturbation();
     perturbation_.condition = "clean";
     return;
   }
-  // Distractors keep away from every task object, the goal and the robot base.
-  std::vector<Eigen::Vector3d> keep_out;
-  for (int a = 0; a < world_->num_actors(); ++a) keep_out.push_back(world_->ActorPose(a).p);
-  keep_out.push_back(world_->robot().base_pose().p);
   perturbation_ = sim::MakePerturbation(config_.condition, episode, seed_, world_->scene(),
-                                        keep_out, task_->policy_camera());
+                                        DistractorKeepOut(*world_), task_->policy_camera());
   // The distractors are render-only bodies: the scene is re-uploaded when they change.
   if (!perturbation_.extra_bodies.empty() || scene_has_extras_) {
     sim::SceneDescription scene = world_->scene();

@@ -30,8 +30,8 @@ std::vector<std::string> ConditionNames();
 
 struct EnvConfig {
   std::string task = "PushCube";
-  std::string control_mode;        // "" = the task's default control mode
-  std::string condition = "clean"; // visual perturbation (see ConditionNames())
+  std::string control_mode;         // "" = the task's default control mode
+  std::string condition = "clean";  // visual perturbation (see ConditionNames())
   sim::WorldConfig world;
   // Throws InputError naming the bad field (unknown task, control mode or condition).
   void Validate() const;
@@ -40,11 +40,11 @@ struct EnvConfig {
 
 // What a policy sees, plus nothing privileged.
 struct Observation {
-  cv::Mat rgb;                 // 128 x 128 CV_8UC3 RGB from the policy camera; empty w/o renderer
-  Eigen::VectorXd qpos;        // 9
-  Eigen::VectorXd qvel;        // 9
-  Eigen::VectorXd tcp_pose;    // 7: x, y, z, qw, qx, qy, qz (world frame)
-  Eigen::VectorXd goal_pos;    // 3 for tasks whose agent state includes the goal, else empty
+  cv::Mat rgb;               // 128 x 128 CV_8UC3 RGB from the policy camera; empty w/o renderer
+  Eigen::VectorXd qpos;      // 9
+  Eigen::VectorXd qvel;      // 9
+  Eigen::VectorXd tcp_pose;  // 7: x, y, z, qw, qx, qy, qz (world frame)
+  Eigen::VectorXd goal_pos;  // 3 for tasks whose agent state includes the goal, else empty
   // qpos, qvel, tcp_pose (, goal_pos) concatenated: 25 or 28 values.
   Eigen::VectorXd AgentState() const;
 };
@@ -55,7 +55,7 @@ struct StepResult {
   double normalized_reward = 0.0;  // reward / task max reward
   Flags flags;
   bool success = false;
-  bool truncated = false;          // elapsed steps reached max_episode_steps
+  bool truncated = false;  // elapsed steps reached max_episode_steps
   int elapsed_steps = 0;
 };
 
@@ -69,6 +69,10 @@ struct EnvState {
     return world == o.world && task == o.task && elapsed_steps == o.elapsed_steps;
   }
 };
+
+// The points distractors of a perturbed condition keep clear of (sim::MakePerturbation's
+// keep_out): every actor of `world` (task objects, goal) and the robot base.
+std::vector<Eigen::Vector3d> DistractorKeepOut(const sim::World& world);
 
 class Env {
  public:
@@ -127,8 +131,8 @@ class Env {
   std::unique_ptr<sim::Controller> controller_;
   sim::Renderer* renderer_ = nullptr;
   sim::VisualPerturbation perturbation_;  // of the current episode (lights, extras, post-process)
-  bool scene_has_extras_ = false;          // the renderer's scene includes distractor bodies
-  sim::SceneDescription rendered_scene_;   // what the renderer holds
+  bool scene_has_extras_ = false;         // the renderer's scene includes distractor bodies
+  sim::SceneDescription rendered_scene_;  // what the renderer holds
   sim::ScenePoses poses_;
   int elapsed_steps_ = 0;
   std::uint64_t seed_ = 0;

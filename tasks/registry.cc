@@ -1,5 +1,6 @@
 #include "tasks/registry.h"
 
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "tasks/lift_peg_upright/lift_peg_upright.h"
 #include "tasks/poke_cube/poke_cube.h"
@@ -22,10 +23,8 @@ std::unique_ptr<Task> Make() {
 
 // The registry: one line per task.
 const Entry kTasks[] = {
-    {"PushCube", &Make<PushCube>},
-    {"PullCube", &Make<PullCube>},
-    {"PokeCube", &Make<PokeCube>},
-    {"LiftPegUpright", &Make<LiftPegUpright>},
+    {"PushCube", &Make<PushCube>}, {"PullCube", &Make<PullCube>},
+    {"PokeCube", &Make<PokeCube>}, {"LiftPegUpright", &Make<LiftPegUpright>},
     {"RollBall", &Make<RollBall>},
 };
 }  // namespace
@@ -41,9 +40,7 @@ std::unique_ptr<Task> MakeTask(const std::string& name) {
   if (n.size() > 3 && n.compare(n.size() - 3, 3, "-v1") == 0) n.resize(n.size() - 3);
   for (const auto& e : kTasks)
     if (n == e.name) return e.make();
-  std::string known;
-  for (const auto& e : kTasks) known += std::string(known.empty() ? "" : ", ") + e.name;
-  throw InputError(Msg("unknown task '", name, "' (known tasks: ", known, ")"));
+  throw InputError(Msg("unknown task '", name, "' (known tasks: ", JoinNames(TaskNames()), ")"));
 }
 
 }  // namespace mtp::tasks

@@ -61,21 +61,9 @@ nlohmann::json Flags::ToJson() const {
   return j;
 }
 
-Eigen::VectorXd RestQpos() {
-  Eigen::VectorXd q(9);
-  q << 0.0, M_PI / 8, 0.0, -5 * M_PI / 8, 0.0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
-  return q;
-}
-
-sim::Pose DefaultBase() {
-  sim::Pose p;
-  p.p = Eigen::Vector3d(-0.615, 0, 0);
-  return p;
-}
-
 void InitializeRobot(sim::World& world, std::mt19937_64& rng, const sim::Pose& base) {
   std::normal_distribution<double> noise(0.0, 0.02);
-  Eigen::VectorXd q = RestQpos();
+  Eigen::VectorXd q = sim::RestQpos();
   for (int i = 0; i < sim::Robot::kArmDof; ++i) q[i] += noise(rng);
   world.robot().SetBasePose(base);
   world.robot().SetQpos(q);

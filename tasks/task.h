@@ -114,13 +114,9 @@ class Expert {
 // ManiSkill's shaping t(x) = 1 - tanh(x).
 inline double Shape(double x) { return 1.0 - std::tanh(x); }
 
-// The Panda rest pose (0, pi/8, 0, -5pi/8, 0, 3pi/4, pi/4, 0.04, 0.04).
-Eigen::VectorXd RestQpos();
-// Sets the robot base and teleports it to the rest pose + N(0, 0.02) on the 7 arm joints,
-// fingers exactly 0.04 (ManiSkill's robot_init_qpos_noise).
+// Sets the robot base and teleports it to the rest pose (sim::RestQpos) + N(0, 0.02) on the 7
+// arm joints, fingers exactly 0.04 (ManiSkill's robot_init_qpos_noise).
 void InitializeRobot(sim::World& world, std::mt19937_64& rng, const sim::Pose& base);
-// The default base pose (-0.615, 0, 0), identity rotation.
-sim::Pose DefaultBase();
 
 // Grasp test of ManiSkill's Panda.is_grasping: each finger touches `actor` with a total
 // normal force >= min_force (N), directed within max_angle_deg of that finger's closing

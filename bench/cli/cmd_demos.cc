@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/cli/commands.h"
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "common/progress.h"
 #include "sim/render/renderer.h"
@@ -22,12 +23,6 @@ struct DemosArgs {
   bool no_rgb = false;
   std::string device = "auto";
 };
-
-std::string KnownTasks() {
-  std::string s;
-  for (const auto& n : tasks::TaskNames()) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
 
 // The 200-seed style measurement: success rate and mean episode length, no rendering.
 void Measure(const DemosArgs& a) {
@@ -96,7 +91,8 @@ void Run(const DemosArgs& a) {
 void AddDemosCommand(CLI::App& app) {
   auto args = std::make_shared<DemosArgs>();
   auto* cmd = app.add_subcommand("demos", "generate scripted-expert demonstrations (HDF5 + JSON)");
-  cmd->add_option("--task", args->demo.task, "task name: " + KnownTasks())->required();
+  cmd->add_option("--task", args->demo.task, "task name: " + JoinNames(tasks::TaskNames()))
+      ->required();
   cmd->add_option("--episodes", args->demo.episodes, "successful episodes to keep (default 50)");
   cmd->add_option("--out", args->demo.out_dir, "output folder");
   cmd->add_option("--seed-start", args->demo.seed_start,

@@ -3,25 +3,26 @@
 //
 //   mtpbench env --scene default --seed 3 --actions acts.csv --json
 //
-// Scenes: "default" = the Panda at its rest pose (+ N(0, 0.02) arm noise from the seed) and one
-// blue 2 cm cube on the table at a seeded position. Or a task:
+// Scenes (sim/default_scene.h): "default" = the Panda at its rest pose (+ N(0, 0.02) arm noise
+// from the seed) and one blue cube (edge 4 cm) on the table at a seeded position. Or a task:
 //
 //   mtpbench env --task PushCube --seed 3 --actions acts.csv --json
 //
 // resets the task from the seed (its default control mode unless --control-mode is given) and
 // adds to every JSON line: success, reward, normalized_reward, flags (name -> bool or number)
 // and goal (where the task has one).
-#include <nlohmann/json.hpp>
-
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 
 #include "bench/cli/commands.h"
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "sim/controller.h"
+#include "sim/default_scene.h"
 #include "sim/world.h"
 #include "tasks/env.h"
 #include "tasks/registry.h"
@@ -31,7 +32,7 @@ namespace {
 
 struct EnvOptions {
   std::string scene = "default";
-  std::string task;               // "" = use the scene
+  std::string task;  // "" = use the scene
   bool control_mode_given = false;
   uint64_t seed = 0;
   std::string actions_file;
@@ -51,7 +52,8 @@ std::vector<Eigen::VectorXd> ReadActions(const std::string& path, int dim) {
   int line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#')
+    if (line.find_first_not_of(" \t\r") == std::string::npos ||
+        line[line.find_first_not_of(" \t")] == '#')
       continue;
     std::vector<double> values;
     std::stringstream ss(line);
@@ -78,28 +80,11 @@ std::vector<Eigen::VectorXd> ReadActions(const std::string& path, int dim) {
   return actions;
 }
 
-std::vector<double> ToVector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+std::vector<double> ToVector(const Eigen::VectorXd& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
 
 }  // namespace
-
-// Builds the "default" scene: rest pose with seeded arm noise, one blue 2 cm cube.
-void MakeDefaultScene(sim::World& world, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, 0.02);
-  std::uniform_real_distribution<double> xy(-0.1, 0.1);
-  Eigen::VectorXd q(9);
-  q << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
-  for (int i = 0; i < 7; ++i) q[i] += noise(rng);
-  world.robot().SetQpos(q);
-  sim::ActorSpec cube;
-  cube.name = "cube";
-  cube.shape.type = sim::ShapeType::kBox;
-  cube.shape.size = Eigen::Vector3d::Constant(0.02);
-  cube.color = sim::Color{0.1f, 0.3f, 0.9f, 1};
-  const double x = xy(rng), y = xy(rng);
-  cube.pose.p = Eigen::Vector3d(x, y, 0.02);
-  world.AddActor(cube);
-}
 
 // One control step's state as a JSON object: step, qpos, qvel, tcp_pose, actors (name -> 13).
 nlohmann::json StepJson(int step, const sim::World& world) {
@@ -173,7 +158,6 @@ void RunEnv(const EnvOptions& o) {
     RunTaskEnv(o);
     return;
   }
-  if (o.scene != "default") throw InputError(Msg("unknown scene '", o.scene, "' (known: default)"));
   auto controller = sim::MakeController(o.control_mode);  // validates the mode first
   std::vector<Eigen::VectorXd> actions;
   if (!o.actions_file.empty()) actions = ReadActions(o.actions_file, controller->action_dim());
@@ -185,7 +169,7 @@ void RunEnv(const EnvOptions& o) {
   sim::WorldConfig cfg;
   cfg.robot_urdf = o.urdf;
   sim::World world(cfg);
-  MakeDefaultScene(world, o.seed);
+  sim::BuildScene(o.scene, o.seed, &world);
   controller->Reset(world.robot());
   Eigen::VectorXd hold = Eigen::VectorXd::Zero(controller->action_dim());
   if (o.control_mode == "pd_joint_pos") hold.head<7>() = world.robot().qpos().head<7>();
@@ -195,7 +179,8 @@ void RunEnv(const EnvOptions& o) {
       std::cout << StepJson(step, world).dump() << "\n";
     } else {
       const auto tcp = world.robot().tcp_pose().p;
-      std::cout << "step " << step << " tcp " << tcp.x() << " " << tcp.y() << " " << tcp.z() << "\n";
+      std::cout << "step " << step << " tcp " << tcp.x() << " " << tcp.y() << " " << tcp.z()
+                << "\n";
     }
   };
   emit(0);
@@ -214,18 +199,22 @@ void RunEnv(const EnvOptions& o) {
 
 void AddEnvCommand(CLI::App& app) {
   auto opts = std::make_shared<EnvOptions>();
-  auto* cmd = app.add_subcommand("env", "Reset a scene, apply actions, print the state per control step");
-  auto* scene = cmd->add_option("--scene", opts->scene, "scene name (default: the robot and one cube)");
-  std::string known;
-  for (const auto& n : tasks::TaskNames()) known += (known.empty() ? "" : ", ") + n;
-  cmd->add_option("--task", opts->task, "a task instead of a scene: " + known)->excludes(scene);
+  auto* cmd =
+      app.add_subcommand("env", "Reset a scene, apply actions, print the state per control step");
+  auto* scene =
+      cmd->add_option("--scene", opts->scene,
+                      "scene: " + JoinNames(sim::SceneNames()) + " (the robot and one cube)");
+  cmd->add_option("--task", opts->task,
+                  "a task instead of a scene: " + JoinNames(tasks::TaskNames()))
+      ->excludes(scene);
   cmd->add_option("--seed", opts->seed, "seed for the reset randomisation");
   cmd->add_option("--actions", opts->actions_file, "file with one comma-separated action per line");
   cmd->add_option("--steps", opts->steps, "control steps (default: all actions, or 20)")
       ->check(CLI::NonNegativeNumber);
-  auto* mode = cmd->add_option("--control-mode", opts->control_mode,
-                  "pd_ee_delta_pos, pd_ee_delta_pose, pd_joint_delta_pos, pd_joint_pos "
-                  "(default: pd_ee_delta_pos, or the task's default mode)");
+  auto* mode =
+      cmd->add_option("--control-mode", opts->control_mode,
+                      "pd_ee_delta_pos, pd_ee_delta_pose, pd_joint_delta_pos, pd_joint_pos "
+                      "(default: pd_ee_delta_pos, or the task's default mode)");
   cmd->add_option("--urdf", opts->urdf, "robot URDF (default assets/robots/panda/panda.urdf)");
   cmd->add_flag("--json", opts->json, "one JSON object per control step");
   cmd->callback([opts, mode] {

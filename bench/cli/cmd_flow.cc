@@ -19,12 +19,12 @@
 namespace mtp::cli {
 namespace {
 
-// Reads an image file as RGB; SystemError if the file cannot be opened, InputError if it is not
-// an image OpenCV can decode.
+// Reads an image file as RGB; InputError if the file cannot be opened or is not an image OpenCV
+// can decode.
 cv::Mat ReadRgb(const std::string& path, const char* what) {
   struct stat st;
   if (::stat(path.c_str(), &st) != 0)
-    throw SystemError(Msg("cannot read ", what, " '", path, "': ", std::strerror(errno)));
+    throw InputError(Msg("cannot read ", what, " '", path, "': ", std::strerror(errno)));
   const cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
   if (bgr.empty()) throw InputError(Msg(what, " '", path, "' is not a readable image"));
   cv::Mat rgb;
@@ -79,8 +79,7 @@ void AddFlowCommand(CLI::App& app) {
         mx = std::max(mx, r);
       }
     std::printf("%s: %dx%d in %.2f ms, mean |flow| %.3f px, max %.3f px -> %s\n",
-                config.method.c_str(), f.cols, f.rows, ms, sum / f.total(), mx,
-                args->out.c_str());
+                config.method.c_str(), f.cols, f.rows, ms, sum / f.total(), mx, args->out.c_str());
   });
 }
 

@@ -3,6 +3,7 @@
 //   (2) consecutive frame pairs of scripted-expert rollouts of the five tasks, with the
 //       renderer's ground-truth flow (sim/render/gt_flow.h),
 // written to results/flow_accuracy.md with how it was made.
+#include <spdlog/spdlog.h>
 #include <sys/utsname.h>
 
 #include <algorithm>
@@ -19,7 +20,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
-#include <spdlog/spdlog.h>
 #include <sstream>
 
 #include "bench/cli/commands.h"
@@ -31,6 +31,7 @@
 #include "flow/tvl1_fast.h"
 #include "sim/render/gt_flow.h"
 #include "sim/render/renderer.h"
+#include "tasks/demos.h"
 #include "tasks/env.h"
 #include "tasks/registry.h"
 #include "tasks/task.h"
@@ -60,7 +61,7 @@ struct Args {
   std::vector<std::string> methods = flow::FlowMethods();
   int size = 128;
   int seeds = 2;
-  int episodes = 2;            // expert episodes per task (seeds seed*1000+1, +2, ...)
+  int episodes = 2;  // expert episodes per task (seeds seed*1000+1, +2, ...)
   int pairs_per_episode = 10;
   int stride = 4;
   std::uint64_t seed = 0;
@@ -94,8 +95,8 @@ std::vector<Pair> SyntheticPairs(const Args& a) {
   for (const flow::MotionSpec& m : flow::StandardMotions())
     for (int s = 0; s < a.seeds; ++s) {
       flow::FlowPair p = flow::MakeSyntheticPair(m, a.size, a.seed * 1000 + 17 + s);
-      pairs.push_back({"synthetic", m.name + " seed " + std::to_string(s), p.prev, p.next,
-                       p.truth, p.valid});
+      pairs.push_back(
+          {"synthetic", m.name + " seed " + std::to_string(s), p.prev, p.next, p.truth, p.valid});
     }
   return pairs;
 }
@@ -113,22 +114,20 @@ std::vector<Pair> RolloutPairs(const Args& a, std::string* device) {
     int kept = 0;
     for (int e = 0; e < a.episodes; ++e) {
       const std::uint64_t seed = a.seed * 1000 + 1 + e;
-      tasks::Observation obs = env.Reset(seed);
-      auto expert = env.task().MakeExpert();
-      std::mt19937_64 rng(seed);
-      expert->Reset(env.world(), rng);
+      tasks::ExpertRunner expert(env, seed);  // the dataset's episode of this seed
+      tasks::Observation obs = expert.reset_observation();
       const sim::Camera camera = env.task().policy_camera();
       sim::ScenePoses poses0, poses1;
       int in_episode = 0;
-      for (int t = 0; t < env.max_episode_steps() && in_episode < a.pairs_per_episode; ++t) {
+      for (int t = 0; !expert.done() && in_episode < a.pairs_per_episode; ++t) {
         env.world().ScenePosesInto(&poses0);
-        const Eigen::VectorXd action = expert->Act(env.world());
-        tasks::StepResult r = env.Step(action);
+        tasks::StepResult r = expert.Step();
         if (t % a.stride == a.stride / 2) {
           env.world().ScenePosesInto(&poses1);
           const sim::GtFlow gt =
               sim::RenderGtFlow(*renderer, env.world().scene(), poses0, poses1, camera);
-          pairs.push_back({task, task + " seed " + std::to_string(seed) + " step " + std::to_string(t),
+          pairs.push_back({task,
+                           task + " seed " + std::to_string(seed) + " step " + std::to_string(t),
                            obs.rgb.clone(), r.obs.rgb.clone(), gt.flow, gt.valid});
           ++in_episode;
         }
@@ -210,8 +209,9 @@ void Run(const Args& a) {
         const double c0 = ProcessCpuMs();
         const auto t0 = std::chrono::steady_clock::now();
         f = est->Compute(p.prev, p.next);
-        ms = std::min(ms, std::chrono::duration<double, std::milli>(
-                              std::chrono::steady_clock::now() - t0).count());
+        ms = std::min(
+            ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count());
         cpu = std::min(cpu, ProcessCpuMs() - c0);
       }
       results[m].push_back({flow::MeanEndPointError(f, p.truth),
@@ -246,7 +246,8 @@ void Run(const Args& a) {
   md << "## How this was made\n\n";
   md << "- command: `" << a.command << "`\n";
   md << "- commit: " << Shell("git -C '" + ProjectRoot() + "' rev-parse --short HEAD 2>/dev/null")
-     << (Shell("git -C '" + ProjectRoot() + "' status --porcelain --untracked-files=no 2>/dev/null").empty()
+     << (Shell("git -C '" + ProjectRoot() + "' status --porcelain --untracked-files=no 2>/dev/null")
+                 .empty()
              ? ""
              : " (with uncommitted changes)")
      << "\n";
@@ -260,16 +261,17 @@ void Run(const Args& a) {
   ::uname(&u);
   md << "- machine: " << CpuModel() << ", " << cv::getNumberOfCPUs() << " logical CPUs, "
      << u.sysname << " " << u.release << "; OpenCV " << CV_VERSION << " with "
-     << cv::getNumThreads() << " threads (tvl1, dis, farneback use them; fast is "
-                               "single-threaded)\n";
+     << cv::getNumThreads()
+     << " threads (tvl1, dis, farneback use them; fast is "
+        "single-threaded)\n";
   md << "- pairs: " << collect(a.methods[0], "synthetic", false, &Result::ms).size()
      << " synthetic (" << flow::StandardMotions().size() << " motions x " << a.seeds
      << " seeds, exact analytic truth)";
   if (have_rollouts)
     md << ", " << collect(a.methods[0], "", true, &Result::ms).size()
        << " rollout pairs (scripted experts, " << a.episodes << " episodes per task from seed "
-       << a.seed * 1000 + 1 << ", every " << a.stride << "th step, up to "
-       << a.pairs_per_episode << " per episode; renderer: " << device << ")";
+       << a.seed * 1000 + 1 << ", every " << a.stride << "th step, up to " << a.pairs_per_episode
+       << " per episode; renderer: " << device << ")";
   md << "\n";
   if (!rollout_note.empty()) md << "- " << rollout_note << "\n";
   {
@@ -292,23 +294,24 @@ void Run(const Args& a) {
   const double tvl1_ms = has_tvl1 ? Median(all_of("tvl1", &Result::ms)) : NAN;
   for (const std::string& m : a.methods) {
     const double med = Median(all_of(m, &Result::ms));
-    md << "| " << m << " | " << F(Mean(collect(m, "synthetic", false, &Result::epe_valid)))
-       << " | " << (have_rollouts ? F(Mean(collect(m, "", true, &Result::epe_valid))) : "n/a")
-       << " | " << (have_rollouts ? F(Mean(collect(m, "", true, &Result::epe_all))) : "n/a")
-       << " | " << F(med, 2) << " | " << F(Median(all_of(m, &Result::cpu_ms)), 2) << " | "
-       << (has_tvl1 ? F(tvl1_ms / med, 1) + "x" : "n/a")
-       << " |\n";
+    md << "| " << m << " | " << F(Mean(collect(m, "synthetic", false, &Result::epe_valid))) << " | "
+       << (have_rollouts ? F(Mean(collect(m, "", true, &Result::epe_valid))) : "n/a") << " | "
+       << (have_rollouts ? F(Mean(collect(m, "", true, &Result::epe_all))) : "n/a") << " | "
+       << F(med, 2) << " | " << F(Median(all_of(m, &Result::cpu_ms)), 2) << " | "
+       << (has_tvl1 ? F(tvl1_ms / med, 1) + "x" : "n/a") << " |\n";
   }
   if (has_tvl1 && results.count("fast")) {
     const std::string basis = have_rollouts ? "rollout" : "synthetic";
-    const double ref = have_rollouts ? Mean(collect("tvl1", "", true, &Result::epe_valid))
-                                     : Mean(collect("tvl1", "synthetic", false, &Result::epe_valid));
-    const double our = have_rollouts ? Mean(collect("fast", "", true, &Result::epe_valid))
-                                     : Mean(collect("fast", "synthetic", false, &Result::epe_valid));
+    const double ref = have_rollouts
+                           ? Mean(collect("tvl1", "", true, &Result::epe_valid))
+                           : Mean(collect("tvl1", "synthetic", false, &Result::epe_valid));
+    const double our = have_rollouts
+                           ? Mean(collect("fast", "", true, &Result::epe_valid))
+                           : Mean(collect("fast", "synthetic", false, &Result::epe_valid));
     const double speedup = tvl1_ms / Median(all_of("fast", &Result::ms));
     const double cpu_speedup =
         Median(all_of("tvl1", &Result::cpu_ms)) / Median(all_of("fast", &Result::cpu_ms));
-    md << "\n**Target** (issue 5): fast >= 20x faster than tvl1 at 128 px with EPE <= 1.1x "
+    md << "\n**Target**: fast >= 20x faster than tvl1 at 128 px with EPE <= 1.1x "
           "tvl1's on the rollout pairs. Measured here: "
        << F(speedup, 1) << "x faster by wall clock (" << F(cpu_speedup, 1)
        << "x less CPU time), EPE ratio " << F(our / ref, 3) << " on the " << basis
@@ -372,7 +375,8 @@ void AddFlowAccuracyCommand(CLI::App& app) {
   cmd->add_option("--methods", args->methods, "methods to evaluate")
       ->check(CLI::IsMember(flow::FlowMethods()));
   cmd->add_option("--size", args->size, "synthetic image side, px")->check(CLI::Range(16, 1024));
-  cmd->add_option("--seeds", args->seeds, "synthetic textures per motion")->check(CLI::Range(1, 100));
+  cmd->add_option("--seeds", args->seeds, "synthetic textures per motion")
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--episodes", args->episodes, "expert rollouts per task")
       ->check(CLI::Range(1, 100));
   cmd->add_option("--pairs-per-episode", args->pairs_per_episode, "frame pairs kept per rollout")
@@ -390,10 +394,10 @@ void AddFlowAccuracyCommand(CLI::App& app) {
   cmd->callback([args] {
     Args a = *args;
     std::ostringstream c;
-    c << "mtpbench flow-accuracy --out " << a.out << " --size " << a.size << " --seeds "
-      << a.seeds << " --episodes " << a.episodes << " --pairs-per-episode "
-      << a.pairs_per_episode << " --stride " << a.stride
-      << " --seed " << a.seed << " --repeat " << a.repeat << (a.rollouts ? "" : " --no-rollouts");
+    c << "mtpbench flow-accuracy --out " << a.out << " --size " << a.size << " --seeds " << a.seeds
+      << " --episodes " << a.episodes << " --pairs-per-episode " << a.pairs_per_episode
+      << " --stride " << a.stride << " --seed " << a.seed << " --repeat " << a.repeat
+      << (a.rollouts ? "" : " --no-rollouts");
     if (a.methods != flow::FlowMethods()) {
       c << " --methods";
       for (const auto& m : a.methods) c << " " << m;

@@ -1,15 +1,10 @@
 #include "bench/cli/render_session.h"
 
-#include <random>
-
 #include "common/error.h"
+#include "sim/default_scene.h"
 #include "tasks/demos.h"
 
 namespace mtp::cli {
-
-// Defined in cmd_env.cc: the "default" scene of `mtpbench env` (Panda at rest with seeded arm
-// noise and a blue cube at a seeded position).
-void MakeDefaultScene(sim::World& world, uint64_t seed);
 
 namespace {
 
@@ -29,26 +24,17 @@ RenderSession::RenderSession(const RenderSessionOptions& o) : options_(o) {
     cfg.condition = o.condition;
     cfg.Validate();  // names an unknown task / condition before any EGL work
     env_ = std::make_unique<tasks::Env>(cfg, nullptr);  // pixels come from this session
-    env_->Reset(o.seed);
-    expert_ = env_->task().MakeExpert();
-    std::mt19937_64 rng = tasks::ExpertRng(o.seed);  // the dataset's episode of this seed
-    expert_->Reset(env_->world(), rng);
+    expert_ = std::make_unique<tasks::ExpertRunner>(*env_, o.seed);  // the dataset's episode
     max_steps_ = env_->max_episode_steps();
   } else {
-    if (o.scene != "default")
-      throw InputError(Msg("unknown scene '", o.scene, "' (known: default)"));
     world_ = std::make_unique<sim::World>();
-    MakeDefaultScene(*world_, o.seed);
+    sim::BuildScene(o.scene, o.seed, world_.get());
     controller_ = sim::MakeController("pd_ee_delta_pos");
     controller_->Reset(world_->robot());
     max_steps_ = kSceneSteps;
   }
-  // Distractors keep clear of every actor (task objects, goal) and the robot base.
-  std::vector<Eigen::Vector3d> keep_out;
-  for (int i = 0; i < world().num_actors(); ++i) keep_out.push_back(world().ActorPose(i).p);
-  keep_out.push_back(world().robot().base_pose().p);
-  perturbation_ = sim::MakePerturbation(o.condition, o.episode, o.seed, world().scene(), keep_out,
-                                        policy_camera());
+  perturbation_ = sim::MakePerturbation(o.condition, o.episode, o.seed, world().scene(),
+                                        tasks::DistractorKeepOut(world()), policy_camera());
   scene_ = world().scene();
   perturbation_.AddBodiesTo(&scene_);
   renderer_ = sim::Renderer::Create(rc);
@@ -62,9 +48,7 @@ const sim::World& RenderSession::world() const { return env_ ? env_->world() : *
 bool RenderSession::Step() {
   if (steps_ >= max_steps_) return false;
   if (env_) {
-    // float32 round trip, as the dataset stores actions (tasks/demos.cc).
-    const Eigen::VectorXd a = expert_->Act(env_->world()).cast<float>().cast<double>();
-    success_ = env_->Step(a).success || success_;
+    success_ = expert_->Step().success || success_;
   } else {
     Eigen::VectorXd a(4);
     a << 0.5, 0.0, 0.0, 1.0;  // TCP +x at half speed, gripper open

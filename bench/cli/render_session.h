@@ -12,16 +12,17 @@
 #include "sim/render/perturbation.h"
 #include "sim/render/renderer.h"
 #include "sim/world.h"
+#include "tasks/demos.h"
 #include "tasks/env.h"
 
 namespace mtp::cli {
 
 struct RenderSessionOptions {
-  std::string task;        // a task name, or
-  std::string scene;       // a physics scene name ("default"); exactly one of the two
-  uint64_t seed = 0;       // episode seed (task randomisation, arm noise, distractor poses)
+  std::string task;   // a task name, or
+  std::string scene;  // a physics scene name ("default"); exactly one of the two
+  uint64_t seed = 0;  // episode seed (task randomisation, arm noise, distractor poses)
   std::string condition = "clean";
-  int episode = 0;         // episode index (saturation_jitter's factor is episode mod 10)
+  int episode = 0;              // episode index (saturation_jitter's factor is episode mod 10)
   std::string device = "auto";  // EGL device (RendererConfig::device)
 };
 
@@ -50,9 +51,9 @@ class RenderSession {
   const sim::World& world() const;
   RenderSessionOptions options_;
   std::unique_ptr<sim::Renderer> renderer_;
-  std::unique_ptr<tasks::Env> env_;                 // task path
-  std::unique_ptr<tasks::Expert> expert_;
-  std::unique_ptr<sim::World> world_;               // scene path
+  std::unique_ptr<tasks::Env> env_;  // task path
+  std::unique_ptr<tasks::ExpertRunner> expert_;
+  std::unique_ptr<sim::World> world_;  // scene path
   std::unique_ptr<sim::Controller> controller_;
   sim::VisualPerturbation perturbation_;
   sim::SceneDescription scene_;

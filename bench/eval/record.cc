@@ -34,7 +34,7 @@ std::string HashText(const std::string& text) {
 
 std::string HashFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw SystemError(Msg("cannot read '", path, "' to hash it"));
+  if (!in) throw InputError(Msg("cannot read '", path, "' to hash it"));
   std::uint64_t h = kFnvOffset;
   char buf[1 << 16];
   while (in) {
@@ -173,7 +173,7 @@ void WriteJsonAtomic(const std::string& path, const nlohmann::json& j) {
 
 nlohmann::json ReadRecord(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw SystemError(Msg("cannot read record '", path, "'"));
+  if (!in) throw InputError(Msg("cannot read record '", path, "'"));
   std::stringstream ss;
   ss << in.rdbuf();
   nlohmann::json j;

@@ -31,7 +31,7 @@ struct CellIdentity {
 
 // 64-bit FNV-1a of a byte string, as 16 hex digits.
 std::string HashText(const std::string& text);
-// FNV-1a of a file's bytes ("fnv1a64:<hex>"); SystemError if unreadable.
+// FNV-1a of a file's bytes ("fnv1a64:<hex>"); InputError if missing or unreadable.
 std::string HashFile(const std::string& path);
 // Current UTC time as "2026-12-16T08:00:00Z".
 std::string UtcNow();
@@ -56,7 +56,7 @@ nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_conf
 void WriteJsonAtomic(const std::string& path, const nlohmann::json& j);
 // Writes text to `path` atomically.
 void WriteTextAtomic(const std::string& path, const std::string& text);
-// Reads a record; InputError naming the file if it is not valid JSON or not a record.
+// Reads a record; InputError naming the file if it is unreadable, not valid JSON or not a record.
 nlohmann::json ReadRecord(const std::string& path);
 // The record file name of a cell: <task>__<method>__<condition>__seed<seed>.json.
 std::string RecordFileName(const CellIdentity& id);

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/micro/bench_common.h"
 #include "flow/cache.h"
 #include "flow/estimator.h"
 #include "flow/ring_buffer.h"
@@ -20,10 +21,7 @@
 namespace mtp::flow {
 namespace {
 
-bool Smoke() {
-  const char* s = std::getenv("MTP_BENCH_SMOKE");
-  return s && *s && std::string(s) != "0";
-}
+using bench::Smoke;
 
 FlowPair BenchPair(int size) {
   MotionSpec m;
@@ -102,9 +100,8 @@ void BM_FlowCacheBuild(benchmark::State& state) {
   }
   state.counters["flows_per_second"] =
       benchmark::Counter(static_cast<double>(flows), benchmark::Counter::kIsRate);
-  state.SetLabel("fast, " + std::to_string(episodes) + " episodes x " +
-                 std::to_string(frames - 1) + " flows, " + std::to_string(size) + "px, " +
-                 std::to_string(threads) + " threads");
+  state.SetLabel("fast, " + std::to_string(episodes) + " episodes x " + std::to_string(frames - 1) +
+                 " flows, " + std::to_string(size) + "px, " + std::to_string(threads) + " threads");
 }
 
 void Register() {

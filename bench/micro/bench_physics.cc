@@ -1,10 +1,11 @@
-// Physics microbenchmarks: the Panda + one 2 cm cube on the table (the "default" env scene).
+// Physics microbenchmarks on the "default" scene (sim/default_scene.h): the Panda and one cube of
+// edge 4 cm on the table.
 //   BM_PhysicsSubstep   one 100 Hz physics step (drives, contacts, canonical ordering)
 //   BM_ControlStep      one 20 Hz control step: pd_ee_delta_pos action (KDL IK) + 5 substeps
 //   BM_ControlStepJoint the same with pd_joint_delta_pos (no IK)
 //   BM_Reset            an episode reset: robot qpos + cube pose (teleports, contact cache drop)
 //   BM_SetState         exact restore of a saved WorldState
-// Target (issue 2): >= 3000 control steps per second on one core.
+// Target: >= 3000 control steps per second on one core (docs/physics.md).
 //   build/release/bench/bench_physics --benchmark_format=json
 #include <benchmark/benchmark.h>
 
@@ -12,27 +13,16 @@
 #include <random>
 
 #include "sim/controller.h"
+#include "sim/default_scene.h"
 #include "sim/world.h"
 
 namespace {
 
 using namespace mtp::sim;
 
-Eigen::VectorXd RestQpos() {
-  Eigen::VectorXd q(9);
-  q << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
-  return q;
-}
-
 std::unique_ptr<World> MakeScene() {
   auto world = std::make_unique<World>();
-  ActorSpec cube;
-  cube.name = "cube";
-  cube.shape.type = ShapeType::kBox;
-  cube.shape.size = Eigen::Vector3d::Constant(0.01);
-  cube.pose.p = Eigen::Vector3d(0.0, 0.0, 0.01);
-  world->AddActor(cube);
-  world->robot().SetQpos(RestQpos());
+  BuildScene("default", 0, world.get());
   for (int i = 0; i < 20; ++i) world->StepPhysics();  // warm-up: cube settled, contacts present
   return world;
 }
@@ -82,7 +72,8 @@ void BM_Reset(benchmark::State& state) {
     Eigen::VectorXd q = RestQpos();
     for (int i = 0; i < 7; ++i) q[i] += noise(rng);
     world->robot().SetQpos(q);
-    world->SetActorPose(0, Pose{Eigen::Vector3d(noise(rng), noise(rng), 0.01), Eigen::Quaterniond::Identity()});
+    world->SetActorPose(0, Pose{Eigen::Vector3d(noise(rng), noise(rng), kDefaultCubeHalfSize),
+                                Eigen::Quaterniond::Identity()});
     benchmark::DoNotOptimize(world->GetState());
   }
   state.SetItemsProcessed(state.iterations());

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/micro/bench_common.h"
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "common/machine.h"
@@ -38,10 +39,7 @@ namespace {
 
 const char* kPresets[] = {"quick", "cpu", "paper"};
 
-bool Smoke() {
-  const char* s = std::getenv("MTP_BENCH_SMOKE");
-  return s && std::string(s) == "1";
-}
+using bench::Smoke;
 
 // Indices into kPresets of the presets to benchmark.
 std::vector<int> SelectedPresets() {
@@ -56,7 +54,8 @@ std::vector<int> SelectedPresets() {
       if (name == kPresets[p]) index = p;
     if (index < 0)
       throw InputError(
-          Msg("MTP_BENCH_PRESETS: unknown preset '", name, "' (known: quick, cpu, paper)"));
+          Msg("MTP_BENCH_PRESETS: unknown preset '", name, "' (known: ",
+              JoinNames(std::vector<std::string>(std::begin(kPresets), std::end(kPresets))), ")"));
     selected.push_back(index);
   }
   return selected;

@@ -22,7 +22,7 @@ mtp::sim::Renderer& SharedRenderer() {
   return *r;
 }
 
-// A World with the spec's table and robot in its rest pose, plus a cube and a goal marker.
+// A World with the tasks' table and the robot in its rest pose, plus a cube and a goal marker.
 std::unique_ptr<mtp::sim::World> MakeWorld() {
   auto world = std::make_unique<mtp::sim::World>();
   mtp::sim::ActorSpec cube;
@@ -39,8 +39,7 @@ std::unique_ptr<mtp::sim::World> MakeWorld() {
   goal.shape.size = Eigen::Vector3d(0.1, 0, 0);
   goal.pose.p = Eigen::Vector3d(0.22, 0.03, 0.001);
   world->AddActor(goal);
-  Eigen::VectorXd rest(9);
-  rest << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
+  const Eigen::VectorXd rest = mtp::sim::RestQpos();
   world->robot().SetQpos(rest);
   world->robot().SetDriveTargets(rest);
   return world;

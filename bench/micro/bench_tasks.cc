@@ -13,6 +13,7 @@
 #include <memory>
 #include <string>
 
+#include "bench/micro/bench_common.h"
 #include "common/error.h"
 #include "sim/render/renderer.h"
 #include "tasks/demos.h"
@@ -22,10 +23,7 @@
 namespace mtp::tasks {
 namespace {
 
-bool Smoke() {
-  const char* s = std::getenv("MTP_BENCH_SMOKE");
-  return s && *s && std::string(s) != "0";
-}
+using bench::Smoke;
 
 std::string TaskAt(const benchmark::State& state) { return TaskNames()[state.range(0)]; }
 

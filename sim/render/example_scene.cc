@@ -2,13 +2,16 @@
 
 #include <cmath>
 
+#include "sim/default_scene.h"
+
 namespace mtp::sim {
 namespace {
 
 Pose Xyzrpy(double x, double y, double z, double r, double p, double yw) {
   Pose o;
   o.p = Eigen::Vector3d(x, y, z);
-  o.q = Eigen::AngleAxisd(yw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(p, Eigen::Vector3d::UnitY()) *
+  o.q = Eigen::AngleAxisd(yw, Eigen::Vector3d::UnitZ()) *
+        Eigen::AngleAxisd(p, Eigen::Vector3d::UnitY()) *
         Eigen::AngleAxisd(r, Eigen::Vector3d::UnitX());
   return o;
 }
@@ -34,16 +37,17 @@ VisualGeom Geom(ShapeType type, const Eigen::Vector3d& size, const Color& c,
 
 const std::array<const char*, 11>& PandaLinkNames() {
   static const std::array<const char*, 11> names = {
-      "panda_link0", "panda_link1", "panda_link2", "panda_link3", "panda_link4", "panda_link5",
-      "panda_link6", "panda_link7", "panda_hand", "panda_leftfinger", "panda_rightfinger"};
+      "panda_link0", "panda_link1",      "panda_link2",      "panda_link3",
+      "panda_link4", "panda_link5",      "panda_link6",      "panda_link7",
+      "panda_hand",  "panda_leftfinger", "panda_rightfinger"};
   return names;
 }
 
 std::array<Pose, 11> PandaLinkPoses(const Pose& base, const std::array<double, 9>& q) {
   // Joint origins (xyz, rpy) of franka_description's panda_arm: the modified-DH table.
   const double h = M_PI / 2;
-  const Pose joint[7] = {Xyzrpy(0, 0, 0.333, 0, 0, 0),       Xyzrpy(0, 0, 0, -h, 0, 0),
-                         Xyzrpy(0, -0.316, 0, h, 0, 0),      Xyzrpy(0.0825, 0, 0, h, 0, 0),
+  const Pose joint[7] = {Xyzrpy(0, 0, 0.333, 0, 0, 0),        Xyzrpy(0, 0, 0, -h, 0, 0),
+                         Xyzrpy(0, -0.316, 0, h, 0, 0),       Xyzrpy(0.0825, 0, 0, h, 0, 0),
                          Xyzrpy(-0.0825, 0.384, 0, -h, 0, 0), Xyzrpy(0, 0, 0, h, 0, 0),
                          Xyzrpy(0.088, 0, 0, h, 0, 0)};
   std::array<Pose, 11> out;
@@ -72,7 +76,8 @@ ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vecto
   Pose ground;
   ground.p = Eigen::Vector3d(0, 0, -table_thickness);
   // Colours as sim::World gives them (world.cc BuildScene).
-  add("ground", 1, Geom(ShapeType::kPlane, Eigen::Vector3d::Ones(), {0.5, 0.5, 0.5, 1}, "ground"), ground);
+  add("ground", 1, Geom(ShapeType::kPlane, Eigen::Vector3d::Ones(), {0.5, 0.5, 0.5, 1}, "ground"),
+      ground);
   Pose table;
   table.p = Eigen::Vector3d((-0.7245 + 0.4845) / 2, 0, -table_thickness / 2);
   add("table", 2,
@@ -81,17 +86,13 @@ ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vecto
       table);
   Pose goal;
   goal.p = Eigen::Vector3d(goal_xy.x(), goal_xy.y(), 0.001);
-  ex.goal_body = add("goal", 3, Geom(ShapeType::kTarget, Eigen::Vector3d(0.1, 0, 0), {1, 1, 1, 1}), goal);
-  Pose cube;
-  cube.p = Eigen::Vector3d(cube_xy.x(), cube_xy.y(), 0.02);
-  ex.cube_body = add("cube", 4,
-                     Geom(ShapeType::kBox, Eigen::Vector3d::Constant(0.02),
-                          {12.f / 255, 42.f / 255, 160.f / 255, 1}),
-                     cube);
+  ex.goal_body =
+      add("goal", 3, Geom(ShapeType::kTarget, Eigen::Vector3d(0.1, 0, 0), {1, 1, 1, 1}), goal);
+  const ActorSpec cube =
+      DefaultCubeSpec(Eigen::Vector3d(cube_xy.x(), cube_xy.y(), kDefaultCubeHalfSize));
+  ex.cube_body = add("cube", 4, Geom(cube.shape.type, cube.shape.size, cube.color), cube.pose);
   if (with_robot) {
-    Pose base;
-    base.p = Eigen::Vector3d(-0.615, 0, 0);
-    const auto poses = PandaLinkPoses(base, qpos);
+    const auto poses = PandaLinkPoses(DefaultBasePose(), qpos);
     for (int i = 0; i < 11; ++i) {
       const std::string link = PandaLinkNames()[i];
       add("panda/" + link, 10 + i,

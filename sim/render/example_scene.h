@@ -1,12 +1,14 @@
-// A hand-built tabletop scene for render tests, benchmarks and the CLI's fallback: the spec's
-// table (top at z = 0) and ground, a goal target and a 2 cm blue cube, optionally the Panda's
-// link meshes posed by forward kinematics of Franka's published link frames. No physics: this is
-// what a World's scene() looks like to the renderer, without the World.
+// A hand-built tabletop scene for render tests and benchmarks: the tasks' table (top at z = 0)
+// and ground, a goal target and the default scene's blue cube (half-size 2 cm,
+// sim/default_scene.h), optionally the Panda's link meshes posed by forward kinematics of Franka's
+// published link frames. No physics: this is what a World's scene() looks like to the renderer,
+// without the World.
 #pragma once
 
 #include <Eigen/Core>
 #include <array>
 
+#include "sim/robot.h"
 #include "sim/scene.h"
 
 namespace mtp::sim {
@@ -23,8 +25,7 @@ struct ExampleScene {
 // Segmentation ids: ground 1, table 2, goal 3, cube 4, robot links 10, 11, ...
 ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vector2d& goal_xy,
                               bool with_robot = false,
-                              const std::array<double, 9>& qpos = {0, 0.3927, 0, -1.9635, 0,
-                                                                   2.3562, 0.7854, 0.04, 0.04});
+                              const std::array<double, 9>& qpos = kPandaRestQpos);
 
 // Poses of the Panda's links (base link0 first, then link1..7, hand, left/right finger) for base
 // pose `base` and joint positions `qpos`, using Franka's published link frames (modified DH).

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "sim/render/camera.h"
 #include "sim/render/egl_context.h"
@@ -47,8 +48,8 @@ void main() {
 )";
 
 // The fragment shader's variants are compiled from one source with TEXTURE (0 none, 1 wood,
-// 2 ground), SHADOWS and NUM_LIGHTS defined: llvmpipe executes both sides of a branch under a mask, so a
-// runtime switch would make every fragment pay for every texture and for the shadow lookups.
+// 2 ground), SHADOWS and NUM_LIGHTS defined: llvmpipe executes both sides of a branch under a mask,
+// so a runtime switch would make every fragment pay for every texture and for the shadow lookups.
 const char* kFragmentShader = R"(
 in vec3 v_world;
 in vec3 v_normal;
@@ -189,14 +190,14 @@ int TextureId(const std::string& name, const std::string& body) {
   if (name == "wood") return 1;
   if (name == "ground") return 2;
   throw InputError(Msg("body '", body, "' uses unknown texture '", name,
-                       "' (known: \"\", \"wood\", \"ground\")"));
+                       "' (known: ", JoinNames({"\"\"", "wood", "ground"}), ")"));
 }
 
 // (Re)allocates `m` unless it already is a continuous, unshared h x w `type` buffer: a frame the
 // caller kept (a shallow cv::Mat copy) is never overwritten by the next render.
 void PrepareMat(cv::Mat* m, int h, int w, int type) {
-  if (!m->empty() && (!m->isContinuous() || (m->u && m->u->refcount > 1) ||
-                      m->rows != h || m->cols != w || m->type() != type))
+  if (!m->empty() && (!m->isContinuous() || (m->u && m->u->refcount > 1) || m->rows != h ||
+                      m->cols != w || m->type() != type))
     m->release();
   m->create(h, w, type);
 }
@@ -218,8 +219,8 @@ class GlRenderer final : public Renderer {
     if (config.msaa_samples < 0 || config.msaa_samples > 16)
       throw InputError(Msg("renderer msaa_samples must be in [0, 16], got ", config.msaa_samples));
     if (config.shadow_map_size < 16 || config.shadow_map_size > 8192)
-      throw InputError(Msg("renderer shadow_map_size must be in [16, 8192], got ",
-                           config.shadow_map_size));
+      throw InputError(
+          Msg("renderer shadow_map_size must be in [16, 8192], got ", config.shadow_map_size));
     shadow_program_ = Link(kShadowVertexShader, kShadowFragmentShader);
     shadow_mvp_loc_ = glGetUniformLocation(shadow_program_, "u_mvp");
     glGenVertexArrays(1, &vao_);
@@ -264,8 +265,8 @@ class GlRenderer final : public Renderer {
     for (size_t b = 0; b < scene.bodies.size(); ++b) {
       const SceneBody& body = scene.bodies[b];
       if (body.segmentation_id < 0)
-        throw InputError(Msg("body '", body.name, "' has a negative segmentation id ",
-                             body.segmentation_id));
+        throw InputError(
+            Msg("body '", body.name, "' has a negative segmentation id ", body.segmentation_id));
       for (const VisualGeom& g : body.geoms) {
         if (g.color.a <= 0) continue;  // fully transparent: nothing to draw
         GpuGeom gg;
@@ -273,8 +274,9 @@ class GlRenderer final : public Renderer {
         gg.local = g.local.ToIsometry().matrix().cast<float>();
         // The target's ring colours are its identity: a geom colour would tint the
         // white rings, so it is ignored there.
-        gg.color = g.shape.type == ShapeType::kTarget ? Eigen::Vector3f::Ones()
-                                                      : Eigen::Vector3f(g.color.r, g.color.g, g.color.b);
+        gg.color = g.shape.type == ShapeType::kTarget
+                       ? Eigen::Vector3f::Ones()
+                       : Eigen::Vector3f(g.color.r, g.color.g, g.color.b);
         gg.texture = TextureId(g.texture, body.name);
         gg.seg = body.segmentation_id;
         MeshData m;
@@ -300,8 +302,8 @@ class GlRenderer final : public Renderer {
     glBindBuffer(GL_ARRAY_BUFFER, vbo_);
     glBufferData(GL_ARRAY_BUFFER, v.size() * sizeof(float), v.data(), GL_STATIC_DRAW);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, all.indices.size() * sizeof(uint32_t),
-                 all.indices.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, all.indices.size() * sizeof(uint32_t), all.indices.data(),
+                 GL_STATIC_DRAW);
     for (int a = 0; a < 3; ++a) {
       glEnableVertexAttribArray(a);
       glVertexAttribPointer(a, 3, GL_FLOAT, GL_FALSE, 9 * sizeof(float),
@@ -315,7 +317,8 @@ class GlRenderer final : public Renderer {
                                  [](const GpuGeom& g, int v) { return g.texture < v; });
       auto hi = std::upper_bound(geoms.begin(), geoms.end(), t,
                                  [](int v, const GpuGeom& g) { return v < g.texture; });
-      texture_ranges_[t] = {static_cast<size_t>(lo - geoms.begin()), static_cast<size_t>(hi - geoms.begin())};
+      texture_ranges_[t] = {static_cast<size_t>(lo - geoms.begin()),
+                            static_cast<size_t>(hi - geoms.begin())};
     }
     geoms_ = std::move(geoms);
     num_bodies_ = scene.bodies.size();
@@ -421,15 +424,16 @@ class GlRenderer final : public Renderer {
       out->segmentation.release();
     }
     const GLenum err = glGetError();
-    if (err != GL_NO_ERROR) throw SystemError(Msg("OpenGL error 0x", std::hex, err, " while rendering"));
+    if (err != GL_NO_ERROR)
+      throw SystemError(Msg("OpenGL error 0x", std::hex, err, " while rendering"));
   }
 
   std::string device_description() const override { return ctx_.description(); }
 
  private:
   struct Uniforms {
-    GLint model, normal_mat, view, proj, color, seg, eye, ambient, light_dir,
-        light_color, light_vp, shadow_map;
+    GLint model, normal_mat, view, proj, color, seg, eye, ambient, light_dir, light_color, light_vp,
+        shadow_map;
   };
   struct Program {
     GLuint id = 0;
@@ -463,9 +467,9 @@ class GlRenderer final : public Renderer {
                 Msg("#define TEXTURE ", texture, "\n#define SHADOWS ", shadows ? 1 : 0,
                     "\n#define NUM_LIGHTS ", num_lights, "\n"));
     auto loc = [&](const char* n) { return glGetUniformLocation(p.id, n); };
-    p.u = {loc("u_model"), loc("u_normal_mat"), loc("u_view"), loc("u_proj"), loc("u_color"),
-           loc("u_seg"), loc("u_eye"), loc("u_ambient"), loc("u_light_dir"),
-           loc("u_light_color"), loc("u_light_vp"), loc("u_shadow_map")};
+    p.u = {loc("u_model"),     loc("u_normal_mat"),  loc("u_view"),     loc("u_proj"),
+           loc("u_color"),     loc("u_seg"),         loc("u_eye"),      loc("u_ambient"),
+           loc("u_light_dir"), loc("u_light_color"), loc("u_light_vp"), loc("u_shadow_map")};
     return p;
   }
 
@@ -530,7 +534,8 @@ class GlRenderer final : public Renderer {
     glViewport(0, 0, shadow_size_, shadow_size_);
     for (size_t i = 0; i < lights.directional.size(); ++i) {
       const Eigen::Vector3f d = lights.directional[i].direction.normalized();
-      Eigen::Vector3f up = std::abs(d.z()) > 0.99f ? Eigen::Vector3f::UnitX() : Eigen::Vector3f::UnitZ();
+      Eigen::Vector3f up =
+          std::abs(d.z()) > 0.99f ? Eigen::Vector3f::UnitX() : Eigen::Vector3f::UnitZ();
       const Eigen::Vector3f s = d.cross(up).normalized(), u = s.cross(d);
       const Eigen::Vector3f eye = -2.f * r * d;
       Eigen::Matrix4f view = Eigen::Matrix4f::Identity();
@@ -589,7 +594,8 @@ class GlRenderer final : public Renderer {
       const GLenum ms_attach[2] = {GL_COLOR_ATTACHMENT0, GL_DEPTH_ATTACHMENT};
       for (int i = 0; i < 2; ++i) {
         glBindRenderbuffer(GL_RENDERBUFFER, f.rb_ms[i]);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, config_.msaa_samples, ms_formats[i], w, h);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, config_.msaa_samples, ms_formats[i], w,
+                                         h);
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, ms_attach[i], GL_RENDERBUFFER, f.rb_ms[i]);
       }
       if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
@@ -608,7 +614,7 @@ class GlRenderer final : public Renderer {
 
   RendererConfig config_;
   EglContext ctx_;
-  std::array<Program, 2 * kNumTextures * (kMaxLights + 1)> programs_{};
+  std::array<Program, 2 * kNumTextures*(kMaxLights + 1)> programs_{};
   FrameUniforms frame_;
   std::array<std::pair<size_t, size_t>, kNumTextures> texture_ranges_{};  // geoms_ index ranges
   GLuint shadow_program_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0;

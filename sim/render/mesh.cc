@@ -3,8 +3,8 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
-#include <assimp/Importer.hpp>
 #include <array>
+#include <assimp/Importer.hpp>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -13,6 +13,7 @@
 
 #include "common/config.h"
 #include "common/error.h"
+#include "sim/mesh_file.h"
 
 namespace mtp::sim {
 namespace {
@@ -147,50 +148,41 @@ V3 MaterialColor(const aiMaterial* mat) {
   return V3::Ones();
 }
 
-void AddNode(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, MeshData* out) {
-  const aiMatrix4x4 t = parent * node->mTransformation;
+void AddMesh(const aiScene& scene, const aiMesh& mesh, const aiMatrix4x4& t, MeshData* out) {
+  if (!(mesh.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) return;
   aiMatrix3x3 nt(t);
   nt.Inverse().Transpose();
-  for (unsigned i = 0; i < node->mNumMeshes; ++i) {
-    const aiMesh* mesh = scene->mMeshes[node->mMeshes[i]];
-    if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-    const V3 mat = MaterialColor(scene->mMaterials[mesh->mMaterialIndex]);
-    const uint32_t base = static_cast<uint32_t>(out->positions.size());
-    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
-      const aiVector3D p = t * mesh->mVertices[v];
-      aiVector3D n = mesh->HasNormals() ? nt * mesh->mNormals[v] : aiVector3D(0, 0, 1);
-      n.Normalize();
-      V3 c = mat;
-      if (mesh->HasVertexColors(0)) {
-        const aiColor4D& vc = mesh->mColors[0][v];
-        c = c.cwiseProduct(V3(vc.r, vc.g, vc.b));
-      }
-      AddVertex(out, V3(p.x, p.y, p.z), V3(n.x, n.y, n.z), c);
+  const V3 mat = MaterialColor(scene.mMaterials[mesh.mMaterialIndex]);
+  const uint32_t base = static_cast<uint32_t>(out->positions.size());
+  for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+    const aiVector3D p = t * mesh.mVertices[v];
+    aiVector3D n = mesh.HasNormals() ? nt * mesh.mNormals[v] : aiVector3D(0, 0, 1);
+    n.Normalize();
+    V3 c = mat;
+    if (mesh.HasVertexColors(0)) {
+      const aiColor4D& vc = mesh.mColors[0][v];
+      c = c.cwiseProduct(V3(vc.r, vc.g, vc.b));
     }
-    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-      const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices != 3) continue;  // points and lines left by Triangulate
-      for (int k = 0; k < 3; ++k) out->indices.push_back(base + face.mIndices[k]);
-    }
+    AddVertex(out, V3(p.x, p.y, p.z), V3(n.x, n.y, n.z), c);
   }
-  for (unsigned c = 0; c < node->mNumChildren; ++c) AddNode(scene, node->mChildren[c], t, out);
+  for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+    const aiFace& face = mesh.mFaces[f];
+    if (face.mNumIndices != 3) continue;  // points and lines left by Triangulate
+    for (int k = 0; k < 3; ++k) out->indices.push_back(base + face.mIndices[k]);
+  }
 }
 
 MeshData LoadWithAssimp(const std::string& resolved) {
-  if (!std::filesystem::exists(resolved))
-    throw SystemError(Msg("mesh file '", resolved, "' does not exist"));
   Assimp::Importer importer;
   // Files without normals get smooth ones, but not across edges sharper than 60 degrees
   // (boxes stay boxes).
   importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.f);
-  const aiScene* scene = importer.ReadFile(
-      resolved, aiProcess_Triangulate | aiProcess_GenSmoothNormals | aiProcess_JoinIdenticalVertices |
-                    aiProcess_SortByPType);
-  if (!scene || !scene->mRootNode)
-    throw SystemError(Msg("cannot read mesh file '", resolved, "': ", importer.GetErrorString()));
+  const aiScene& scene = ReadMeshFile(
+      importer, resolved,
+      aiProcess_GenSmoothNormals | aiProcess_JoinIdenticalVertices | aiProcess_SortByPType, "");
   MeshData m;
-  AddNode(scene, scene->mRootNode, aiMatrix4x4(), &m);
-  if (m.indices.empty()) throw SystemError(Msg("mesh file '", resolved, "' has no triangles"));
+  ForEachMesh(scene,
+              [&](const aiMesh& mesh, const aiMatrix4x4& t) { AddMesh(scene, mesh, t, &m); });
   m.CheckClosedAndOrient();
   return m;
 }
@@ -247,11 +239,6 @@ void MeshData::Bounds(Eigen::Vector3f* lo, Eigen::Vector3f* hi) const {
   }
 }
 
-std::string ResolveMeshPath(const std::string& path) {
-  if (!path.empty() && path[0] == '/') return path;
-  return AssetPath(path);
-}
-
 const MeshData& LoadMeshFile(const std::string& path) {
   static std::mutex mu;
   static std::map<std::string, std::unique_ptr<MeshData>> cache;
@@ -296,7 +283,8 @@ MeshData BuildShapeMesh(const Shape& shape) {
       MeshData m = LoadMeshFile(shape.mesh_path);
       // A mirroring scale turns the winding inside out.
       if (s.x() * s.y() * s.z() < 0)
-        for (size_t t = 0; t + 2 < m.indices.size(); t += 3) std::swap(m.indices[t + 1], m.indices[t + 2]);
+        for (size_t t = 0; t + 2 < m.indices.size(); t += 3)
+          std::swap(m.indices[t + 1], m.indices[t + 2]);
       for (auto& p : m.positions) p = p.cwiseProduct(s);
       // Normals transform with the inverse scale (non-uniform scaling keeps them perpendicular).
       for (auto& n : m.normals) n = n.cwiseQuotient(s).normalized();

@@ -38,14 +38,12 @@ inline constexpr float kTargetRed[3] = {194.f / 255, 19.f / 255, 22.f / 255};
 
 // Builds the mesh of `shape` in its own frame (sizes baked in; see ShapeType for their meaning).
 // Mesh files are loaded (and cached per path) with assimp and scaled by shape.size.
-// Throws InputError for non-positive sizes and SystemError if a mesh file cannot be read.
+// Throws InputError for non-positive sizes and for a mesh file that is missing or unreadable.
 MeshData BuildShapeMesh(const Shape& shape);
 
 // Loads a mesh file (absolute, or relative to assets/) as one mesh in the file's frame, node
 // transforms applied, material base colours in MeshData::colors. Cached by resolved path.
+// A missing or unreadable file is an InputError naming it (sim/mesh_file.h).
 const MeshData& LoadMeshFile(const std::string& path);
-
-// Resolves a mesh path: absolute paths stay, others are taken relative to AssetPath("").
-std::string ResolveMeshPath(const std::string& path);
 
 }  // namespace mtp::sim

@@ -19,18 +19,13 @@ namespace {
 double Uniform(std::mt19937_64& rng) { return (rng() >> 11) * 0x1.0p-53; }
 double Uniform(std::mt19937_64& rng, double lo, double hi) { return lo + (hi - lo) * Uniform(rng); }
 
-std::string Join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-  return s;
-}
-
 std::vector<std::string> DistractorMeshes(const PerturbationConfig& cfg) {
   std::vector<std::string> out;
   const std::filesystem::path dir = AssetPath(cfg.distractor_mesh_dir);
   if (!std::filesystem::is_directory(dir)) return out;
   for (const auto& e : std::filesystem::directory_iterator(dir))
-    if (e.path().extension() == ".obj") out.push_back(cfg.distractor_mesh_dir + "/" + e.path().filename().string());
+    if (e.path().extension() == ".obj")
+      out.push_back(cfg.distractor_mesh_dir + "/" + e.path().filename().string());
   std::sort(out.begin(), out.end());  // directory order is not deterministic
   return out;
 }
@@ -98,8 +93,9 @@ void AddDistractors(uint64_t seed, const SceneDescription& scene,
         break;
       }
     }
-    g.color = Color{static_cast<float>(Uniform(rng, 0.05, 1)), static_cast<float>(Uniform(rng, 0.05, 1)),
-                    static_cast<float>(Uniform(rng, 0.05, 1)), 1.f};
+    g.color =
+        Color{static_cast<float>(Uniform(rng, 0.05, 1)), static_cast<float>(Uniform(rng, 0.05, 1)),
+              static_cast<float>(Uniform(rng, 0.05, 1)), 1.f};
     bool ok = false;
     Pose pose;
     for (int attempt = 0; attempt < 2000 && !ok; ++attempt) {
@@ -162,8 +158,8 @@ void PerturbationConfig::Validate() const {
 }
 
 const std::vector<std::string>& KnownConditions() {
-  static const std::vector<std::string> names = {"clean",      "red_light",         "green_light",
-                                                 "blue_light", "saturation_jitter", "static_distractors"};
+  static const std::vector<std::string> names = {
+      "clean", "red_light", "green_light", "blue_light", "saturation_jitter", "static_distractors"};
   return names;
 }
 
@@ -206,7 +202,7 @@ VisualPerturbation MakePerturbation(const std::string& condition, int episode, u
                                     const PerturbationConfig& cfg) {
   const auto& known = KnownConditions();
   if (std::find(known.begin(), known.end(), condition) == known.end())
-    throw InputError(Msg("unknown condition '", condition, "' (known: ", Join(known), ")"));
+    throw InputError(Msg("unknown condition '", condition, "' (known: ", JoinNames(known), ")"));
   if (episode < 0) throw InputError(Msg("episode index must be >= 0, got ", episode));
   cfg.Validate();
   VisualPerturbation p;

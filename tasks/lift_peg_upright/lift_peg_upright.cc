@@ -10,8 +10,8 @@ const std::string& LiftPegUpright::name() const {
 }
 
 void LiftPegUpright::Load(sim::World& world) {
-  sim::ActorSpec spec = BoxSpec("peg", Eigen::Vector3d(kHalfLength, kHalfWidth, kHalfWidth),
-                                Rgb255(12, 42, 160));
+  sim::ActorSpec spec =
+      BoxSpec("peg", Eigen::Vector3d(kHalfLength, kHalfWidth, kHalfWidth), Rgb255(12, 42, 160));
   // Two coloured halves: -x red, +x blue.
   for (int side : {-1, 1}) {
     sim::VisualGeom v;
@@ -25,7 +25,7 @@ void LiftPegUpright::Load(sim::World& world) {
 }
 
 void LiftPegUpright::Initialize(sim::World& world, std::mt19937_64& rng) {
-  InitializeRobot(world, rng, DefaultBase());
+  InitializeRobot(world, rng, sim::DefaultBasePose());
   sim::Pose peg;
   peg.p = Eigen::Vector3d(Uniform(rng, -0.1, 0.1), Uniform(rng, -0.1, 0.1), kHalfWidth);
   peg.q = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));

@@ -11,20 +11,19 @@ const std::string& PokeCube::name() const {
 
 void PokeCube::Load(sim::World& world) {
   cube_ = world.AddActor(BoxSpec("cube", Eigen::Vector3d::Constant(kCubeHalf), Rgb255(255, 0, 0)));
-  peg_ = world.AddActor(BoxSpec("peg", Eigen::Vector3d(kPegHalfLength, kPegHalfWidth, kPegHalfWidth),
-                                Rgb255(12, 42, 160)));
+  peg_ = world.AddActor(BoxSpec(
+      "peg", Eigen::Vector3d(kPegHalfLength, kPegHalfWidth, kPegHalfWidth), Rgb255(12, 42, 160)));
   goal_ = world.AddActor(GoalMarkerSpec("goal_region", kGoalRadius));
 }
 
 void PokeCube::Initialize(sim::World& world, std::mt19937_64& rng) {
-  InitializeRobot(world, rng, DefaultBase());
+  InitializeRobot(world, rng, sim::DefaultBasePose());
   sim::Pose peg;
   peg.p = Eigen::Vector3d(Uniform(rng, -0.1, 0.1), Uniform(rng, -0.1, 0.1), kPegHalfWidth);
   sim::Pose cube;
-  cube.p = Eigen::Vector3d(peg.p.x() + 0.22, Uniform(rng, -0.1, 0.1),
-                           kCubeHalf);
-  cube.q = Eigen::Quaterniond(Eigen::AngleAxisd(Uniform(rng, -M_PI / 6, M_PI / 6),
-                                                Eigen::Vector3d::UnitZ()));
+  cube.p = Eigen::Vector3d(peg.p.x() + 0.22, Uniform(rng, -0.1, 0.1), kCubeHalf);
+  cube.q = Eigen::Quaterniond(
+      Eigen::AngleAxisd(Uniform(rng, -M_PI / 6, M_PI / 6), Eigen::Vector3d::UnitZ()));
   sim::Pose goal;
   goal.p = Eigen::Vector3d(cube.p.x() + 0.1, cube.p.y(), 0.001);
   world.SetActorPose(peg_, peg);

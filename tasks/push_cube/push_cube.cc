@@ -10,12 +10,13 @@ const std::string& PushCube::name() const {
 }
 
 void PushCube::Load(sim::World& world) {
-  cube_ = world.AddActor(BoxSpec("cube", Eigen::Vector3d::Constant(kHalfSize), Rgb255(12, 42, 160)));
+  cube_ =
+      world.AddActor(BoxSpec("cube", Eigen::Vector3d::Constant(kHalfSize), Rgb255(12, 42, 160)));
   goal_ = world.AddActor(GoalMarkerSpec("goal_region", kGoalRadius));
 }
 
 void PushCube::Initialize(sim::World& world, std::mt19937_64& rng) {
-  InitializeRobot(world, rng, DefaultBase());
+  InitializeRobot(world, rng, sim::DefaultBasePose());
   sim::Pose cube;
   cube.p = Eigen::Vector3d(Uniform(rng, -0.1, 0.1), Uniform(rng, -0.1, 0.1), kHalfSize);
   world.SetActorPose(cube_, cube);

@@ -12,6 +12,8 @@ tmp=$(mktemp -d)
 [ -n "${KEEP_TMP:-}" ] && echo "tmp: $tmp"
 trap '[ -n "${KEEP_TMP:-}" ] || rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+# shellcheck source=records_lib.sh
+source "$(dirname "$0")/records_lib.sh"
 
 expect_error() {  # RC SUBSTRING ARGS...
   local rcs="$1" want="$2"
@@ -99,24 +101,8 @@ before=$(ls "$tmp/b/tiny/records/" 2>/dev/null | grep -c '\.json$')
 [ "$before" -lt 6 ] || echo "note: the run finished before the kill ($before records)"
 "$bin" suite "$tmp/ok.yaml" --out "$tmp/b/tiny" --no-progress >"$tmp/b2.log" 2>&1 || { cat "$tmp/b2.log"; fail "restart failed"; }
 grep -q "already done" "$tmp/b2.log" || fail "restart summary missing"
-strip() {
-  python3 - "$1" <<'PY'
-import json, os, sys
-d = sys.argv[1]
-for f in sorted(os.listdir(d)):
-    j = json.load(open(os.path.join(d, f)))
-    j.pop("provenance")
-    # Each run trained its own checkpoint (own store): the same weights, but the files' bytes
-    # (and so their hash and the fingerprint) differ between two trainings.
-    j.pop("checkpoint")
-    j.pop("fingerprint")
-    for e in j["episodes"]:
-        e.pop("wall_seconds")
-    print(f, json.dumps(j, sort_keys=True))
-PY
-}
 [ "$(ls "$tmp/b/tiny/records")" = "$(ls "$tmp/a/tiny/records")" ] || fail "record files differ after restart"
-diff <(strip "$tmp/a/tiny/records") <(strip "$tmp/b/tiny/records") >/dev/null || fail "records differ after SIGKILL + restart"
+diff <(strip_records "$tmp/a/tiny/records") <(strip_records "$tmp/b/tiny/records") >/dev/null || fail "records differ after SIGKILL + restart"
 ls "$tmp/b/tiny/records" | grep -q tmp && fail "a temporary record file was left"
 
 # ---- tables: byte-identical when records are unchanged ----

@@ -24,6 +24,8 @@ tmp=$(mktemp -d)
 [ -n "${KEEP_TMP:-}" ] && echo "tmp: $tmp"
 trap '[ -n "${KEEP_TMP:-}" ] || rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+# shellcheck source=records_lib.sh
+source "$(dirname "$0")/records_lib.sh"
 
 {
   echo "name: tiny"
@@ -38,21 +40,6 @@ fail() { echo "FAIL: $*"; exit 1; }
   echo "demos: 2"
   echo "iterations: 20"
 } >"$tmp/two.yaml"
-
-strip() {  # records folder -> one line per record without run-specific fields
-  python3 - "$1" <<'PY'
-import json, os, sys
-d = sys.argv[1]
-for f in sorted(os.listdir(d)):
-    j = json.load(open(os.path.join(d, f)))
-    j.pop("provenance")
-    j.pop("checkpoint")
-    j.pop("fingerprint")
-    for e in j["episodes"]:
-        e.pop("wall_seconds")
-    print(f, json.dumps(j, sort_keys=True))
-PY
-}
 
 # ---- is this build MPI-enabled? (without MPI every rank would print the plan and run the suite)
 "${mpi[@]}" "$bin" suite "$tmp/two.yaml" --out "$tmp/p/tiny" --plan --ranks 2 >"$tmp/p.log" 2>&1 ||
@@ -72,7 +59,7 @@ grep -q "schedule  9 jobs on 2 ranks" "$tmp/p.log" || { cat "$tmp/p.log"; fail "
 "${mpi[@]}" "$bin" suite "$tmp/two.yaml" --out "$tmp/m/tiny" >"$tmp/m.log" 2>&1 ||
   { cat "$tmp/m.log"; fail "mpirun -np 2 suite failed"; }
 [ "$(ls "$tmp/m/tiny/records")" = "$(ls "$tmp/a/tiny/records")" ] || fail "MPI run wrote other record files"
-diff <(strip "$tmp/a/tiny/records") <(strip "$tmp/m/tiny/records") >/dev/null ||
+diff <(strip_records "$tmp/a/tiny/records") <(strip_records "$tmp/m/tiny/records") >/dev/null ||
   fail "records of mpirun -np 2 differ from a single-process run"
 grep -q "\[rank 0\] train PushCube" "$tmp/m.log" && grep -q "\[rank 1\] train PushCube" "$tmp/m.log" ||
   { cat "$tmp/m.log"; fail "the two trainings did not run on both ranks"; }
@@ -102,7 +89,7 @@ before=$(ls "$tmp/k/tiny/records/" 2>/dev/null | grep -c '\.json$')
   { cat "$tmp/k2.log"; fail "rerun after the kill failed"; }
 grep -q "resuming at step" "$tmp/k2.log" || echo "note: no training was resumed (killed after the trainings)"
 [ "$(ls "$tmp/k/tiny/records")" = "$(ls "$tmp/a/tiny/records")" ] || fail "record files differ after kill + rerun"
-diff <(strip "$tmp/a/tiny/records") <(strip "$tmp/k/tiny/records") >/dev/null ||
+diff <(strip_records "$tmp/a/tiny/records") <(strip_records "$tmp/k/tiny/records") >/dev/null ||
   fail "records differ after a rank was killed and the suite rerun"
 ls "$tmp/k/tiny/records" | grep -q tmp && fail "a temporary record file was left"
 

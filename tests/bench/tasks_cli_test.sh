@@ -20,8 +20,10 @@ expect_error() {
   fi
 }
 
-# Unknown task: one line naming the known tasks.
-expect_error 2 "known tasks: PushCube, PullCube, PokeCube, LiftPegUpright, RollBall" \
+# Unknown task: one line naming the known tasks, as `demos --help` lists them.
+tasks=$("$BIN" demos --help | sed -n 's/.*task name: \([A-Za-z, ]*[A-Za-z]\).*/\1/p')
+[[ "$tasks" == *PushCube* ]] || { echo "FAIL: demos --help lists no tasks"; fail=1; }
+expect_error 2 "known tasks: $tasks" \
   "$BIN" demos --task PushCubes --episodes 1 --out "$TMP/x" --no-rgb
 expect_error 2 "seed-start" "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --seed-start 10000 --no-rgb
 
@@ -56,7 +58,7 @@ head -c 3000 "$H5" >"$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
 expect_error 2 "dataset '$TMP/t/" "$BIN" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
 head -c 4096 /dev/urandom >"$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
 expect_error 2 "not an HDF5 file" "$BIN" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
-expect_error 3 "no such file" "$BIN" replay "$TMP/none.h5"
+expect_error 2 "no such file" "$BIN" replay "$TMP/none.h5"
 
 # mtpbench env --task: JSON lines carry success, reward, normalized_reward, flags, goal.
 if "$BIN" env --task PullCube --seed 2 --steps 2 --json >"$TMP/env.jsonl" 2>"$TMP/err"; then

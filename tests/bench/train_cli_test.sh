@@ -40,8 +40,8 @@ expect_error 2 "train.lrate" train --policy dp --config "$tmp/bad.yaml" --data "
 printf 'unet: {down_dims: [64, 100]}\n' >"$tmp/bad2.yaml"
 expect_error 2 "unet.down_dims" train --policy dp --config "$tmp/bad2.yaml" --data "$tmp" "${common[@]}"
 expect_error 2 "device" train --policy dp --device tpu --data "$tmp" "${common[@]}"
-# A corrupt dataset file is reported naming the file (InputError or SystemError from the reader).
+# A corrupt dataset file is bad input, reported naming the file.
 echo "not hdf5" >"$tmp/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
-expect_error "2|3" "trajectory.rgb.pd_ee_delta_pos.bullet.h5" train --policy dp --data "$tmp" "${common[@]}"
+expect_error 2 "trajectory.rgb.pd_ee_delta_pos.bullet.h5" train --policy dp --data "$tmp" "${common[@]}"
 [ ! -e "$tmp/a.ckpt" ] || fail "a checkpoint was written after bad input"
 echo "train CLI: ok"

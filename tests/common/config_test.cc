@@ -55,8 +55,8 @@ TEST(ConfigTest, RequireNamesFieldWhatAndValue) {
   }
 }
 
-TEST(ConfigTest, MissingFileIsSystemErrorAndMalformedIsInputError) {
-  EXPECT_THROW(LoadYamlFile("/nonexistent/dir/x.yaml"), SystemError);
+TEST(ConfigTest, MissingAndMalformedFilesAreInputErrors) {
+  EXPECT_THROW(LoadYamlFile("/nonexistent/dir/x.yaml"), InputError);
   const std::string path = testing::TempDir() + "/bad.yaml";
   std::ofstream(path) << "a: [1, 2\n";
   EXPECT_THROW(LoadYamlFile(path), InputError);

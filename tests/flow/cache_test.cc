@@ -1,10 +1,10 @@
 #include "flow/cache.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
-#include <unistd.h>
 
 #include "common/error.h"
 #include "flow/synthetic.h"
@@ -112,7 +112,7 @@ TEST(FlowCacheTest, DamagedFilesAreRejectedOrRebuilt) {
   { std::ofstream(path, std::ios::binary).write(bytes.data(), bytes.size() - 10); }
   EXPECT_THROW(ReadFlowCache(path), InputError);
   std::remove(path.c_str());
-  EXPECT_THROW(ReadFlowCache(path), SystemError);
+  EXPECT_THROW(ReadFlowCache(path), InputError);  // a missing input file is bad input
 }
 
 TEST(FlowCacheTest, BadEpisodesAreRejected) {

@@ -1,11 +1,11 @@
 #include "flow/flo_io.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
 #include <random>
-#include <unistd.h>
 
 #include "common/error.h"
 
@@ -42,7 +42,7 @@ TEST(FloIoTest, RoundTripIsExact) {
 }
 
 TEST(FloIoTest, BadFilesAreRejected) {
-  EXPECT_THROW(ReadFlo(TempPath("missing.flo")), SystemError);
+  EXPECT_THROW(ReadFlo(TempPath("missing.flo")), InputError);
   const std::string bad = TempPath("bad.flo");
   { std::ofstream(bad) << "this is not a flow file at all"; }
   EXPECT_THROW(ReadFlo(bad), InputError);

@@ -1,28 +1,23 @@
 // Controllers: end-effector deltas reach their targets, joint modes, gripper mapping.
+#include "sim/controller.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "common/error.h"
-#include "sim/controller.h"
 #include "sim/kinematics.h"
 #include "sim/world.h"
 
 namespace mtp::sim {
 namespace {
 
-Eigen::VectorXd RestQpos() {
-  Eigen::VectorXd q(9);
-  q << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
-  return q;
-}
-
 // A +5 cm command along each base axis (action 0.5 = 0.05 m). The controller part is exact: the
 // joint targets it sets put the TCP (by FK) 5 cm away with the orientation held. The physical
 // TCP then converges with the drives' dominant time constant c/k = 0.1 s, so holding the goal
 // (re-sending the remaining delta each step, since ManiSkill's pd_ee_delta_pos is relative to
-// the current TCP) gets within 3 mm after 6 control steps; the "3 steps" cannot be met by
-// a stiffness-1000 / damping-100 drive (after 0.15 s about 22% of the move remains), see
+// the current TCP) gets within 3 mm after 6 control steps; 3 steps cannot be met by a
+// stiffness-1000 / damping-100 drive (after 0.15 s about 22% of the move remains), see
 // docs/physics.md.
 TEST(Controller, EeDeltaPosMovesFiveCentimetresPerAxis) {
   for (int axis = 0; axis < 3; ++axis) {
@@ -56,7 +51,8 @@ TEST(Controller, EeDeltaPosMovesFiveCentimetresPerAxis) {
         err = ((base.Inverse() * robot.tcp_pose()).p - goal).norm();
       }
       const Pose end = base.Inverse() * robot.tcp_pose();
-      EXPECT_LT(err, 0.003) << "axis " << axis << " sign " << sign << " after " << steps << " steps";
+      EXPECT_LT(err, 0.003) << "axis " << axis << " sign " << sign << " after " << steps
+                            << " steps";
       EXPECT_LT(end.q.angularDistance(start.q), M_PI / 180) << "axis " << axis;
     }
   }

@@ -1,4 +1,6 @@
 // Rest pose, KDL vs Bullet agreement, IK.
+#include "sim/kinematics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,18 +11,10 @@
 #include <sstream>
 
 #include "common/config.h"
-
-#include "sim/kinematics.h"
 #include "sim/world.h"
 
 namespace mtp::sim {
 namespace {
-
-Eigen::VectorXd RestQpos() {
-  Eigen::VectorXd q(9);
-  q << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
-  return q;
-}
 
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return a.angularDistance(b);
@@ -54,7 +48,8 @@ TEST(Kinematics, KdlMatchesBulletOnEveryLink) {
       const Pose kdl = base * robot.kinematics().LinkPose(q, l);
       worst_p = std::max(worst_p, (bullet.p - kdl.p).norm());
       worst_r = std::max(worst_r, AngleBetween(bullet.q, kdl.q));
-      ASSERT_LT((bullet.p - kdl.p).norm(), 1e-5) << "link " << robot.link_name(l) << " trial " << trial;
+      ASSERT_LT((bullet.p - kdl.p).norm(), 1e-5)
+          << "link " << robot.link_name(l) << " trial " << trial;
       ASSERT_LT(AngleBetween(bullet.q, kdl.q), 1e-5) << "link " << robot.link_name(l);
     }
     const Pose tcp_kdl = base * robot.kinematics().TcpPose(q);
@@ -121,12 +116,17 @@ TEST(Kinematics, LoadsOfficialStyleUrdfWithPackageMeshes) {
   ss << in.rdbuf();
   std::string xml = ss.str();
   // Drop the TCP link and joint, the hand's inertial, and use a package:// mesh on link7.
-  xml = std::regex_replace(xml, std::regex("<joint name=\"panda_hand_tcp_joint\"[\\s\\S]*?</joint>"), "");
+  xml = std::regex_replace(
+      xml, std::regex("<joint name=\"panda_hand_tcp_joint\"[\\s\\S]*?</joint>"), "");
   xml = std::regex_replace(xml, std::regex("<link name=\"panda_hand_tcp\"/>"), "");
   xml = std::regex_replace(
       xml, std::regex("(<link name=\"panda_link7\">[\\s\\S]*?)<collision>[\\s\\S]*?</collision>"),
-      "$1<collision><geometry><mesh filename=\"package://franka_description/meshes/collision/link7.obj\"/></geometry></collision>"
-      "<collision><geometry><mesh filename=\"package://franka_description/meshes/collision/missing.stl\"/></geometry></collision>");
+      "$1<collision><geometry><mesh "
+      "filename=\"package://franka_description/meshes/collision/link7.obj\"/></geometry></"
+      "collision>"
+      "<collision><geometry><mesh "
+      "filename=\"package://franka_description/meshes/collision/missing.stl\"/></geometry></"
+      "collision>");
   ASSERT_EQ(xml.find("panda_hand_tcp"), std::string::npos);
   ASSERT_NE(xml.find("package://"), std::string::npos);
   const fs::path urdf = root / "franka_description" / "robots" / "panda.urdf";

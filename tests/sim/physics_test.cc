@@ -1,4 +1,4 @@
-// Contact behaviour of the spec's cube (half size 0.02 m, 0.064 kg), robot stability under random
+// Contact behaviour of the tasks' cube (half-size 0.02 m, edge 4 cm, 0.064 kg), robot stability under random
 // actions, determinism and exact save/restore, bad input.
 #include <gtest/gtest.h>
 
@@ -33,7 +33,7 @@ TEST(Physics, CubeMassFromDensity) {
 TEST(Physics, DroppedCubeRestsWithoutDrift) {
   World world;
   ActorId c = world.AddActor(Cube("cube", {0.1, 0.05, 0.07}));  // bottom 5 cm above the table
-  for (int i = 0; i < 200; ++i) world.StepPhysics();              // 2 s to settle
+  for (int i = 0; i < 200; ++i) world.StepPhysics();            // 2 s to settle
   const Pose settled = world.ActorPose(c);
   EXPECT_NEAR(settled.p.z(), kHalf, 0.0005);
   for (int i = 0; i < 1000; ++i) world.StepPhysics();  // 10 s more
@@ -80,13 +80,14 @@ TEST(Physics, GripperPushesCube) {
       world.StepControl();
     }
   };
-  // Base frame = world shifted by 0.615 in x.
-  go_to(Eigen::Vector3d(0.615 - 0.03, 0, 0.05), 15);
-  go_to(Eigen::Vector3d(0.615 - 0.03, 0, 0.015), 15);
+  // Targets are in the base frame: the world shifted by the default base position.
+  const double base_x = -DefaultBasePose().p.x();
+  go_to(Eigen::Vector3d(base_x - 0.03, 0, 0.05), 15);
+  go_to(Eigen::Vector3d(base_x - 0.03, 0, 0.015), 15);
   const double x0 = world.ActorPose(c).p.x();
   double z_min = 1, z_max = 0;
   for (int i = 0; i < 40; ++i) {
-    go_to(Eigen::Vector3d(0.615 - 0.03 + 0.0025 * (i + 1), 0, 0.015), 1);
+    go_to(Eigen::Vector3d(base_x - 0.03 + 0.0025 * (i + 1), 0, 0.015), 1);
     z_min = std::min(z_min, world.ActorPose(c).p.z());
     z_max = std::max(z_max, world.ActorPose(c).p.z());
   }
@@ -99,7 +100,7 @@ TEST(Physics, GripperPushesCube) {
 }
 
 // Grasp contacts: lower the open gripper over a cube and close it (target -0.01 squeezes): both
-// finger pads report contacts with normal forces. (Lifting a 2 cm cube is not tested: see
+// finger pads report contacts with normal forces. (Lifting a cube of half-size 2 cm is not tested: see
 // docs/physics.md "Known limitations", the squeeze does not converge at 50 solver iterations.)
 TEST(Physics, GraspContactsReportNormalForces) {
   World world;
@@ -110,7 +111,8 @@ TEST(Physics, GraspContactsReportNormalForces) {
   auto go_to = [&](const Eigen::Vector3d& goal_world, double gripper, int steps) {
     for (int i = 0; i < steps; ++i) {
       Eigen::VectorXd a(4);
-      a.head<3>() = (base.Inverse().ToIsometry() * goal_world - (base.Inverse() * robot.tcp_pose()).p) / 0.1;
+      a.head<3>() =
+          (base.Inverse().ToIsometry() * goal_world - (base.Inverse() * robot.tcp_pose()).p) / 0.1;
       a[3] = gripper;
       ctrl->SetAction(a, robot);
       world.StepControl();
@@ -125,7 +127,7 @@ TEST(Physics, GraspContactsReportNormalForces) {
   ASSERT_FALSE(right.empty());
   double squeeze = 0;
   for (const auto& p : left) squeeze += p.normal_force;
-  EXPECT_GT(squeeze, 2.0);   // N; the drive pushes with up to k * (q - q*) = 10 N
+  EXPECT_GT(squeeze, 2.0);  // N; the drive pushes with up to k * (q - q*) = 10 N
   EXPECT_LT(squeeze, 30.0);
   EXPECT_TRUE(world.ActorTouchesRobot(c));
 }
@@ -159,7 +161,10 @@ TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
     const Eigen::VectorXd q = robot.qpos(), v = robot.qvel();
     ASSERT_TRUE(q.allFinite() && v.allFinite()) << "step " << step;
     for (int i = 0; i < 9; ++i) {
-      ASSERT_GE(q[i], lo[i] - 1e-9) << "joint " << i << " step " << step << " mode " << ctrl->name() << " q " << q.transpose() << " targets " << robot.drive_targets().transpose() << " tcp " << robot.tcp_pose().p.transpose();
+      ASSERT_GE(q[i], lo[i] - 1e-9)
+          << "joint " << i << " step " << step << " mode " << ctrl->name() << " q " << q.transpose()
+          << " targets " << robot.drive_targets().transpose() << " tcp "
+          << robot.tcp_pose().p.transpose();
       ASSERT_LE(q[i], hi[i] + 1e-9) << "joint " << i << " step " << step;
     }
     const Pose p = world.ActorPose(c);
@@ -170,8 +175,10 @@ TEST(Physics, RandomActionsStayFiniteAboveTableWithinLimits) {
     // more than 2 cm (link frames sit inside the geometry; primitives have >= 2 cm radius).
     for (int l = 0; l < robot.num_links(); ++l) {
       const Eigen::Vector3d lp = robot.LinkPose(l).p;
-      if (lp.x() < -0.7245 + 0.05 || lp.x() > 0.4845 - 0.05 || std::abs(lp.y()) > 1.209 - 0.05) continue;
-      ASSERT_GT(lp.z(), -0.02) << robot.link_name(l) << " step " << step << " mode " << ctrl->name() << " q " << q.transpose();
+      if (lp.x() < -0.7245 + 0.05 || lp.x() > 0.4845 - 0.05 || std::abs(lp.y()) > 1.209 - 0.05)
+        continue;
+      ASSERT_GT(lp.z(), -0.02) << robot.link_name(l) << " step " << step << " mode " << ctrl->name()
+                               << " q " << q.transpose();
     }
     if (std::abs(p.p.x()) > 0.4 || std::abs(p.p.y()) > 0.5 || p.p.z() > 0.3)
       world.SetActorPose(c, Pose{Eigen::Vector3d(0, 0, kHalf), Eigen::Quaterniond::Identity()});
@@ -235,9 +242,9 @@ TEST(Physics, StateLayoutIsManiSkills) {
   const WorldState s = world.GetState();
   ASSERT_EQ(s.actors.size(), 1u);
   EXPECT_DOUBLE_EQ(s.actors[0][0], 0.05);
-  EXPECT_DOUBLE_EQ(s.actors[0][3], 1.0);  // qw
-  EXPECT_DOUBLE_EQ(s.robot[0], -0.615);   // root x
-  EXPECT_DOUBLE_EQ(s.robot[3], 1.0);      // root qw
+  EXPECT_DOUBLE_EQ(s.actors[0][3], 1.0);                  // qw
+  EXPECT_DOUBLE_EQ(s.robot[0], DefaultBasePose().p.x());  // root x
+  EXPECT_DOUBLE_EQ(s.robot[3], 1.0);                      // root qw
   EXPECT_NEAR(s.robot[13 + 3], -5 * M_PI / 8, 1e-12);
   EXPECT_DOUBLE_EQ(s.robot[13 + 7], 0.04);
 }
@@ -302,6 +309,15 @@ TEST(Physics, BadInputIsRejected) {
   ActorSpec bad = Cube("bad", {0, 0, kHalf});
   bad.shape.size.x() = -1;
   EXPECT_THROW(world.AddActor(bad), InputError);
+  ActorSpec mesh = Cube("mesh", {0.1, 0, kHalf});
+  mesh.shape.type = ShapeType::kMesh;
+  mesh.shape.mesh_path = "distractors/no_such_mesh.obj";
+  try {
+    world.AddActor(mesh);
+    FAIL() << "missing mesh file accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_mesh.obj"), std::string::npos) << e.what();
+  }
   WorldConfig cfg;
   cfg.sim_freq = 0;
   EXPECT_THROW(World w(cfg), InputError);

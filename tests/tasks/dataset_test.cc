@@ -1,13 +1,14 @@
 // HDF5 dataset round trip, replay from stored states, and bad-input handling of the reader.
+#include "tasks/dataset.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
-#include <utility>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "common/error.h"
-#include "tasks/dataset.h"
 #include "tasks/demos.h"
 
 namespace mtp::tasks {
@@ -18,9 +19,10 @@ namespace fs = std::filesystem;
 class DatasetTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("mtp_dataset_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() /
+        ("mtp_dataset_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -48,7 +50,8 @@ class DatasetTest : public ::testing::Test {
       RunExpertEpisode(env, seed_start + i, 2, &r);
       r.episode_id = i;
       r.rgb.resize(static_cast<size_t>(r.num_steps + 1) * 8 * 8 * 3);
-      for (size_t k = 0; k < r.rgb.size(); ++k) r.rgb[k] = static_cast<std::uint8_t>((k * 7 + i) % 251);
+      for (size_t k = 0; k < r.rgb.size(); ++k)
+        r.rgb[k] = static_cast<std::uint8_t>((k * 7 + i) % 251);
       writer.Add(r);
       records->push_back(r);
     }
@@ -145,7 +148,8 @@ TEST_F(DatasetTest, ReplayReproducesStatesAndSuccess) {
 TEST_F(DatasetTest, BadFilesGiveOneLineInputErrors) {
   std::vector<EpisodeRecord> recs;
   const std::string path = Write("PushCube", 1, &recs);
-  auto expect_input_error = [](const std::string& p, const ReadOptions& o, const std::string& what) {
+  auto expect_input_error = [](const std::string& p, const ReadOptions& o,
+                               const std::string& what) {
     try {
       ReadDataset(p, o);
       ADD_FAILURE() << "no error for " << what;
@@ -192,7 +196,7 @@ TEST_F(DatasetTest, BadFilesGiveOneLineInputErrors) {
   // Missing metadata.
   fs::remove(DatasetJsonPath(path));
   expect_input_error(path, {}, "metadata");
-  EXPECT_THROW(ReadDataset((dir_ / "nope.h5").string()), SystemError);
+  EXPECT_THROW(ReadDataset((dir_ / "nope.h5").string()), InputError);
 }
 
 TEST_F(DatasetTest, ExistingOutputFolderNeedsForce) {
@@ -210,6 +214,32 @@ TEST_F(DatasetTest, ExistingOutputFolderNeedsForce) {
   c.seed_start = kFirstEvalSeed;  // evaluation seeds are refused
   c.force = true;
   EXPECT_THROW(GenerateDemos(c, nullptr), InputError);
+}
+
+// ExpertRunner (what render, video and flow-accuracy step) re-runs exactly the episode
+// GenerateDemos stored for a seed: the same actions, to the float32 value.
+TEST_F(DatasetTest, ExpertRunnerStepsTheDatasetsEpisode) {
+  DemoConfig c;
+  c.task = "PushCube";
+  c.out_dir = (dir_ / "demos").string();
+  c.episodes = 1;
+  c.seed_start = 3;
+  const DemoStats stats = GenerateDemos(c, nullptr);
+  const Dataset d = ReadDataset(stats.h5_path);
+  ASSERT_EQ(d.episodes.size(), 1u);
+  const EpisodeData& stored = d.episodes[0];
+  EnvConfig cfg;
+  cfg.task = c.task;
+  Env env(cfg);
+  ExpertRunner runner(env, stored.seed);
+  const int dim = d.info.action_dim;
+  for (int t = 0; t < stored.num_steps; ++t) {
+    ASSERT_FALSE(runner.done());
+    runner.Step();
+    for (int i = 0; i < dim; ++i)
+      ASSERT_EQ(runner.last_action()[i], static_cast<double>(stored.action(t, dim)[i]))
+          << "step " << t << " action " << i;
+  }
 }
 
 TEST_F(DatasetTest, AbandonedWriterLeavesNoFile) {

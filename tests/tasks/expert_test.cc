@@ -9,8 +9,8 @@
 namespace mtp::tasks {
 namespace {
 
-// Successes required out of 20: the spec asks >= 95% of every expert (200-seed rates in
-// docs/tasks.md).
+// Successes required out of 20: every expert is meant to succeed on >= 95% of seeds (200-seed
+// rates in docs/tasks.md).
 constexpr int kRequiredOf20 = 19;
 
 class ExpertTest : public ::testing::TestWithParam<std::string> {};
@@ -31,16 +31,30 @@ TEST_P(ExpertTest, SucceedsOnTwentySeeds) {
   EXPECT_GE(ok, kRequiredOf20) << GetParam() << ": " << ok << "/20";
 }
 
+// The actions of the episode of env seed `seed` with the expert drawing from `expert_rng`, up to
+// the first success.
+std::vector<Eigen::VectorXd> ExpertActions(Env& env, std::uint64_t seed,
+                                           std::mt19937_64 expert_rng) {
+  ExpertRunner runner(env, seed, expert_rng);
+  std::vector<Eigen::VectorXd> actions;
+  while (!runner.done()) {
+    const bool success = runner.Step().success;
+    actions.push_back(runner.last_action());
+    if (success) break;
+  }
+  return actions;
+}
+
 TEST_P(ExpertTest, ExpertVariesWithItsSeedAndIsDeterministic) {
   EnvConfig cfg;
   cfg.task = GetParam();
   Env env(cfg);
-  EpisodeRecord a, b, c;
-  RunExpertEpisode(env, 7, 0, &a);
-  RunExpertEpisode(env, 7, 0, &b);
-  RunExpertEpisode(env, 8, 0, &c);
-  EXPECT_EQ(a.actions, b.actions);
-  EXPECT_NE(a.actions, c.actions);
+  // One env seed (the same task randomisation), two expert generators.
+  const auto a = ExpertActions(env, 7, ExpertRng(7));
+  const auto b = ExpertActions(env, 7, ExpertRng(7));
+  const auto c = ExpertActions(env, 7, ExpertRng(8));
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllTasks, ExpertTest, ::testing::ValuesIn(TaskNames()),

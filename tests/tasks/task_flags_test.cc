@@ -37,7 +37,7 @@ struct Fixture {
     task.Load(world);
     std::mt19937_64 rng(0);
     task.Initialize(world, rng);
-    world.robot().SetQpos(RestQpos());
+    world.robot().SetQpos(sim::RestQpos());
   }
   Vector3d tcp() const { return world.robot().tcp_pose().p; }
 };
@@ -140,10 +140,9 @@ TEST(PokeCube, FitThresholds) {
     double dist, yaw;
     bool close, aligned;
   };
-  for (const Case c : {Case{0.025 - kEps, 0.05 - kEps, true, true},
-                       Case{0.025 + kEps, 0.05 - kEps, false, true},
-                       Case{0.025 - kEps, 0.05 + kEps, true, false},
-                       Case{0.02, -(0.05 - kEps), true, true}}) {
+  for (const Case c :
+       {Case{0.025 - kEps, 0.05 - kEps, true, true}, Case{0.025 + kEps, 0.05 - kEps, false, true},
+        Case{0.025 - kEps, 0.05 + kEps, true, false}, Case{0.02, -(0.05 - kEps), true, true}}) {
     f.world.SetActorPose(f.task.cube(), At(Vector3d(0.12 + c.dist, 0, 0.02), yawed(c.yaw)));
     const Flags fl = f.task.Evaluate(f.world);
     EXPECT_EQ(fl.Bool("is_peg_cube_close"), c.close) << c.dist;
@@ -205,7 +204,8 @@ TEST(LiftPegUpright, SuccessThresholds) {
   EXPECT_TRUE(f.task.Evaluate(f.world).success());
   // ManiSkill's Euler test: |c| within 0.08 of pi/2.
   for (double dc : {0.08 - kEps, 0.08 + kEps}) {
-    f.world.SetActorPose(f.task.peg(), At(Vector3d(0, 0, 0.12), EulerXYZ(M_PI / 2, 0, M_PI / 2 - dc)));
+    f.world.SetActorPose(f.task.peg(),
+                         At(Vector3d(0, 0, 0.12), EulerXYZ(M_PI / 2, 0, M_PI / 2 - dc)));
     fl = f.task.Evaluate(f.world);
     EXPECT_NEAR(fl.Number("euler_z"), M_PI / 2 - dc, 1e-9);
     EXPECT_EQ(fl.Bool("is_peg_upright"), dc < 0.08) << dc;
@@ -317,7 +317,7 @@ TEST(Randomisation, ThousandResetsStayInsideAndCoverTheRanges) {
       std::mt19937_64 rng(seed);
       task->Initialize(world, rng);
       const Eigen::VectorXd q = world.robot().qpos();
-      const Eigen::VectorXd rest = RestQpos();
+      const Eigen::VectorXd rest = sim::RestQpos();
       for (int j = 0; j < 7; ++j) {
         noise.Add(q[j] - rest[j]);
         noise_sq += (q[j] - rest[j]) * (q[j] - rest[j]);
@@ -330,7 +330,7 @@ TEST(Randomisation, ThousandResetsStayInsideAndCoverTheRanges) {
         EXPECT_NEAR((base.p - Vector3d(-0.1, 1.0, 0)).norm(), 0, 1e-12);
         EXPECT_NEAR(Yaw(base), -M_PI / 2, 1e-12);
       } else {
-        EXPECT_NEAR((base.p - Vector3d(-0.615, 0, 0)).norm(), 0, 1e-12);
+        EXPECT_NEAR((base.p - sim::DefaultBasePose().p).norm(), 0, 1e-12);
         EXPECT_NEAR(base.q.angularDistance(Eigen::Quaterniond::Identity()), 0, 1e-12);
       }
       auto pose = [&](const char* actor) { return world.ActorPose(world.FindActor(actor)); };

@@ -1,18 +1,15 @@
 // Ground-truth flow against analytic projections (no physics).
+#include "sim/render/gt_flow.h"
+
 #include <gtest/gtest.h>
 
 #include "common/error.h"
 #include "sim/render/camera.h"
 #include "sim/render/example_scene.h"
-#include "sim/render/gt_flow.h"
+#include "tests/sim/render/shared_renderer.h"
 
 namespace mtp::sim {
 namespace {
-
-Renderer& SharedRenderer() {
-  static std::unique_ptr<Renderer> r = Renderer::Create();
-  return *r;
-}
 
 // Camera level with the cube's centre, looking along -x at its +x face (a plane at distance
 // 0.23 m), 256 x 256 so the face covers some 500 pixels.
@@ -100,7 +97,8 @@ TEST(GtFlow, GeneralCameraFrameTranslationMatchesAnalyticProjection) {
       if (!RayBox(cam, u + 0.5, v + 0.5, ex.poses[ex.cube_body].p, 0.02, &hit)) continue;
       const Eigen::Vector3d uv1 = ProjectToImage(cam, hit + delta_world);
       const cv::Vec2f d = f.flow.at<cv::Vec2f>(v, u);
-      worst = std::max({worst, std::abs(d[0] - (uv1.x() - u - 0.5)), std::abs(d[1] - (uv1.y() - v - 0.5))});
+      worst = std::max(
+          {worst, std::abs(d[0] - (uv1.x() - u - 0.5)), std::abs(d[1] - (uv1.y() - v - 0.5))});
       ++checked;
     }
   EXPECT_GT(checked, 100);

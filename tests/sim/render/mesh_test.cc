@@ -1,7 +1,8 @@
 // Meshes: primitive winding (back-face culling relies on it), the closed-surface check, assimp
 // loading of the project's OBJ assets with their material colours. No GL context needed.
-#include <gtest/gtest.h>
+#include "sim/render/mesh.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -10,7 +11,6 @@
 
 #include "common/error.h"
 #include "sim/render/example_scene.h"
-#include "sim/render/mesh.h"
 
 namespace mtp::sim {
 namespace {
@@ -21,9 +21,11 @@ void ExpectOutwardWinding(const MeshData& m, const std::string& what) {
   int checked = 0;
   for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
     const uint32_t a = m.indices[t], b = m.indices[t + 1], c = m.indices[t + 2];
-    const Eigen::Vector3f n = (m.positions[b] - m.positions[a]).cross(m.positions[c] - m.positions[a]);
+    const Eigen::Vector3f n =
+        (m.positions[b] - m.positions[a]).cross(m.positions[c] - m.positions[a]);
     if (n.norm() < 1e-9f) continue;
-    EXPECT_GT(n.dot(m.normals[a] + m.normals[b] + m.normals[c]), 0) << what << " triangle " << t / 3;
+    EXPECT_GT(n.dot(m.normals[a] + m.normals[b] + m.normals[c]), 0)
+        << what << " triangle " << t / 3;
     ++checked;
   }
   EXPECT_GT(checked, 0) << what;
@@ -96,7 +98,8 @@ TEST(Mesh, ProjectMeshesLoadWithMaterialsAndAreClosed) {
   }
   // The mug is open at the top: it must not be culled (its inside would vanish).
   EXPECT_FALSE(LoadMeshFile("distractors/mug.obj").cullable);
-  EXPECT_THROW(LoadMeshFile("distractors/no_such_mesh.obj"), SystemError);
+  // A missing mesh file is bad input (a scene or config named it), as for collision shapes.
+  EXPECT_THROW(LoadMeshFile("distractors/no_such_mesh.obj"), InputError);
 }
 
 // Base64 of little-endian floats (for a glTF data URI).
@@ -106,7 +109,8 @@ std::string Base64(const std::vector<float>& v) {
   const size_t n = v.size() * sizeof(float);
   std::string out;
   for (size_t i = 0; i < n; i += 3) {
-    const unsigned x = (b[i] << 16) | ((i + 1 < n ? b[i + 1] : 0) << 8) | (i + 2 < n ? b[i + 2] : 0);
+    const unsigned x =
+        (b[i] << 16) | ((i + 1 < n ? b[i + 1] : 0) << 8) | (i + 2 < n ? b[i + 2] : 0);
     out += k[(x >> 18) & 63];
     out += k[(x >> 12) & 63];
     out += i + 1 < n ? k[(x >> 6) & 63] : '=';
@@ -145,8 +149,8 @@ TEST(Mesh, LoadsStlAndGltfWithBaseColour) {
     f << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
       << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"material":0}]}],)"
       << R"("materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.9,0.1,0.2,1]}}],)"
-      << R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)" << Base64(pos)
-      << R"("}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
+      << R"("buffers":[{"byteLength":36,"uri":"data:application/octet-stream;base64,)"
+      << Base64(pos) << R"("}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
       << R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
       << R"("min":[0,0,0],"max":[1,1,0]}]})";
   }

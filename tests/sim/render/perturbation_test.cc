@@ -1,4 +1,6 @@
 // Visual perturbations: lights, saturation, static distractors (render-only, keep-out respected).
+#include "sim/render/perturbation.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
@@ -7,20 +9,16 @@
 #include "common/error.h"
 #include "sim/render/camera.h"
 #include "sim/render/example_scene.h"
-#include "sim/render/perturbation.h"
+#include "tests/sim/render/shared_renderer.h"
 
 namespace mtp::sim {
 namespace {
 
-Renderer& SharedRenderer() {
-  static std::unique_ptr<Renderer> r = Renderer::Create();
-  return *r;
-}
-
 const Eigen::Vector2d kCube(0.0, 0.03), kGoal(0.2, 0.03);
 
 std::vector<Eigen::Vector3d> KeepOut() {
-  return {Eigen::Vector3d(kCube.x(), kCube.y(), 0.02), Eigen::Vector3d(kGoal.x(), kGoal.y(), 0.001)};
+  return {Eigen::Vector3d(kCube.x(), kCube.y(), 0.02),
+          Eigen::Vector3d(kGoal.x(), kGoal.y(), 0.001)};
 }
 
 RenderOutput RenderWith(const VisualPerturbation& p) {
@@ -76,7 +74,8 @@ TEST(Perturbation, SaturationFactorsCycleOverEpisodes) {
   EXPECT_DOUBLE_EQ(SaturationFactor(14), 1.00);
   EXPECT_THROW(SaturationFactor(-1), InputError);
   const ExampleScene ex = MakeExampleScene(kCube, kGoal);
-  EXPECT_DOUBLE_EQ(MakePerturbation("saturation_jitter", 13, 0, ex.scene, {}, Camera{}).saturation, 0.95);
+  EXPECT_DOUBLE_EQ(MakePerturbation("saturation_jitter", 13, 0, ex.scene, {}, Camera{}).saturation,
+                   0.95);
 }
 
 TEST(Perturbation, SaturationOneIsIdentityAndPointEightDesaturates) {
@@ -126,14 +125,16 @@ TEST(Perturbation, DistractorsAreVisibleKeepOutAndOnlyAddPixels) {
     }
     EXPECT_EQ(ids.size(), 3u);
     const RenderOutput out = RenderWith(p);
-    for (int id : ids) EXPECT_GT(cv::countNonZero(out.segmentation == id), 0) << "seed " << seed << " id " << id;
+    for (int id : ids)
+      EXPECT_GT(cv::countNonZero(out.segmentation == id), 0) << "seed " << seed << " id " << id;
     // Distractors only add: every pixel not showing a distractor shows what the clean scene did.
     cv::Mat is_distractor = cv::Mat::zeros(out.segmentation.size(), CV_8U);
     for (int id : ids) is_distractor |= out.segmentation == id;
     cv::Mat changed = (out.segmentation != clean.segmentation) & ~is_distractor;
     EXPECT_EQ(cv::countNonZero(changed), 0) << "seed " << seed;
     // The same seed gives the same distractors; another seed others.
-    const auto again = MakePerturbation("static_distractors", 5, seed, ex.scene, KeepOut(), Camera{});
+    const auto again =
+        MakePerturbation("static_distractors", 5, seed, ex.scene, KeepOut(), Camera{});
     EXPECT_EQ(again.extra_poses[0].p, p.extra_poses[0].p);
   }
   EXPECT_GE(kinds.size(), 3u);  // boxes, cylinders, spheres and meshes all occur

@@ -1,5 +1,7 @@
 // Renderer tests on a hand-built scene (no physics): colours, segmentation against the pinhole
 // projection, metric depth, determinism, and the error when no EGL device exists.
+#include "sim/render/renderer.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -9,16 +11,10 @@
 #include "common/error.h"
 #include "sim/render/camera.h"
 #include "sim/render/example_scene.h"
-#include "sim/render/renderer.h"
+#include "tests/sim/render/shared_renderer.h"
 
 namespace mtp::sim {
 namespace {
-
-// One renderer for the whole binary: creating EGL contexts is the slow part.
-Renderer& SharedRenderer() {
-  static std::unique_ptr<Renderer> r = Renderer::Create();
-  return *r;
-}
 
 // Writes `rgb` to $MTP_RENDER_TEST_DUMP/<name>.png when that variable is set (for eyeballing).
 void MaybeDump(const std::string& name, const cv::Mat& rgb) {
@@ -45,7 +41,8 @@ std::array<double, 3> CompareCubeMask(const ExampleScene& ex, const Camera& cam,
   std::vector<cv::Point2f> corners;
   const Eigen::Isometry3d pose = ex.poses[ex.cube_body].ToIsometry();
   for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d c((i & 1 ? 1 : -1) * 0.02, (i & 2 ? 1 : -1) * 0.02, (i & 4 ? 1 : -1) * 0.02);
+    const Eigen::Vector3d c((i & 1 ? 1 : -1) * 0.02, (i & 2 ? 1 : -1) * 0.02,
+                            (i & 4 ? 1 : -1) * 0.02);
     const Eigen::Vector3d uv = ProjectToImage(cam, pose * c);
     corners.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
   }
@@ -64,8 +61,8 @@ std::array<double, 3> CompareCubeMask(const ExampleScene& ex, const Camera& cam,
 }
 
 TEST(Renderer, CubeIsBlueAndItsMaskMatchesThePinholeProjection) {
-  for (const Eigen::Vector2d& xy : {Eigen::Vector2d(0.05, 0.05), Eigen::Vector2d(-0.1, -0.08),
-                                   Eigen::Vector2d(0.1, 0.1)}) {
+  for (const Eigen::Vector2d& xy :
+       {Eigen::Vector2d(0.05, 0.05), Eigen::Vector2d(-0.1, -0.08), Eigen::Vector2d(0.1, 0.1)}) {
     const ExampleScene ex = MakeExampleScene(xy, {xy.x() + 0.2, xy.y()});
     const Camera cam;  // PushCube's policy camera: (0.3, 0, 0.6) -> (-0.1, 0, 0.1), 128 x 128
     const RenderOutput out = RenderAll(ex, cam);
@@ -262,7 +259,8 @@ TEST(Renderer, SurfacelessFallbackRendersTheSameImage) {
 
 TEST(Renderer, PandaMeshesRenderWithTheirOwnIds) {
   const ExampleScene ex = MakeExampleScene({0.05, 0.05}, {0.25, 0.05}, /*with_robot=*/true);
-  // The spec's rest pose puts the TCP (hand + 0.1034 along hand z) near (0, 0, 0.17), pointing down.
+  // The rest pose (kPandaRestQpos) puts the TCP (hand + 0.1034 along hand z) near (0, 0, 0.17), pointing
+  // down.
   const Pose& hand = ex.poses[ex.poses.size() - 3];
   const Eigen::Vector3d tcp = hand.ToIsometry() * Eigen::Vector3d(0, 0, 0.1034);
   EXPECT_NEAR((tcp - Eigen::Vector3d(0, 0, 0.17)).norm(), 0, 0.03) << tcp.transpose();

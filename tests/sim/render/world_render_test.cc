@@ -19,8 +19,7 @@ TEST(WorldRender, RobotLinksTableAndCubeAppearAndStaticFlowIsValid) {
   cube.color = {12.f / 255, 42.f / 255, 160.f / 255, 1};
   cube.pose.p = Eigen::Vector3d(0.05, 0.05, 0.02);
   world.AddActor(cube);
-  Eigen::VectorXd rest(9);
-  rest << 0, M_PI / 8, 0, -5 * M_PI / 8, 0, 3 * M_PI / 4, M_PI / 4, 0.04, 0.04;
+  const Eigen::VectorXd rest = RestQpos();
   world.robot().SetQpos(rest);
   world.robot().SetDriveTargets(rest);
 
@@ -63,7 +62,8 @@ TEST(WorldRender, RobotLinksTableAndCubeAppearAndStaticFlowIsValid) {
   double max_table_flow = 0;
   for (int v = 0; v < cam.height; ++v)
     for (int u = 0; u < cam.width; ++u)
-      if (table.at<uint8_t>(v, u)) max_table_flow = std::max<double>(max_table_flow, cv::norm(f.flow.at<cv::Vec2f>(v, u)));
+      if (table.at<uint8_t>(v, u))
+        max_table_flow = std::max<double>(max_table_flow, cv::norm(f.flow.at<cv::Vec2f>(v, u)));
   EXPECT_EQ(max_table_flow, 0.0);
 }
 
