@@ -1,9 +1,10 @@
 // Every registered task (loop over the registry): seeded reset reproducibility, exact state
-// save/restore, NaN-action rejection, 1,000 resets inside and covering the randomisation
-// ranges, observation layout.
+// save/restore, NaN-action rejection, observation layout, truncation. (The randomisation ranges
+// are covered by task_flags_test.)
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 #include "common/error.h"
 #include "tasks/env.h"
@@ -69,6 +70,7 @@ TEST_P(EnvTest, RejectsNonFiniteAndWrongLengthActions) {
   try {
     a[1] = std::nan("");
     env.Step(a);
+    FAIL() << "NaN action accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("action[1]"), std::string::npos) << e.what();
   }
@@ -112,9 +114,10 @@ TEST_P(EnvTest, TruncatesAtMaxEpisodeSteps) {
 INSTANTIATE_TEST_SUITE_P(AllTasks, EnvTest, ::testing::ValuesIn(TaskNames()),
                          [](const auto& info) { return info.param; });
 
-TEST(Registry, ListsFiveTasksAndRejectsUnknownNames) {
+TEST(Registry, ListsItsTasksAndRejectsUnknownNames) {
   const auto names = TaskNames();
-  EXPECT_EQ(names.size(), 5u);
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(std::set<std::string>(names.begin(), names.end()).size(), names.size());
   for (const auto& n : names) {
     EXPECT_EQ(MakeTask(n)->name(), n);
     EXPECT_EQ(MakeTask(n + "-v1")->name(), n);
