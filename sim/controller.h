@@ -1,7 +1,5 @@
 // ManiSkill's controllers. An action is the arm part plus one gripper
 // value, every entry clipped to [-1, 1] (pd_joint_pos: absolute targets, clipped to limits).
-//
-// CONTRACT (sim/ owner implements).
 #pragma once
 
 #include <Eigen/Core>

@@ -19,8 +19,8 @@ class ConfigFields;
 
 namespace mtp::sim {
 
-// Physics configuration. Defaults are ManiSkill's rates and the contact settings chosen for 2 cm
-// cubes (see README "Physics settings").
+// Physics configuration. Defaults are ManiSkill's rates and the contact settings chosen for the
+// tasks' cubes of half-size 2 cm (docs/physics.md, "Contacts and solver").
 struct WorldConfig {
   double sim_freq = 100.0;         // Hz, physics step
   int control_substeps = 5;        // physics steps per control step (20 Hz control)
@@ -73,8 +73,9 @@ struct WorldState {
   std::vector<std::array<double, 13>> actors;  // in ActorId order
   std::array<double, 31> robot{};
   std::array<double, 9> drive_targets{};
-  // Added by sim/: the drives' last impulses (N s), which warm-start the next solve. Zero (as in
-  // a state rebuilt from ManiSkill's layout) means a cold start; exact replay needs the values.
+  // Beyond ManiSkill's layout: the drives' last impulses (N s), which warm-start the next solve.
+  // Zero (as in a state rebuilt from ManiSkill's layout) means a cold start; exact replay needs
+  // the values.
   std::array<double, 9> drive_impulses{};
   bool operator==(const WorldState& o) const {
     return actors == o.actors && robot == o.robot && drive_targets == o.drive_targets &&
@@ -124,7 +125,7 @@ class World {
 
   // Contacts between an actor and a robot link after the last step (for grasp tests).
   std::vector<ContactPoint> ContactsActorLink(ActorId actor, int link_index) const;
-  // Sum of normal forces on an actor from any other body, and whether it touches the robot.
+  // Whether the actor touches any robot link after the last step.
   bool ActorTouchesRobot(ActorId actor) const;
 
   // The render scene (built once; includes table, ground, robot links, actors, visual-only

@@ -1,8 +1,6 @@
 // Demonstration datasets in ManiSkill's trajectory layout:
 // trajectory.rgb.<control_mode>.bullet.h5 plus its JSON. This header is the in-memory form the
-// training code reads.
-//
-// CONTRACT (tasks/ owner implements the reader/writer; policy/ reads Dataset).
+// training code reads (policy/ reads Dataset; tasks/ writes and reads the files).
 #pragma once
 
 #include <cstdint>
@@ -15,12 +13,12 @@ namespace mtp::tasks {
 struct EpisodeData {
   int episode_id = 0;
   std::uint64_t seed = 0;
-  bool success = false;              // success at any step of the episode
-  int num_steps = 0;                 // T
-  std::vector<float> actions;        // [T, action_dim]
-  std::vector<std::uint8_t> rgb;     // [T + 1, height, width, 3]
-  std::vector<float> state;          // [T + 1, state_dim]: qpos 9, qvel 9, tcp_pose 7 (+ goal 3)
-  std::vector<bool> success_flags;   // [T]
+  bool success = false;             // success at any step of the episode
+  int num_steps = 0;                // T
+  std::vector<float> actions;       // [T, action_dim]
+  std::vector<std::uint8_t> rgb;    // [T + 1, height, width, 3]
+  std::vector<float> state;         // [T + 1, state_dim]: qpos 9, qvel 9, tcp_pose 7 (+ goal 3)
+  std::vector<bool> success_flags;  // [T]
   // Only with ReadOptions::load_env_states: [T + 1, env_state_dim] float64 world states, each
   // row the actors in DatasetInfo::actor_names order (13 values each) then the Panda (31).
   std::vector<double> env_states;
@@ -64,8 +62,8 @@ struct ReadOptions {
 };
 
 // Reads an .h5 dataset (and the JSON beside it). Throws InputError naming the file and the
-// problem for a truncated/corrupt file, missing datasets, wrong shapes, or a task/control-mode
-// mismatch; SystemError if unreadable.
+// problem for a missing, truncated or corrupt file, missing datasets, wrong shapes, or a
+// task/control-mode mismatch.
 Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options = {});
 
 }  // namespace mtp::tasks

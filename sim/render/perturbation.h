@@ -23,7 +23,7 @@ struct PerturbationConfig {
   int num_distractors = 3;              // K of "static_distractors"
   double keep_out = 0.12;               // m, xy distance from every keep-out point
   double min_size = 0.02, max_size = 0.06;  // m, extent of each distractor dimension
-  // Table top (z = 0) area distractors stand on: the spec's table, less 5 cm at each edge.
+  // Table top (z = 0) area distractors stand on: the tasks' table, less 5 cm at each edge.
   Eigen::Vector2d table_lo{-0.7245, -1.209}, table_hi{0.4845, 1.209};
   double image_margin = 4;              // px: a distractor's centre and top are at least this far inside the image
   std::string distractor_mesh_dir = "distractors";  // under assets/: every *.obj there is a candidate

@@ -1,8 +1,6 @@
 // Offscreen rendering in MuJoCo's layers: a sim::SceneDescription (built once from the world)
 // -> a GL 3.3 core renderer drawing it -> an EGL context on the device platform (NVIDIA if
 // present, else Mesa's software device). Perturbations change only what the camera sees.
-//
-// CONTRACT (sim/render owner implements and may refine; tasks/ and bench/ code against it).
 #pragma once
 
 #include <Eigen/Core>
