@@ -1,5 +1,5 @@
 // A one-line terminal progress bar on stderr: done/total, a caller-given status text and the
-// estimated time left. Silent when stderr is not a terminal unless forced.
+// estimated time left. Silent when stderr is not a terminal.
 #pragma once
 
 #include <chrono>

@@ -1,7 +1,7 @@
 // Rendering microbenchmarks: one policy-camera RGB render with
 // readback, the same with depth + segmentation, and a physics control step followed by a render
 // (what one environment step costs). The scene is the World's PushCube-like scene: table, ground,
-// the Panda's link meshes, a 2 cm cube and the goal target.
+// the Panda's link meshes, a cube of half-size 2 cm and the goal target.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
