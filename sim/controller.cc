@@ -11,11 +11,11 @@
 namespace mtp::sim {
 namespace {
 
-constexpr double kJointDeltaScale = 0.1;  // rad per unit action
-constexpr double kEePosScale = 0.1;       // m per unit action
-constexpr double kEeRotScale = 0.1;       // rad per unit action
-constexpr double kGripperClosed = -0.01;  // m, finger target at action -1 (squeezes)
-constexpr double kGripperOpen = 0.04;     // m, finger target at action +1
+constexpr double kJointDeltaScale = 0.1;       // rad per unit action
+constexpr double kEePosScale = 0.1;            // m per unit action
+constexpr double kEeRotScale = 0.1;            // rad per unit action
+constexpr double kFingerTargetClosed = -0.01;  // m, finger target at action -1 (squeezes)
+constexpr double kFingerTargetOpen = 0.04;     // m, finger target at action +1
 
 // Throws InputError unless `a` has `dim` finite entries; returns it clipped to [-1, 1].
 Eigen::VectorXd CheckAndClip(const Eigen::VectorXd& a, int dim, const std::string& mode) {
@@ -29,7 +29,7 @@ Eigen::VectorXd CheckAndClip(const Eigen::VectorXd& a, int dim, const std::strin
 }
 
 double GripperTarget(double a) {
-  return kGripperClosed + (a + 1.0) * 0.5 * (kGripperOpen - kGripperClosed);
+  return kFingerTargetClosed + (a + 1.0) * 0.5 * (kFingerTargetOpen - kFingerTargetClosed);
 }
 
 class ControllerBase : public Controller {

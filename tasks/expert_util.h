@@ -11,8 +11,8 @@
 namespace mtp::tasks {
 
 // Gripper action values (-1 closed and squeezing, +1 open).
-inline constexpr double kGripperOpen = 1.0;
-inline constexpr double kGripperClosed = -1.0;
+inline constexpr double kGripperOpenAction = 1.0;
+inline constexpr double kGripperClosedAction = -1.0;
 
 // World-frame TCP translation `delta_world` (m) -> the normalised arm action of
 // pd_ee_delta_pos (base frame, value x 0.1 m), each component clipped to [-1, 1]. The step is

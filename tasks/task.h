@@ -112,7 +112,7 @@ class Expert {
 // ---- Shared helpers -------------------------------------------------------------------------
 
 // ManiSkill's shaping t(x) = 1 - tanh(x).
-inline double Shape(double x) { return 1.0 - std::tanh(x); }
+inline double ShapedReward(double x) { return 1.0 - std::tanh(x); }
 
 // Sets the robot base and teleports it to the rest pose (sim::RestQpos) + N(0, 0.02) on the 7
 // arm joints, fingers exactly 0.04 (ManiSkill's robot_init_qpos_noise).

@@ -38,19 +38,19 @@ Eigen::VectorXd LiftPegUprightExpert::Act(const sim::World& world) {
   };
   Eigen::Vector3d pos = Eigen::Vector3d::Zero();
   Eigen::Vector3d hand_rot = Eigen::Vector3d::Zero();
-  double gripper = kGripperClosed;
+  double gripper = kGripperClosedAction;
   switch (phase_) {
     case Phase::kAbove: {
       const Eigen::Vector3d target(grasp.x(), grasp.y(), approach_height_);
       pos = MoveToward(world, target, speed_);
-      gripper = kGripperOpen;
+      gripper = kGripperOpenAction;
       if ((tcp.p - target).head<2>().norm() < 0.012) next(Phase::kDescend);
       break;
     }
     case Phase::kDescend: {
       const Eigen::Vector3d target(grasp.x(), grasp.y(), LiftPegUpright::kHalfWidth);
       pos = MoveToward(world, target, speed_);
-      gripper = kGripperOpen;
+      gripper = kGripperOpenAction;
       if (std::abs(tcp.p.z() - target.z()) < 0.004 && (tcp.p - target).head<2>().norm() < 0.008)
         next(Phase::kClose);
       break;
@@ -108,7 +108,7 @@ Eigen::VectorXd LiftPegUprightExpert::Act(const sim::World& world) {
       break;
     }
     case Phase::kRelease:
-      gripper = kGripperOpen;
+      gripper = kGripperOpenAction;
       if (phase_steps_ > 2) pos = DeltaPosAction(world, Eigen::Vector3d(0, 0, 0.03), 0.03);
       break;
   }

@@ -58,9 +58,9 @@ Flags LiftPegUpright::Evaluate(const sim::World& world) const {
 double LiftPegUpright::DenseReward(const sim::World& world, const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reach =
-      flags.Bool("is_peg_grasped") ? 1.0 : Shape(5 * flags.Number("tcp_to_peg_dist"));
-  return flags.Number("axis_dot_z") + Shape(5 * std::abs(flags.Number("peg_z") - kHalfLength)) +
-         reach / 5;
+      flags.Bool("is_peg_grasped") ? 1.0 : ShapedReward(5 * flags.Number("tcp_to_peg_dist"));
+  return flags.Number("axis_dot_z") +
+         ShapedReward(5 * std::abs(flags.Number("peg_z") - kHalfLength)) + reach / 5;
 }
 
 std::vector<NamedState> LiftPegUpright::PrivilegedState(const sim::World& world) const {

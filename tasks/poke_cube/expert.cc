@@ -30,25 +30,25 @@ Eigen::VectorXd PokeCubeExpert::Act(const sim::World& world) {
     phase_steps_ = 0;
   };
   Eigen::Vector3d arm = Eigen::Vector3d::Zero();
-  double gripper = kGripperClosed;
+  double gripper = kGripperClosedAction;
   switch (phase_) {
     case Phase::kAbove: {
       const Eigen::Vector3d target(grasp.x(), grasp.y(), approach_height_);
       arm = MoveToward(world, target, speed_);
-      gripper = kGripperOpen;
+      gripper = kGripperOpenAction;
       if ((tcp - target).head<2>().norm() < 0.012) next(Phase::kDescend);
       break;
     }
     case Phase::kDescend: {
       const Eigen::Vector3d target(grasp.x(), grasp.y(), PokeCube::kPegHalfWidth);
       arm = MoveToward(world, target, speed_);
-      gripper = kGripperOpen;
+      gripper = kGripperOpenAction;
       if (std::abs(tcp.z() - target.z()) < 0.005 && (tcp - target).head<2>().norm() < 0.008)
         next(Phase::kClose);
       break;
     }
     case Phase::kClose:
-      gripper = kGripperClosed;
+      gripper = kGripperClosedAction;
       if (phase_steps_ >= 2) next(Phase::kLift);
       break;
     case Phase::kLift: {
@@ -59,11 +59,10 @@ Eigen::VectorXd PokeCubeExpert::Act(const sim::World& world) {
     }
     case Phase::kAlign: {
       // Put the head 1.5 cm behind the cube's near face, on the cube's y.
-      const Eigen::Vector3d head_target(cube.x() - PokeCube::kCubeHalf - 0.015, cube.y(),
-                                        head.z());
+      const Eigen::Vector3d head_target(cube.x() - PokeCube::kCubeHalf - 0.015, cube.y(), head.z());
       const Eigen::Vector3d delta = head_target - head;
-      arm = DeltaPosAction(world, Eigen::Vector3d(1.5 * delta.x(), 1.5 * delta.y(), z_carry - tcp.z()),
-                           speed_);
+      arm = DeltaPosAction(
+          world, Eigen::Vector3d(1.5 * delta.x(), 1.5 * delta.y(), z_carry - tcp.z()), speed_);
       if (delta.head<2>().norm() < 0.008) next(Phase::kPoke);
       break;
     }

@@ -69,13 +69,14 @@ Flags PokeCube::Evaluate(const sim::World& world) const {
 
 double PokeCube::DenseReward(const sim::World& world, const Flags& flags) const {
   if (flags.success()) return max_reward();
-  double r = 2 * Shape(5 * flags.Number("tcp_to_peg_dist"));
+  double r = 2 * ShapedReward(5 * flags.Number("tcp_to_peg_dist"));
   const bool grasped = flags.Bool("is_peg_grasped") && flags.Bool("reached");
   if (!grasped) return r;
-  r = 4 + Shape(5 * flags.Number("head_to_cube_dist")) + Shape(5 * flags.Number("angle_diff"));
+  r = 4 + ShapedReward(5 * flags.Number("head_to_cube_dist")) +
+      ShapedReward(5 * flags.Number("angle_diff"));
   if (!flags.Bool("is_peg_cube_fit")) return r;
-  r = 7 + Shape(5 * flags.Number("cube_to_goal_dist"));
-  if (flags.Bool("is_cube_placed")) r += Shape(5 * flags.Number("arm_qvel_norm"));
+  r = 7 + ShapedReward(5 * flags.Number("cube_to_goal_dist"));
+  if (flags.Bool("is_cube_placed")) r += ShapedReward(5 * flags.Number("arm_qvel_norm"));
   return r;
 }
 

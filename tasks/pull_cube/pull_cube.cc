@@ -42,8 +42,8 @@ Flags PullCube::Evaluate(const sim::World& world) const {
 double PullCube::DenseReward(const sim::World& world, const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reached = flags.Bool("reached") ? 1.0 : 0.0;
-  return Shape(5 * flags.Number("tcp_to_pull_dist")) +
-         reached * Shape(5 * flags.Number("cube_to_goal_dist"));
+  return ShapedReward(5 * flags.Number("tcp_to_pull_dist")) +
+         reached * ShapedReward(5 * flags.Number("cube_to_goal_dist"));
 }
 
 std::vector<NamedState> PullCube::PrivilegedState(const sim::World& world) const {

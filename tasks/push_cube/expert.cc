@@ -44,7 +44,7 @@ Eigen::VectorXd PushCubeExpert::Act(const sim::World& world) {
       speed = 0.01;
       break;
   }
-  return MakeAction(MoveToward(world, target, speed), kGripperClosed);
+  return MakeAction(MoveToward(world, target, speed), kGripperClosedAction);
 }
 
 }  // namespace mtp::tasks

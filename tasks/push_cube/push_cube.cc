@@ -47,10 +47,10 @@ Flags PushCube::Evaluate(const sim::World& world) const {
 double PushCube::DenseReward(const sim::World& world, const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reached = flags.Bool("reached") ? 1.0 : 0.0;
-  const double place = Shape(5 * flags.Number("cube_to_goal_dist"));
-  double r = Shape(5 * flags.Number("tcp_to_push_dist"));
+  const double place = ShapedReward(5 * flags.Number("cube_to_goal_dist"));
+  double r = ShapedReward(5 * flags.Number("tcp_to_push_dist"));
   r += place * reached;
-  r += place * Shape(5 * std::abs(flags.Number("cube_z") - kHalfSize)) * reached;
+  r += place * ShapedReward(5 * std::abs(flags.Number("cube_z") - kHalfSize)) * reached;
   return r;
 }
 

@@ -77,15 +77,16 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   // drags it sideways by friction): aim through the inverse of the measured map.
   const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
   const double theta =
-      push_ ? theta_goal / kPushSlope
-            : std::copysign(std::max(std::abs(theta_goal) - kEdgeBias, 0.0) / kEdgeSlope, theta_goal);
+      push_
+          ? theta_goal / kPushSlope
+          : std::copysign(std::max(std::abs(theta_goal) - kEdgeBias, 0.0) / kEdgeSlope, theta_goal);
   const Eigen::Vector2d d = std::cos(theta) * n + std::sin(theta) * t;
   const double r = RollBall::kRadius;
   if (std::abs(theta) < kMinEdgeAngle) {
     // The face, at a point that slides from the centre to the edge as |theta| grows (a jump
     // between the two would make the target flip when theta hovers near the threshold).
-    *contact_tcp = ball - n * (r + kFingerHalfThickness) -
-                   (theta / kMinEdgeAngle) * kFingerHalfWidth * t;
+    *contact_tcp =
+        ball - n * (r + kFingerHalfThickness) - (theta / kMinEdgeAngle) * kFingerHalfWidth * t;
   } else {
     const Eigen::Vector2d edge = ball - d * r;
     const double side = theta > 0 ? 1.0 : -1.0;
@@ -179,8 +180,8 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       const Eigen::Vector2d lateral = rel - along * strike_dir_;
       lateral_sum_ += lateral;
       const double speed = (phase_steps_ == 1 ? kFirstStepSpeed : 1.0) * strike_speed_;
-      const Eigen::Vector2d step = strike_dir_ * speed - kLateralGain * lateral -
-                                   kLateralIntegralGain * lateral_sum_;
+      const Eigen::Vector2d step =
+          strike_dir_ * speed - kLateralGain * lateral - kLateralIntegralGain * lateral_sum_;
       arm = DeltaPosAction(world, Eigen::Vector3d(step.x(), step.y(), strike_z_ - tcp.z()), 0.1);
       if (along > 0.03) next(Phase::kStop);
       break;
@@ -189,7 +190,7 @@ Eigen::VectorXd RollBallExpert::Act(const sim::World& world) {
       arm = MoveToward(world, Eigen::Vector3d(tcp.x(), tcp.y(), approach_height_), 0.02);
       break;
   }
-  return MakeAction(arm, kGripperClosed);
+  return MakeAction(arm, kGripperClosedAction);
 }
 
 }  // namespace mtp::tasks

@@ -65,8 +65,8 @@ void RollBall::Update(const sim::World& world, const Flags& flags) {
 double RollBall::DenseReward(const sim::World& world, const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reached = flags.Bool("reached") ? 1.0 : 0.0;
-  return 20 * Shape(flags.Number("ball_to_goal_dist")) * reached +
-         Shape(2 * flags.Number("tcp_to_hit_dist")) * (1 - reached) + reached;
+  return 20 * ShapedReward(flags.Number("ball_to_goal_dist")) * reached +
+         ShapedReward(2 * flags.Number("tcp_to_hit_dist")) * (1 - reached) + reached;
 }
 
 std::vector<NamedState> RollBall::PrivilegedState(const sim::World& world) const {
@@ -87,7 +87,8 @@ std::optional<Eigen::Vector3d> RollBall::Goal(const sim::World& world) const {
 }
 
 void RollBall::SetEpisodeState(const std::vector<double>& state) {
-  if (state.size() != 1) throw InputError(Msg("RollBall episode state must have 1 value, got ", state.size()));
+  if (state.size() != 1)
+    throw InputError(Msg("RollBall episode state must have 1 value, got ", state.size()));
   reached_ = state[0] != 0.0;
 }
 
