@@ -10,6 +10,7 @@ endif()
 
 option(MTP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MTP_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
+option(MTP_WERROR "Treat compiler warnings as errors (-Werror)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -43,6 +44,9 @@ find_package(Torch REQUIRED)
 
 include(cmake/mtp.cmake)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(MTP_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 add_subdirectory(common)   # errors, config helpers, logging, progress: used by every folder
 add_subdirectory(sim)      # Bullet world, Panda, kinematics, controllers; sim/render: EGL renderer

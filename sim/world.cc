@@ -394,7 +394,6 @@ class PandaRobot : public Robot {
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders_;
   std::array<btCollisionObject*, 10> body_collider_{};
   Eigen::VectorXd lower_ = Eigen::VectorXd::Zero(kDof), upper_ = Eigen::VectorXd::Zero(kDof);
-  std::array<double, kDof> force_limit_{};
   Pose base_;
   btAlignedObjectArray<btQuaternion> scratch_q_;
   btAlignedObjectArray<btVector3> scratch_v_;

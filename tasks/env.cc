@@ -85,7 +85,7 @@ StepResult Env::Step(const Eigen::VectorXd& action, bool render) {
   StepResult r;
   r.flags = task_->Evaluate(*world_);
   task_->Update(*world_, r.flags);
-  r.reward = task_->DenseReward(*world_, r.flags);
+  r.reward = task_->DenseReward(r.flags);
   r.normalized_reward = r.reward / task_->max_reward();
   r.success = r.flags.success();
   r.truncated = elapsed_steps_ >= task_->max_episode_steps();

@@ -75,12 +75,11 @@ class Task {
   virtual Flags Evaluate(const sim::World& world) const = 0;
   // Called once per control step after Evaluate(), for tasks whose reward latches state.
   virtual void Update(const sim::World& world, const Flags& flags) {}
-  // ManiSkill's dense reward from the flags (and the world); success gives max_reward().
-  virtual double DenseReward(const sim::World& world, const Flags& flags) const = 0;
+  // ManiSkill's dense reward from the flags (Evaluate() puts every quantity it needs there);
+  // success gives max_reward().
+  virtual double DenseReward(const Flags& flags) const = 0;
   virtual double max_reward() const = 0;
-  double NormalizedReward(const sim::World& world, const Flags& flags) const {
-    return DenseReward(world, flags) / max_reward();
-  }
+  double NormalizedReward(const Flags& flags) const { return DenseReward(flags) / max_reward(); }
 
   // Privileged state for experts, rewards and tests (never for learned policies).
   virtual std::vector<NamedState> PrivilegedState(const sim::World& world) const = 0;

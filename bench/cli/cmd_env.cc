@@ -139,7 +139,7 @@ void RunTaskEnv(const EnvOptions& o) {
     }
   };
   const tasks::Flags f0 = env.Evaluate();
-  emit(0, f0, env.task().DenseReward(env.world(), f0));
+  emit(0, f0, env.task().DenseReward(f0));
   for (int s = 0; s < steps; ++s) {
     const Eigen::VectorXd& a = actions.empty() ? hold : actions[s];
     tasks::StepResult r;

@@ -55,7 +55,7 @@ Flags LiftPegUpright::Evaluate(const sim::World& world) const {
   return f;
 }
 
-double LiftPegUpright::DenseReward(const sim::World& world, const Flags& flags) const {
+double LiftPegUpright::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reach =
       flags.Bool("is_peg_grasped") ? 1.0 : ShapedReward(5 * flags.Number("tcp_to_peg_dist"));

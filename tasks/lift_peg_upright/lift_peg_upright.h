@@ -33,7 +33,7 @@ class LiftPegUpright : public Task {
   // Flags: success, is_peg_upright (Euler test), euler_z, is_vertical, vertical_angle,
   // close_to_table, peg_z, is_peg_grasped, tcp_to_peg_dist.
   Flags Evaluate(const sim::World& world) const override;
-  double DenseReward(const sim::World& world, const Flags& flags) const override;
+  double DenseReward(const Flags& flags) const override;
   double max_reward() const override { return 3.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   sim::Camera policy_camera() const override;

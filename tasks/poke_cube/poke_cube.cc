@@ -67,7 +67,7 @@ Flags PokeCube::Evaluate(const sim::World& world) const {
   return f;
 }
 
-double PokeCube::DenseReward(const sim::World& world, const Flags& flags) const {
+double PokeCube::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   double r = 2 * ShapedReward(5 * flags.Number("tcp_to_peg_dist"));
   const bool grasped = flags.Bool("is_peg_grasped") && flags.Bool("reached");

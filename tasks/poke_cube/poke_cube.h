@@ -38,7 +38,7 @@ class PokeCube : public Task {
   // is_peg_cube_aligned, is_peg_cube_fit, reached, tcp_to_peg_dist, head_to_cube_dist,
   // angle_diff, cube_to_goal_dist, arm_qvel_norm.
   Flags Evaluate(const sim::World& world) const override;
-  double DenseReward(const sim::World& world, const Flags& flags) const override;
+  double DenseReward(const Flags& flags) const override;
   double max_reward() const override { return 10.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   std::optional<Eigen::Vector3d> Goal(const sim::World& world) const override;

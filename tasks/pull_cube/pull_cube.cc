@@ -39,7 +39,7 @@ Flags PullCube::Evaluate(const sim::World& world) const {
   return f;
 }
 
-double PullCube::DenseReward(const sim::World& world, const Flags& flags) const {
+double PullCube::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reached = flags.Bool("reached") ? 1.0 : 0.0;
   return ShapedReward(5 * flags.Number("tcp_to_pull_dist")) +

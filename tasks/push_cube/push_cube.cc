@@ -44,7 +44,7 @@ Flags PushCube::Evaluate(const sim::World& world) const {
   return f;
 }
 
-double PushCube::DenseReward(const sim::World& world, const Flags& flags) const {
+double PushCube::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reached = flags.Bool("reached") ? 1.0 : 0.0;
   const double place = ShapedReward(5 * flags.Number("cube_to_goal_dist"));

@@ -29,7 +29,7 @@ class PushCube : public Task {
   void Initialize(sim::World& world, std::mt19937_64& rng) override;
   // Flags: success, cube_to_goal_dist, cube_z, tcp_to_push_dist, reached, placed, on_table.
   Flags Evaluate(const sim::World& world) const override;
-  double DenseReward(const sim::World& world, const Flags& flags) const override;
+  double DenseReward(const Flags& flags) const override;
   double max_reward() const override { return 4.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   std::optional<Eigen::Vector3d> Goal(const sim::World& world) const override;

@@ -62,7 +62,7 @@ void RollBall::Update(const sim::World& world, const Flags& flags) {
   reached_ = flags.Bool("reached");
 }
 
-double RollBall::DenseReward(const sim::World& world, const Flags& flags) const {
+double RollBall::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reached = flags.Bool("reached") ? 1.0 : 0.0;
   return 20 * ShapedReward(flags.Number("ball_to_goal_dist")) * reached +

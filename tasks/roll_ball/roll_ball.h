@@ -31,7 +31,7 @@ class RollBall : public Task {
   // start, ManiSkill's reached_status).
   Flags Evaluate(const sim::World& world) const override;
   void Update(const sim::World& world, const Flags& flags) override;
-  double DenseReward(const sim::World& world, const Flags& flags) const override;
+  double DenseReward(const Flags& flags) const override;
   double max_reward() const override { return 30.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   std::optional<Eigen::Vector3d> Goal(const sim::World& world) const override;

@@ -76,12 +76,12 @@ TEST(PushCube, RewardFormula) {
     const double d = (cube + Vector3d(-0.025, 0, 0) - tcp).norm();
     const double place = T(5 * 0.3);
     const double want = T(5 * d) + (reached ? place + place * T(5 * std::abs(cube.z() - 0.02)) : 0);
-    EXPECT_NEAR(f.task.DenseReward(f.world, fl), want, 1e-9) << off;
-    EXPECT_NEAR(f.task.NormalizedReward(f.world, fl), want / 4, 1e-9);
+    EXPECT_NEAR(f.task.DenseReward(fl), want, 1e-9) << off;
+    EXPECT_NEAR(f.task.NormalizedReward(fl), want / 4, 1e-9);
   }
   f.world.SetActorPose(f.task.cube(), At(Vector3d(0, 0, 0.02)));
   f.world.SetActorPose(f.task.goal(), At(Vector3d(0, 0, 0.001)));
-  EXPECT_EQ(f.task.DenseReward(f.world, f.task.Evaluate(f.world)), 4.0);
+  EXPECT_EQ(f.task.DenseReward(f.task.Evaluate(f.world)), 4.0);
 }
 
 TEST(PullCube, SuccessAndReward) {
@@ -90,7 +90,7 @@ TEST(PullCube, SuccessAndReward) {
   f.world.SetActorPose(f.task.goal(), At(goal));
   f.world.SetActorPose(f.task.cube(), At(goal + Vector3d(0, 0.1 - kEps, 0.019)));
   EXPECT_TRUE(f.task.Evaluate(f.world).success());
-  EXPECT_EQ(f.task.DenseReward(f.world, f.task.Evaluate(f.world)), 3.0);
+  EXPECT_EQ(f.task.DenseReward(f.task.Evaluate(f.world)), 3.0);
   f.world.SetActorPose(f.task.cube(), At(goal + Vector3d(0, 0.1 + kEps, 0.019)));
   EXPECT_FALSE(f.task.Evaluate(f.world).success());
   const Vector3d tcp = f.tcp();
@@ -101,7 +101,7 @@ TEST(PullCube, SuccessAndReward) {
     const Flags fl = f.task.Evaluate(f.world);
     EXPECT_EQ(fl.Bool("reached"), off < 0.01);
     const double want = T(5 * off) + (off < 0.01 ? T(5 * 0.2) : 0);
-    EXPECT_NEAR(f.task.DenseReward(f.world, fl), want, 1e-9);
+    EXPECT_NEAR(f.task.DenseReward(fl), want, 1e-9);
   }
   EXPECT_TRUE(f.task.goal_in_observation());
 }
@@ -113,7 +113,7 @@ TEST(PokeCube, SuccessNeedsPlacedAndStill) {
   f.world.SetActorPose(f.task.peg(), At(Vector3d(-0.1, 0.1, 0.025)));
   f.world.SetActorPose(f.task.cube(), At(goal + Vector3d(0.05 - kEps, 0, 0.019)));
   EXPECT_TRUE(f.task.Evaluate(f.world).success());
-  EXPECT_EQ(f.task.DenseReward(f.world, f.task.Evaluate(f.world)), 10.0);
+  EXPECT_EQ(f.task.DenseReward(f.task.Evaluate(f.world)), 10.0);
   f.world.SetActorPose(f.task.cube(), At(goal + Vector3d(0.05 + kEps, 0, 0.019)));
   EXPECT_FALSE(f.task.Evaluate(f.world).success());
   // Robot speed: every arm joint <= 0.2 rad/s.
@@ -158,7 +158,7 @@ TEST(PokeCube, RewardStages) {
   f.world.SetActorPose(f.task.peg(), At(f.tcp() + Vector3d(0.3, 0, 0)));
   Flags fl = f.task.Evaluate(f.world);
   ASSERT_FALSE(fl.Bool("is_peg_grasped"));  // nothing touches the peg
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), 2 * T(5 * 0.3), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 2 * T(5 * 0.3), 1e-9);
   // The later stages read the flags (grasp needs contacts): set them as a grasp would.
   fl.SetBool("success", false);
   fl.SetBool("is_peg_grasped", true);
@@ -169,16 +169,16 @@ TEST(PokeCube, RewardStages) {
   fl.SetNumber("angle_diff", 0.2);
   fl.SetNumber("cube_to_goal_dist", 0.07);
   fl.SetNumber("arm_qvel_norm", 0.3);
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), 4 + T(0.5) + T(1.0), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 4 + T(0.5) + T(1.0), 1e-9);
   fl.SetBool("reached", false);  // grasped but TCP not at the peg centre: reach stage only
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), 2 * T(5 * fl.Number("tcp_to_peg_dist")), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 2 * T(5 * fl.Number("tcp_to_peg_dist")), 1e-9);
   fl.SetBool("reached", true);
   fl.SetBool("is_peg_cube_fit", true);
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), 7 + T(0.35), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 7 + T(0.35), 1e-9);
   fl.SetBool("is_cube_placed", true);
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), 7 + T(0.35) + T(1.5), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 7 + T(0.35) + T(1.5), 1e-9);
   fl.SetBool("success", true);
-  EXPECT_EQ(f.task.DenseReward(f.world, fl), 10.0);
+  EXPECT_EQ(f.task.DenseReward(fl), 10.0);
 }
 
 Eigen::Quaterniond EulerXYZ(double a, double b, double c) {
@@ -197,7 +197,7 @@ TEST(LiftPegUpright, SuccessThresholds) {
   EXPECT_TRUE(fl.success());
   EXPECT_NEAR(fl.Number("vertical_angle"), 0, 1e-6);
   EXPECT_TRUE(fl.Bool("is_vertical"));
-  EXPECT_EQ(f.task.DenseReward(f.world, fl), 3.0);
+  EXPECT_EQ(f.task.DenseReward(fl), 3.0);
   f.world.SetActorPose(f.task.peg(), At(Vector3d(0, 0, 0.12 + 0.005 + kEps), up));
   EXPECT_FALSE(f.task.Evaluate(f.world).success());
   f.world.SetActorPose(f.task.peg(), At(Vector3d(0, 0, 0.12 - 0.005 + kEps), up));
@@ -232,10 +232,10 @@ TEST(LiftPegUpright, RewardFormula) {
   ASSERT_FALSE(fl.success());
   const double dot = std::abs((tilt * Vector3d::UnitX()).z());
   const double reach = T(5 * (p - f.tcp()).norm());
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), dot + T(5 * 0.05) + reach / 5, 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), dot + T(5 * 0.05) + reach / 5, 1e-9);
   Flags grasped = fl;
   grasped.SetBool("is_peg_grasped", true);
-  EXPECT_NEAR(f.task.DenseReward(f.world, grasped), dot + T(5 * 0.05) + 1.0 / 5, 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(grasped), dot + T(5 * 0.05) + 1.0 / 5, 1e-9);
 }
 
 TEST(RollBall, SuccessReachedLatchAndReward) {
@@ -262,7 +262,7 @@ TEST(RollBall, SuccessReachedLatchAndReward) {
   Flags fl = f.task.Evaluate(f.world);
   EXPECT_FALSE(fl.Bool("reached"));
   const double d_hit = fl.Number("tcp_to_hit_dist");
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), T(2 * d_hit), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), T(2 * d_hit), 1e-9);
   f.task.Update(f.world, fl);
   place_ball_with_hit_offset(0.04 - 1e-3);
   fl = f.task.Evaluate(f.world);
@@ -273,7 +273,7 @@ TEST(RollBall, SuccessReachedLatchAndReward) {
   fl = f.task.Evaluate(f.world);
   EXPECT_TRUE(fl.Bool("reached"));
   const double d_goal = fl.Number("ball_to_goal_dist");
-  EXPECT_NEAR(f.task.DenseReward(f.world, fl), 20 * T(d_goal) + 1, 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 20 * T(d_goal) + 1, 1e-9);
   EXPECT_EQ(f.task.EpisodeState(), std::vector<double>{1.0});
   // A new episode clears the latch.
   std::mt19937_64 rng(1);
