@@ -225,7 +225,9 @@ TEST_F(DatasetTest, ExpertRunnerStepsTheDatasetsEpisode) {
   c.episodes = 1;
   c.seed_start = 3;
   const DemoStats stats = GenerateDemos(c, nullptr);
-  const Dataset d = ReadDataset(stats.h5_path);
+  ReadOptions no_rgb;  // written without a renderer
+  no_rgb.load_rgb = false;
+  const Dataset d = ReadDataset(stats.h5_path, no_rgb);
   ASSERT_EQ(d.episodes.size(), 1u);
   const EpisodeData& stored = d.episodes[0];
   EnvConfig cfg;
