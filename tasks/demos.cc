@@ -41,36 +41,51 @@ void AppendObs(const Observation& o, EpisodeRecord* r) {
 }
 }  // namespace
 
+ExpertRunner::ExpertRunner(Env& env, std::uint64_t seed, double action_noise)
+    : ExpertRunner(env, seed, ExpertRng(seed), action_noise) {}
+
+ExpertRunner::ExpertRunner(Env& env, std::uint64_t seed, std::mt19937_64 expert_rng,
+                           double action_noise)
+    : env_(env),
+      expert_(env.task().MakeExpert()),
+      action_noise_(action_noise),
+      noise_rng_(seed ^ 0xD1B54A32D192ED03ull),  // apart from the expert's stream
+      noise_(0.0, action_noise > 0.0 ? action_noise : 1.0) {
+  CheckActionNoise(action_noise);
+  reset_obs_ = env_.Reset(seed);
+  expert_->Reset(env_.world(), expert_rng);
+}
+
+StepResult ExpertRunner::Step() {
+  MTP_CHECK(!done(), "expert episode stepped past max_episode_steps");
+  // Actions are stored as float32: step with exactly the stored values so that replay from
+  // the file reproduces the episode bit for bit.
+  action_ = expert_->Act(env_.world()).cast<float>().cast<double>();
+  executed_ = action_;
+  if (action_noise_ > 0.0) {
+    for (int i = 0; i + 1 < executed_.size(); ++i)  // the last dimension is the gripper
+      executed_[i] = std::clamp(executed_[i] + noise_(noise_rng_), -1.0, 1.0);
+    executed_ = executed_.cast<float>().cast<double>();
+  }
+  ++steps_;
+  return env_.Step(executed_);
+}
+
 ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps, EpisodeRecord* record,
                                double action_noise) {
-  Observation obs = env.Reset(seed);
-  auto expert = env.task().MakeExpert();
-  std::mt19937_64 rng = ExpertRng(seed);
-  expert->Reset(env.world(), rng);
-  constexpr std::uint64_t kNoiseSalt = 0xD1B54A32D192ED03ull;  // apart from the expert's stream
-  std::mt19937_64 noise_rng(seed ^ kNoiseSalt);
-  std::normal_distribution<double> noise(0.0, action_noise > 0.0 ? action_noise : 1.0);
+  ExpertRunner runner(env, seed, action_noise);
   if (record != nullptr) {
     *record = EpisodeRecord();
     record->seed = seed;
     record->action_dim = env.action_dim();
     record->actor_states.resize(env.world().num_actors());
     AppendState(env.reset_state(), record);
-    AppendObs(obs, record);
+    AppendObs(runner.reset_observation(), record);
   }
   ExpertEpisode ep;
-  const int max_steps = env.max_episode_steps();
-  for (int t = 0; t < max_steps; ++t) {
-    // Actions are stored as float32: step with exactly the stored values so that replay from
-    // the file reproduces the episode bit for bit.
-    const Eigen::VectorXd action = expert->Act(env.world()).cast<float>().cast<double>();
-    Eigen::VectorXd executed = action;
-    if (action_noise > 0.0) {
-      for (int i = 0; i + 1 < executed.size(); ++i)  // the last dimension is the gripper
-        executed[i] = std::clamp(executed[i] + noise(noise_rng), -1.0, 1.0);
-      executed = executed.cast<float>().cast<double>();
-    }
-    StepResult r = env.Step(executed);
+  for (int t = 0; !runner.done(); ++t) {
+    StepResult r = runner.Step();
+    const Eigen::VectorXd& action = runner.last_action();
     ep.steps = t + 1;
     if (r.success && ep.first_success_step < 0) ep.first_success_step = t + 1;
     ep.success = ep.success || r.success;
@@ -78,8 +93,8 @@ ExpertEpisode RunExpertEpisode(Env& env, std::uint64_t seed, int extra_steps, Ep
       for (int i = 0; i < action.size(); ++i)
         record->actions.push_back(static_cast<float>(action[i]));
       if (action_noise > 0.0)
-        for (int i = 0; i < executed.size(); ++i)
-          record->executed_actions.push_back(static_cast<float>(executed[i]));
+        for (int i = 0; i < action.size(); ++i)
+          record->executed_actions.push_back(static_cast<float>(runner.last_executed()[i]));
       record->success.push_back(r.success);
       record->terminated.push_back(r.success);
       record->truncated.push_back(r.truncated);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -22,16 +23,50 @@ inline constexpr std::uint64_t kFirstEvalSeed = 10000;
 // so an episode of a seed is the same everywhere.
 std::mt19937_64 ExpertRng(std::uint64_t seed);
 
-// One expert episode on `seed`, optionally recorded. The expert draws its own variation from
-// ExpertRng(seed). The episode ends `extra_steps` after the first success or
-// at max_episode_steps.
+// The expert episode of a seed, one step at a time: resets `env` on the seed, seeds the task's
+// expert with ExpertRng(seed) and steps with its actions rounded to float32 (as the dataset
+// stores them), so every tool that re-runs an expert episode (demos, render, video,
+// flow-accuracy) steps exactly the dataset's episode of that seed.
 //
-// `action_noise` > 0 makes the demonstrations DART-style (noise injection with recovery labels):
-// every step executes the expert's action plus Gaussian noise of that standard deviation on the
-// arm dimensions (action units, clipped to [-1, 1]; the gripper is not perturbed), and records
-// the expert's own action as the label. The expert is closed loop, so its labels are the
-// corrections from the perturbed states a policy will also visit. The noise has its own stream,
-// derived from `seed`, apart from the task's and the expert's.
+// `action_noise` > 0 makes the episode DART-style (noise injection with recovery labels): every
+// step executes the expert's action plus Gaussian noise of that standard deviation on the arm
+// dimensions (action units, clipped to [-1, 1]; the gripper is not perturbed), while
+// last_action() stays the expert's own action, the label. The expert is closed loop, so its
+// labels are the corrections from the perturbed states a policy will also visit. The noise has
+// its own stream, derived from `seed`, apart from the task's and the expert's.
+class ExpertRunner {
+ public:
+  ExpertRunner(Env& env, std::uint64_t seed, double action_noise = 0.0);
+  // The same with an explicit expert generator in place of ExpertRng(seed) (tests).
+  ExpertRunner(Env& env, std::uint64_t seed, std::mt19937_64 expert_rng, double action_noise = 0.0);
+
+  // The observation of the reset.
+  const Observation& reset_observation() const { return reset_obs_; }
+  // Whether the episode has reached the env's max_episode_steps.
+  bool done() const { return steps_ >= env_.max_episode_steps(); }
+  // One control step with the expert's next action (call only while !done()).
+  StepResult Step();
+  // The expert's action of the last Step() (float32 values: the label), the action actually
+  // stepped (differs only with action noise), and the number of steps so far.
+  const Eigen::VectorXd& last_action() const { return action_; }
+  const Eigen::VectorXd& last_executed() const { return executed_; }
+  int steps() const { return steps_; }
+
+ private:
+  Env& env_;
+  std::unique_ptr<Expert> expert_;
+  Observation reset_obs_;
+  Eigen::VectorXd action_, executed_;
+  double action_noise_ = 0.0;
+  std::mt19937_64 noise_rng_;
+  std::normal_distribution<double> noise_;
+  int steps_ = 0;
+};
+
+// One expert episode on `seed` (ExpertRunner, with its `action_noise`), optionally recorded;
+// with noise the record keeps the labels in `actions` and the stepped actions in
+// `executed_actions`. The episode ends `extra_steps` after the first success or at
+// max_episode_steps.
 struct ExpertEpisode {
   bool success = false;
   int steps = 0;
@@ -45,21 +80,21 @@ void CheckActionNoise(double sigma);
 
 struct DemoConfig {
   std::string task = "PushCube";
-  int episodes = 50;                 // successful episodes to keep
+  int episodes = 50;  // successful episodes to keep
   std::uint64_t seed_start = 0;
   std::string out_dir;
-  bool force = false;                // overwrite an existing output folder
-  int extra_steps = 2;               // steps recorded after the first success
-  double action_noise = 0.0;         // DART noise std on the executed arm actions; 0 = off
-  void Validate() const;             // InputError naming the bad field
-  void Describe(ConfigFields* f);    // its fields for YAML (common/config_fields.h)
+  bool force = false;              // overwrite an existing output folder
+  int extra_steps = 2;             // steps recorded after the first success
+  double action_noise = 0.0;       // DART noise std on the executed arm actions; 0 = off
+  void Validate() const;           // InputError naming the bad field
+  void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
 struct DemoStats {
   int kept = 0;
   int tried = 0;
   std::vector<std::uint64_t> failed_seeds;
-  double mean_steps = 0.0;           // over kept episodes
+  double mean_steps = 0.0;  // over kept episodes
   double seconds = 0.0;
   std::string h5_path;
 };

@@ -75,12 +75,11 @@ class Task {
   virtual Flags Evaluate(const sim::World& world) const = 0;
   // Called once per control step after Evaluate(), for tasks whose reward latches state.
   virtual void Update(const sim::World& world, const Flags& flags) {}
-  // ManiSkill's dense reward from the flags (and the world); success gives max_reward().
-  virtual double DenseReward(const sim::World& world, const Flags& flags) const = 0;
+  // ManiSkill's dense reward from the flags (Evaluate() puts every quantity it needs there);
+  // success gives max_reward().
+  virtual double DenseReward(const Flags& flags) const = 0;
   virtual double max_reward() const = 0;
-  double NormalizedReward(const sim::World& world, const Flags& flags) const {
-    return DenseReward(world, flags) / max_reward();
-  }
+  double NormalizedReward(const Flags& flags) const { return DenseReward(flags) / max_reward(); }
 
   // Privileged state for experts, rewards and tests (never for learned policies).
   virtual std::vector<NamedState> PrivilegedState(const sim::World& world) const = 0;
@@ -112,15 +111,11 @@ class Expert {
 // ---- Shared helpers -------------------------------------------------------------------------
 
 // ManiSkill's shaping t(x) = 1 - tanh(x).
-inline double Shape(double x) { return 1.0 - std::tanh(x); }
+inline double ShapedReward(double x) { return 1.0 - std::tanh(x); }
 
-// The Panda rest pose (0, pi/8, 0, -5pi/8, 0, 3pi/4, pi/4, 0.04, 0.04).
-Eigen::VectorXd RestQpos();
-// Sets the robot base and teleports it to the rest pose + N(0, 0.02) on the 7 arm joints,
-// fingers exactly 0.04 (ManiSkill's robot_init_qpos_noise).
+// Sets the robot base and teleports it to the rest pose (sim::RestQpos) + N(0, 0.02) on the 7
+// arm joints, fingers exactly 0.04 (ManiSkill's robot_init_qpos_noise).
 void InitializeRobot(sim::World& world, std::mt19937_64& rng, const sim::Pose& base);
-// The default base pose (-0.615, 0, 0), identity rotation.
-sim::Pose DefaultBase();
 
 // Grasp test of ManiSkill's Panda.is_grasping: each finger touches `actor` with a total
 // normal force >= min_force (N), directed within max_angle_deg of that finger's closing

@@ -10,8 +10,8 @@ const std::string& LiftPegUpright::name() const {
 }
 
 void LiftPegUpright::Load(sim::World& world) {
-  sim::ActorSpec spec = BoxSpec("peg", Eigen::Vector3d(kHalfLength, kHalfWidth, kHalfWidth),
-                                Rgb255(12, 42, 160));
+  sim::ActorSpec spec =
+      BoxSpec("peg", Eigen::Vector3d(kHalfLength, kHalfWidth, kHalfWidth), Rgb255(12, 42, 160));
   // Two coloured halves: -x red, +x blue.
   for (int side : {-1, 1}) {
     sim::VisualGeom v;
@@ -25,7 +25,7 @@ void LiftPegUpright::Load(sim::World& world) {
 }
 
 void LiftPegUpright::Initialize(sim::World& world, std::mt19937_64& rng) {
-  InitializeRobot(world, rng, DefaultBase());
+  InitializeRobot(world, rng, sim::DefaultBasePose());
   sim::Pose peg;
   peg.p = Eigen::Vector3d(Uniform(rng, -0.1, 0.1), Uniform(rng, -0.1, 0.1), kHalfWidth);
   peg.q = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));
@@ -55,12 +55,12 @@ Flags LiftPegUpright::Evaluate(const sim::World& world) const {
   return f;
 }
 
-double LiftPegUpright::DenseReward(const sim::World& world, const Flags& flags) const {
+double LiftPegUpright::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reach =
-      flags.Bool("is_peg_grasped") ? 1.0 : Shape(5 * flags.Number("tcp_to_peg_dist"));
-  return flags.Number("axis_dot_z") + Shape(5 * std::abs(flags.Number("peg_z") - kHalfLength)) +
-         reach / 5;
+      flags.Bool("is_peg_grasped") ? 1.0 : ShapedReward(5 * flags.Number("tcp_to_peg_dist"));
+  return flags.Number("axis_dot_z") +
+         ShapedReward(5 * std::abs(flags.Number("peg_z") - kHalfLength)) + reach / 5;
 }
 
 std::vector<NamedState> LiftPegUpright::PrivilegedState(const sim::World& world) const {

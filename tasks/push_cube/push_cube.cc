@@ -10,12 +10,13 @@ const std::string& PushCube::name() const {
 }
 
 void PushCube::Load(sim::World& world) {
-  cube_ = world.AddActor(BoxSpec("cube", Eigen::Vector3d::Constant(kHalfSize), Rgb255(12, 42, 160)));
+  cube_ =
+      world.AddActor(BoxSpec("cube", Eigen::Vector3d::Constant(kHalfSize), Rgb255(12, 42, 160)));
   goal_ = world.AddActor(GoalMarkerSpec("goal_region", kGoalRadius));
 }
 
 void PushCube::Initialize(sim::World& world, std::mt19937_64& rng) {
-  InitializeRobot(world, rng, DefaultBase());
+  InitializeRobot(world, rng, sim::DefaultBasePose());
   sim::Pose cube;
   cube.p = Eigen::Vector3d(Uniform(rng, -0.1, 0.1), Uniform(rng, -0.1, 0.1), kHalfSize);
   world.SetActorPose(cube_, cube);
@@ -43,13 +44,13 @@ Flags PushCube::Evaluate(const sim::World& world) const {
   return f;
 }
 
-double PushCube::DenseReward(const sim::World& world, const Flags& flags) const {
+double PushCube::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   const double reached = flags.Bool("reached") ? 1.0 : 0.0;
-  const double place = Shape(5 * flags.Number("cube_to_goal_dist"));
-  double r = Shape(5 * flags.Number("tcp_to_push_dist"));
+  const double place = ShapedReward(5 * flags.Number("cube_to_goal_dist"));
+  double r = ShapedReward(5 * flags.Number("tcp_to_push_dist"));
   r += place * reached;
-  r += place * Shape(5 * std::abs(flags.Number("cube_z") - kHalfSize)) * reached;
+  r += place * ShapedReward(5 * std::abs(flags.Number("cube_z") - kHalfSize)) * reached;
   return r;
 }
 

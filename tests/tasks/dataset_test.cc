@@ -250,7 +250,7 @@ TEST_F(DatasetTest, BadFilesGiveOneLineInputErrors) {
   // Missing metadata.
   fs::remove(DatasetJsonPath(path));
   expect_input_error(path, {}, "metadata");
-  EXPECT_THROW(ReadDataset((dir_ / "nope.h5").string()), SystemError);
+  EXPECT_THROW(ReadDataset((dir_ / "nope.h5").string()), InputError);
 }
 
 TEST_F(DatasetTest, ExistingOutputFolderNeedsForce) {
@@ -268,6 +268,34 @@ TEST_F(DatasetTest, ExistingOutputFolderNeedsForce) {
   c.seed_start = kFirstEvalSeed;  // evaluation seeds are refused
   c.force = true;
   EXPECT_THROW(GenerateDemos(c, nullptr), InputError);
+}
+
+// ExpertRunner (what render, video and flow-accuracy step) re-runs exactly the episode
+// GenerateDemos stored for a seed: the same actions, to the float32 value.
+TEST_F(DatasetTest, ExpertRunnerStepsTheDatasetsEpisode) {
+  DemoConfig c;
+  c.task = "PushCube";
+  c.out_dir = (dir_ / "demos").string();
+  c.episodes = 1;
+  c.seed_start = 3;
+  const DemoStats stats = GenerateDemos(c, nullptr);
+  ReadOptions no_rgb;  // written without a renderer
+  no_rgb.load_rgb = false;
+  const Dataset d = ReadDataset(stats.h5_path, no_rgb);
+  ASSERT_EQ(d.episodes.size(), 1u);
+  const EpisodeData& stored = d.episodes[0];
+  EnvConfig cfg;
+  cfg.task = c.task;
+  Env env(cfg);
+  ExpertRunner runner(env, stored.seed);
+  const int dim = d.info.action_dim;
+  for (int t = 0; t < stored.num_steps; ++t) {
+    ASSERT_FALSE(runner.done());
+    runner.Step();
+    for (int i = 0; i < dim; ++i)
+      ASSERT_EQ(runner.last_action()[i], static_cast<double>(stored.action(t, dim)[i]))
+          << "step " << t << " action " << i;
+  }
 }
 
 TEST_F(DatasetTest, AbandonedWriterLeavesNoFile) {
