@@ -92,6 +92,7 @@ void UnetConfig::Describe(ConfigFields* f) {
   f->Add("kernel_size", &kernel_size);
   f->Add("n_groups", &n_groups);
   f->Add("time_embed_dim", &time_embed_dim);
+  f->Add("cache_global_film", &cache_global_film);
 }
 
 void DiffusionConfig::Describe(ConfigFields* f) {

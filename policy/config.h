@@ -45,6 +45,10 @@ struct UnetConfig {
   int kernel_size = 5;
   int n_groups = 8;
   int time_embed_dim = 128;  // diffusion_step_embed_dim of Diffusion Policy
+  // Computes the global-condition half of the FiLM projections once per chunk instead of at
+  // every sampler step (ConditionalUnet1D::PrepareCondition; same parameters and results up to
+  // float rounding, speed only).
+  bool cache_global_film = true;
   void Describe(ConfigFields* f);
 };
 

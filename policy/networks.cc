@@ -24,8 +24,8 @@ torch::Tensor SinusoidalEmbedding(const torch::Tensor& t, int dim) {
 // Image encoders.
 
 SpatialSoftmaxImpl::SpatialSoftmaxImpl(int in_channels, int num_keypoints) {
-  keypoints_ = register_module("keypoints", nn::Conv2d(nn::Conv2dOptions(in_channels,
-                                                                          num_keypoints, 1)));
+  keypoints_ =
+      register_module("keypoints", nn::Conv2d(nn::Conv2dOptions(in_channels, num_keypoints, 1)));
 }
 
 torch::Tensor SpatialSoftmaxImpl::forward(const torch::Tensor& features) {
@@ -35,8 +35,8 @@ torch::Tensor SpatialSoftmaxImpl::forward(const torch::Tensor& features) {
   auto opts = maps.options();
   auto xs = torch::linspace(-1.0, 1.0, w, opts);  // column coordinate
   auto ys = torch::linspace(-1.0, 1.0, h, opts);  // row coordinate
-  auto ex = (attention.sum(2) * xs).sum(-1);  // [N, K]: marginal over rows, then E[x]
-  auto ey = (attention.sum(3) * ys).sum(-1);  // [N, K]
+  auto ex = (attention.sum(2) * xs).sum(-1);      // [N, K]: marginal over rows, then E[x]
+  auto ey = (attention.sum(3) * ys).sum(-1);      // [N, K]
   return torch::stack({ex, ey}, -1).reshape({n, 2 * k});
 }
 
@@ -110,8 +110,8 @@ ImageEncoderImpl::ImageEncoderImpl(const EncoderConfig& config, bool feature_map
     }
     channels = in;
   } else {
-    throw InputError(Msg("config key 'encoder.type' must be 'resnet18' or 'small', got ",
-                         config.type));
+    throw InputError(
+        Msg("config key 'encoder.type' must be 'resnet18' or 'small', got ", config.type));
   }
   trunk_ = register_module("trunk", trunk);
   trunk_channels_ = channels;
@@ -146,11 +146,11 @@ namespace {
 torch::Tensor Mish(const torch::Tensor& x) { return torch::mish(x); }
 }  // namespace
 
-Conv1dBlockImpl::Conv1dBlockImpl(int in_channels, int out_channels, int kernel_size,
-                                 int n_groups) {
-  conv_ = register_module("conv", nn::Conv1d(nn::Conv1dOptions(in_channels, out_channels,
-                                                               kernel_size)
-                                                 .padding(kernel_size / 2)));
+Conv1dBlockImpl::Conv1dBlockImpl(int in_channels, int out_channels, int kernel_size, int n_groups) {
+  conv_ = register_module(
+      "conv",
+      nn::Conv1d(
+          nn::Conv1dOptions(in_channels, out_channels, kernel_size).padding(kernel_size / 2)));
   norm_ = register_module("norm", nn::GroupNorm(nn::GroupNormOptions(n_groups, out_channels)));
 }
 
@@ -158,23 +158,28 @@ torch::Tensor Conv1dBlockImpl::forward(const torch::Tensor& x) {
   return Mish(norm_->forward(conv_->forward(x)));
 }
 
-CondResBlockImpl::CondResBlockImpl(int in_channels, int out_channels, int cond_dim,
-                                   int kernel_size, int n_groups)
+CondResBlockImpl::CondResBlockImpl(int in_channels, int out_channels, int cond_dim, int kernel_size,
+                                   int n_groups)
     : out_channels_(out_channels) {
-  block0_ = register_module("block0", Conv1dBlock(in_channels, out_channels, kernel_size, n_groups));
-  block1_ = register_module("block1",
-                            Conv1dBlock(out_channels, out_channels, kernel_size, n_groups));
+  block0_ =
+      register_module("block0", Conv1dBlock(in_channels, out_channels, kernel_size, n_groups));
+  block1_ =
+      register_module("block1", Conv1dBlock(out_channels, out_channels, kernel_size, n_groups));
   // FiLM: per-channel scale and bias (cond_predict_scale=True in Diffusion Policy).
   film_ = register_module("film", nn::Linear(cond_dim, 2 * out_channels));
   if (in_channels != out_channels) {
-    residual_ = register_module("residual",
-                                nn::Conv1d(nn::Conv1dOptions(in_channels, out_channels, 1)));
+    residual_ =
+        register_module("residual", nn::Conv1d(nn::Conv1dOptions(in_channels, out_channels, 1)));
   }
 }
 
 torch::Tensor CondResBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& cond) {
+  return ForwardFilm(x, film_->forward(Mish(cond)));
+}
+
+torch::Tensor CondResBlockImpl::ForwardFilm(const torch::Tensor& x, const torch::Tensor& film_out) {
   auto out = block0_->forward(x);
-  auto film = film_->forward(Mish(cond)).unsqueeze(-1);  // [B, 2 * out, 1]
+  auto film = film_out.unsqueeze(-1);  // [B, 2 * out, 1]
   auto scale = film.narrow(1, 0, out_channels_);
   auto bias = film.narrow(1, out_channels_, out_channels_);
   out = block1_->forward(scale * out + bias);
@@ -199,8 +204,8 @@ ConditionalUnet1DImpl::ConditionalUnet1DImpl(int action_dim, int global_cond_dim
     level.res0 = register_module(name + "_res0", CondResBlock(in, out, cond_dim, k, g));
     level.res1 = register_module(name + "_res1", CondResBlock(out, out, cond_dim, k, g));
     if (i + 1 < levels) {
-      level.down = register_module(
-          name + "_down", nn::Conv1d(nn::Conv1dOptions(out, out, 3).stride(2).padding(1)));
+      level.down = register_module(name + "_down",
+                                   nn::Conv1d(nn::Conv1dOptions(out, out, 3).stride(2).padding(1)));
     }
     down_.push_back(level);
   }
@@ -216,40 +221,84 @@ ConditionalUnet1DImpl::ConditionalUnet1DImpl(int action_dim, int global_cond_dim
     level.res0 = register_module(name + "_res0", CondResBlock(2 * out, in, cond_dim, k, g));
     level.res1 = register_module(name + "_res1", CondResBlock(in, in, cond_dim, k, g));
     level.up = register_module(
-        name + "_up", nn::ConvTranspose1d(nn::ConvTranspose1dOptions(in, in, 4).stride(2).padding(1)));
+        name + "_up",
+        nn::ConvTranspose1d(nn::ConvTranspose1dOptions(in, in, 4).stride(2).padding(1)));
     up_.push_back(level);
   }
+  for (auto& level : down_) film_blocks_.insert(film_blocks_.end(), {level.res0, level.res1});
+  film_blocks_.insert(film_blocks_.end(), {mid0_, mid1_});
+  for (auto& level : up_) film_blocks_.insert(film_blocks_.end(), {level.res0, level.res1});
   const int start = config.down_dims.front();
   final_block_ = register_module("final_block", Conv1dBlock(start, start, k, g));
   final_conv_ = register_module("final_conv", nn::Conv1d(nn::Conv1dOptions(start, action_dim, 1)));
 }
 
-torch::Tensor ConditionalUnet1DImpl::forward(const torch::Tensor& sample, const torch::Tensor& time,
-                                             const torch::Tensor& global_cond) {
+torch::Tensor ConditionalUnet1DImpl::TimeEmbedding(const torch::Tensor& time,
+                                                   const torch::Tensor& sample) {
   auto t = time;
   if (t.dim() == 0) t = t.expand({sample.size(0)});
   auto temb = SinusoidalEmbedding(t.to(sample.device()), time_embed_dim_);
-  temb = time_fc1_->forward(Mish(time_fc0_->forward(temb)));
-  auto cond = torch::cat({temb, global_cond}, 1);
+  return time_fc1_->forward(Mish(time_fc0_->forward(temb)));
+}
+
+template <class Block>
+torch::Tensor ConditionalUnet1DImpl::Body(const torch::Tensor& sample, Block&& block) {
   auto x = sample.transpose(1, 2);  // [B, A, T]
   std::vector<torch::Tensor> skips;
+  size_t i = 0;
   for (auto& level : down_) {
-    x = level.res0->forward(x, cond);
-    x = level.res1->forward(x, cond);
+    x = block(i++, x);
+    x = block(i++, x);
     skips.push_back(x);
     if (level.down) x = level.down->forward(x);
   }
-  x = mid0_->forward(x, cond);
-  x = mid1_->forward(x, cond);
+  x = block(i++, x);
+  x = block(i++, x);
   for (auto& level : up_) {
     x = torch::cat({x, skips.back()}, 1);
     skips.pop_back();
-    x = level.res0->forward(x, cond);
-    x = level.res1->forward(x, cond);
+    x = block(i++, x);
+    x = block(i++, x);
     x = level.up->forward(x);
   }
   x = final_conv_->forward(final_block_->forward(x));
   return x.transpose(1, 2);
+}
+
+torch::Tensor ConditionalUnet1DImpl::forward(const torch::Tensor& sample, const torch::Tensor& time,
+                                             const torch::Tensor& global_cond) {
+  auto cond = torch::cat({TimeEmbedding(time, sample), global_cond}, 1);
+  return Body(sample,
+              [&](size_t i, const torch::Tensor& x) { return film_blocks_[i]->forward(x, cond); });
+}
+
+UnetCondition ConditionalUnet1DImpl::PrepareCondition(const torch::Tensor& global_cond) {
+  const auto g = Mish(global_cond);
+  const int64_t cond_width = time_embed_dim_ + global_cond.size(1);
+  std::vector<torch::Tensor> global_parts, time_weights;
+  for (auto& block : film_blocks_) {
+    const auto& w = block->film()->weight;  // [2 * out, time_embed_dim + G]
+    MTP_CHECK(w.size(1) == cond_width, "global condition of width ", global_cond.size(1),
+              " for a U-Net built for ", w.size(1) - time_embed_dim_);
+    global_parts.push_back(torch::addmm(
+        block->film()->bias, g, w.narrow(1, time_embed_dim_, w.size(1) - time_embed_dim_).t()));
+    time_weights.push_back(w.narrow(1, 0, time_embed_dim_));
+  }
+  return {torch::cat(global_parts, 1), torch::cat(time_weights, 0).t().contiguous()};
+}
+
+torch::Tensor ConditionalUnet1DImpl::ForwardPrepared(const torch::Tensor& sample,
+                                                     const torch::Tensor& time,
+                                                     const UnetCondition& cond) {
+  // All FiLM layers' time halves in one GEMM: [B, F].
+  auto film = torch::addmm(cond.film_global, Mish(TimeEmbedding(time, sample)), cond.time_weight);
+  int64_t offset = 0;
+  return Body(sample, [&](size_t i, const torch::Tensor& x) {
+    const int64_t width = 2 * film_blocks_[i]->out_channels();
+    auto out = film_blocks_[i]->ForwardFilm(x, film.narrow(1, offset, width));
+    offset += width;
+    return out;
+  });
 }
 
 // ---------------------------------------------------------------------------------------------

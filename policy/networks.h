@@ -78,6 +78,10 @@ class CondResBlockImpl : public torch::nn::Module {
   CondResBlockImpl(int in_channels, int out_channels, int cond_dim, int kernel_size, int n_groups);
   // x [B, in, T], cond [B, cond_dim] -> [B, out, T].
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& cond);
+  // The same with the FiLM output film_(Mish(cond)) [B, 2 * out] computed by the caller.
+  torch::Tensor ForwardFilm(const torch::Tensor& x, const torch::Tensor& film);
+  torch::nn::Linear& film() { return film_; }
+  int out_channels() const { return out_channels_; }
 
  private:
   Conv1dBlock block0_{nullptr}, block1_{nullptr};
@@ -86,6 +90,16 @@ class CondResBlockImpl : public torch::nn::Module {
   int out_channels_ = 0;
 };
 TORCH_MODULE(CondResBlock);
+
+// The global-condition half of every FiLM projection of a ConditionalUnet1D, for one chunk.
+// Each FiLM layer is Linear(Mish([temb; g])) and Mish acts per element, so
+// W Mish([temb; g]) + b = W_t Mish(temb) + (W_g Mish(g) + b): the bracket is constant over the
+// sampler's steps (the observation does not change within a chunk) and is computed once here;
+// each step then needs one GEMM of Mish(temb) with the time columns of all FiLM layers.
+struct UnetCondition {
+  torch::Tensor film_global;  // [B, F]: W_g Mish(g) + b of every FiLM layer, concatenated
+  torch::Tensor time_weight;  // [time_embed_dim, F]: the W_t of every FiLM layer, transposed
+};
 
 // Diffusion Policy's ConditionalUnet1D. The condition is [time embedding, global_cond], the
 // time embedding sinusoidal(time_embed_dim) -> Linear(x4) -> Mish -> Linear.
@@ -96,17 +110,32 @@ class ConditionalUnet1DImpl : public torch::nn::Module {
   // -> [B, T, action_dim].
   torch::Tensor forward(const torch::Tensor& sample, const torch::Tensor& time,
                         const torch::Tensor& global_cond);
+  // The per-chunk half of the FiLM projections (same parameters: checkpoints do not change).
+  UnetCondition PrepareCondition(const torch::Tensor& global_cond);
+  // forward() with the condition prepared by PrepareCondition(global_cond); equal to
+  // forward(sample, time, global_cond) up to float rounding.
+  // (Not an overload of forward: ModuleHolder::operator() needs forward unambiguous.)
+  torch::Tensor ForwardPrepared(const torch::Tensor& sample, const torch::Tensor& time,
+                                const UnetCondition& cond);
 
  private:
+  // The U-Net body on sample [B, T, A]; `block(i, x)` runs the i-th CondResBlock of
+  // film_blocks_ (the two forwards differ only in where its FiLM output comes from).
+  template <class Block>
+  torch::Tensor Body(const torch::Tensor& sample, Block&& block);
+  // sinusoidal -> Linear -> Mish -> Linear of time [B] (or a scalar) -> [B, time_embed_dim].
+  torch::Tensor TimeEmbedding(const torch::Tensor& time, const torch::Tensor& sample);
+
   struct Level {
     CondResBlock res0{nullptr}, res1{nullptr};
-    torch::nn::Conv1d down{nullptr};             // null on the last down level
-    torch::nn::ConvTranspose1d up{nullptr};      // up levels only
+    torch::nn::Conv1d down{nullptr};         // null on the last down level
+    torch::nn::ConvTranspose1d up{nullptr};  // up levels only
   };
   int time_embed_dim_ = 0;
   torch::nn::Linear time_fc0_{nullptr}, time_fc1_{nullptr};
   std::vector<Level> down_, up_;
   CondResBlock mid0_{nullptr}, mid1_{nullptr};
+  std::vector<CondResBlock> film_blocks_;  // every CondResBlock in the order forward runs them
   Conv1dBlock final_block_{nullptr};
   torch::nn::Conv1d final_conv_{nullptr};
 };

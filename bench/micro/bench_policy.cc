@@ -11,16 +11,25 @@
 //                                            resized to image_size), the flow encoder (1 new
 //                                            flow cached, all T uncached), spatial encoder,
 //                                            TempoFormer, N_step Euler steps
+// Inference variants, each measured in the same run (a suffix is appended to the name of every
+// inference benchmark above, i.e. all but BM_Encoder and BM_TrainStep, only when its variable
+// is set):
+//   MTP_BENCH_GUARDS=nograd,inference   autograd guard of the policies   -> /guard:<name>
+//   MTP_BENCH_THREADS=1,2               intra-op threads (at::set_num_threads) -> /intra:<n>
+//   MTP_BENCH_FILM=1,0                  unet.cache_global_film (BM_UnetCall: the per-step call
+//                                       with the prepared condition)       -> /film:<0|1>
 // Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_PRESETS=quick,cpu registers only the named ones
 // (the paper preset alone takes ~20 min on 2 cores). MTP_BENCH_SMOKE=1 registers only the quick
 // preset with tiny batches (the test suite runs each benchmark once that way).
 #include <ATen/Context.h>
 #include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>
+#include <dlfcn.h>
 #include <torch/optim/adamw.h>
 
 #include <algorithm>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -30,6 +39,7 @@
 #include "common/error.h"
 #include "common/machine.h"
 #include "policy/config.h"
+#include "policy/inference_guard.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
 
@@ -60,6 +70,106 @@ std::vector<int> SelectedPresets() {
     selected.push_back(index);
   }
   return selected;
+}
+
+// Comma-separated values of an environment variable; empty when unset.
+std::vector<std::string> EnvList(const char* name) {
+  std::vector<std::string> values;
+  const char* env = std::getenv(name);
+  if (env == nullptr) return values;
+  std::stringstream list(env);
+  for (std::string v; std::getline(list, v, ',');) {
+    if (!v.empty()) values.push_back(v);
+  }
+  return values;
+}
+
+// One setting of the inference variants (MTP_BENCH_GUARDS, MTP_BENCH_THREADS, MTP_BENCH_FILM);
+// `suffix` names the values that were selected explicitly.
+struct Variant {
+  std::string suffix;
+  InferenceGuard guard = GetInferenceGuard();
+  int threads = 0;  // 0: leave libtorch's count as it is
+  int film = -1;    // unet.cache_global_film; -1: the preset's value
+  void Apply(PolicyConfig* c) const {
+    if (film >= 0) c->unet.cache_global_film = film != 0;
+  }
+};
+
+std::vector<Variant> SelectedVariants() {
+  std::vector<Variant> variants{Variant{}};
+  auto expand = [&](const char* env, auto apply) {
+    const auto values = EnvList(env);
+    if (values.empty()) return;
+    std::vector<Variant> out;
+    for (const auto& v : variants) {
+      for (const auto& value : values) out.push_back(apply(v, value));
+    }
+    variants = out;
+  };
+  expand("MTP_BENCH_GUARDS", [](Variant v, const std::string& name) {
+    v.guard = ParseInferenceGuard(name);
+    v.suffix += "/guard:" + name;
+    return v;
+  });
+  expand("MTP_BENCH_THREADS", [](Variant v, const std::string& n) {
+    v.threads = std::atoi(n.c_str());
+    if (v.threads < 1) throw InputError(Msg("MTP_BENCH_THREADS: bad thread count '", n, "'"));
+    v.suffix += "/intra:" + n;
+    return v;
+  });
+  expand("MTP_BENCH_FILM", [](Variant v, const std::string& f) {
+    if (f != "0" && f != "1") throw InputError(Msg("MTP_BENCH_FILM: '", f, "' is not 0 or 1"));
+    v.film = f == "1";
+    v.suffix += "/film:" + f;
+    return v;
+  });
+  return variants;
+}
+
+// Sets the process-wide settings of `v` for one benchmark and restores them afterwards.
+class ScopedVariant {
+ public:
+  explicit ScopedVariant(const Variant& v)
+      : guard_(GetInferenceGuard()), threads_(at::get_num_threads()) {
+    SetInferenceGuard(v.guard);
+    if (v.threads > 0) at::set_num_threads(v.threads);
+  }
+  ~ScopedVariant() {
+    SetInferenceGuard(guard_);
+    at::set_num_threads(threads_);
+  }
+
+ private:
+  InferenceGuard guard_;
+  int threads_;
+};
+
+// omp_get_max_threads() of this thread, or -1 without libgomp. libtorch's OpenMP thread count is
+// what at::set_num_threads sets, and Debian's OpenMP build of OpenBLAS runs each call with (at
+// most) this many threads; openblas_get_num_threads() is no witness: it keeps its start-up value
+// while a count of 1 short-cuts every call to one thread.
+int OmpMaxThreads() {
+  using Fn = int (*)();
+  static const auto fn = reinterpret_cast<Fn>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+  return fn ? fn() : -1;
+}
+
+// Threads of this process now (/proc/self/status): a BLAS call that ran on 2 threads leaves
+// libgomp's worker behind, so in a run that only ever set 1 thread this stays at its start value.
+int ProcessThreads() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("Threads:", 0) == 0) return std::atoi(line.c_str() + 8);
+  }
+  return -1;
+}
+
+// The settings a benchmark ran with, for its label.
+std::string VariantLabel(const PolicyConfig& c) {
+  return Msg(c.unet.cache_global_film ? " film cached" : " film per step", " ",
+             InferenceGuardName(GetInferenceGuard()), " torch_threads ", at::get_num_threads(),
+             " omp_threads ", OmpMaxThreads(), " process_threads ", ProcessThreads());
 }
 
 PolicyConfig Preset(int index, const std::string& policy) {
@@ -103,9 +213,11 @@ at::Tensor MovingFrame(int step) {
   return frame;
 }
 
-void BM_MtpChunk(benchmark::State& state) {
-  auto c = Preset(state.range(0), "mtp");
-  c.mtp.cache_flow_features = state.range(1) != 0;
+void BM_MtpChunk(benchmark::State& state, int preset, bool cache, const Variant& v) {
+  ScopedVariant scoped(v);
+  auto c = Preset(preset, "mtp");
+  v.Apply(&c);
+  c.mtp.cache_flow_features = cache;
   auto policy = MakePolicy(c, at::kCPU);
   policy->set_normalizer(UnitNormalizer(c));
   policy->Reset(1);
@@ -126,24 +238,33 @@ void BM_MtpChunk(benchmark::State& state) {
     act();  // this step predicts the next chunk
     if (policy->chunks_predicted() != before + 1) state.SkipWithError("no chunk in the timed step");
   }
-  state.SetLabel(Msg(kPresets[state.range(0)], c.mtp.cache_flow_features ? " cached" : " uncached",
-                     " T ", c.optical_flow.steps, " N_step ", c.flow_matching.n_steps));
+  state.SetLabel(Msg(kPresets[preset], c.mtp.cache_flow_features ? " cached" : " uncached", " T ",
+                     c.optical_flow.steps, " N_step ", c.flow_matching.n_steps, VariantLabel(c)));
 }
 
-void BM_UnetCall(benchmark::State& state) {
-  const auto c = Preset(state.range(0), "dp");
+void BM_UnetCall(benchmark::State& state, int preset, const Variant& v) {
+  ScopedVariant scoped(v);
+  auto c = Preset(preset, "dp");
+  v.Apply(&c);
   const int g = c.obs.n_obs_steps * (c.encoder.feature_dim + c.state_dim);
   ConditionalUnet1D unet(c.action_dim, g, c.unet);
-  at::NoGradGuard no_grad;
+  InferenceScope guard;
   auto x = at::randn({1, c.obs.pred_horizon, c.action_dim});
   auto t = at::full({1}, 50.0f);
   auto cond = at::randn({1, g});
-  unet->forward(x, t, cond);  // warm-up
-  for (auto _ : state) benchmark::DoNotOptimize(unet->forward(x, t, cond));
-  state.SetLabel(kPresets[state.range(0)]);
+  if (c.unet.cache_global_film) {
+    // The per-step call; the once-per-chunk PrepareCondition is outside the timing.
+    const auto prepared = unet->PrepareCondition(cond);
+    unet->ForwardPrepared(x, t, prepared);  // warm-up
+    for (auto _ : state) benchmark::DoNotOptimize(unet->ForwardPrepared(x, t, prepared));
+  } else {
+    unet->forward(x, t, cond);  // warm-up
+    for (auto _ : state) benchmark::DoNotOptimize(unet->forward(x, t, cond));
+  }
+  state.SetLabel(Msg(kPresets[preset], VariantLabel(c)));
 }
 
-void RunPredict(benchmark::State& state, PolicyConfig c) {
+void RunPredict(benchmark::State& state, int preset, PolicyConfig c) {
   auto policy = MakePolicy(c, at::kCPU);
   policy->set_normalizer(UnitNormalizer(c));
   const int n = c.obs.n_obs_steps, s = c.obs.image_size;
@@ -152,28 +273,32 @@ void RunPredict(benchmark::State& state, PolicyConfig c) {
   auto st = at::rand({1, n, c.state_dim}, gen);
   policy->PredictChunk(rgb, st, gen);  // warm-up
   for (auto _ : state) benchmark::DoNotOptimize(policy->PredictChunk(rgb, st, gen));
+  state.SetLabel(Msg(kPresets[preset], VariantLabel(c)));
 }
 
-void BM_FlowEuler(benchmark::State& state) {
-  auto c = Preset(state.range(0), "fp");
-  c.flow_matching.n_steps = static_cast<int>(state.range(1));
-  state.SetLabel(kPresets[state.range(0)]);
-  RunPredict(state, c);
+void BM_FlowEuler(benchmark::State& state, int preset, int n_steps, const Variant& v) {
+  ScopedVariant scoped(v);
+  auto c = Preset(preset, "fp");
+  v.Apply(&c);
+  c.flow_matching.n_steps = n_steps;
+  RunPredict(state, preset, c);
 }
 
-void BM_Ddpm100(benchmark::State& state) {
-  auto c = Preset(state.range(0), "dp");
+void BM_Ddpm100(benchmark::State& state, int preset, const Variant& v) {
+  ScopedVariant scoped(v);
+  auto c = Preset(preset, "dp");
+  v.Apply(&c);
   c.diffusion.sampler = "ddpm";
-  state.SetLabel(kPresets[state.range(0)]);
-  RunPredict(state, c);
+  RunPredict(state, preset, c);
 }
 
-void BM_Ddim10(benchmark::State& state) {
-  auto c = Preset(state.range(0), "dp");
+void BM_Ddim10(benchmark::State& state, int preset, const Variant& v) {
+  ScopedVariant scoped(v);
+  auto c = Preset(preset, "dp");
+  v.Apply(&c);
   c.diffusion.sampler = "ddim";
   c.diffusion.ddim_steps = 10;
-  state.SetLabel(kPresets[state.range(0)]);
-  RunPredict(state, c);
+  RunPredict(state, preset, c);
 }
 
 void BM_Encoder(benchmark::State& state) {
@@ -225,8 +350,11 @@ void BM_TrainStep(benchmark::State& state, const std::string& name, int preset) 
 
 // One chunk for a batch of `batch` episodes (the evaluation runner's batched call): frames
 // resized and cropped, encoders (every flow of the window encoded: no cache), sampler.
-void BM_Chunk(benchmark::State& state, const std::string& name, int preset, int batch) {
+void BM_Chunk(benchmark::State& state, const std::string& name, int preset, int batch,
+              const Variant& v) {
+  ScopedVariant scoped(v);
   auto c = Preset(preset, name);
+  v.Apply(&c);
   auto policy = MakePolicy(c, at::kCPU);
   policy->set_normalizer(UnitNormalizer(c));
   const int n = c.obs.n_obs_steps, s = c.obs.image_size, crop = c.obs.CropSize();
@@ -239,20 +367,33 @@ void BM_Chunk(benchmark::State& state, const std::string& name, int preset, int 
   }
   policy->PredictChunk(window, gens);  // warm-up
   for (auto _ : state) benchmark::DoNotOptimize(policy->PredictChunk(window, gens));
-  state.SetLabel(Msg(name, " ", kPresets[preset], " batch ", batch));
+  state.SetLabel(Msg(name, " ", kPresets[preset], " batch ", batch, VariantLabel(c)));
 }
 
 void Register() {
   const bool smoke = Smoke();
+  const auto variants = SelectedVariants();
   auto ms = [](benchmark::internal::Benchmark* b) { return b->Unit(benchmark::kMillisecond); };
+  // Registers `fn(state, v)` as `name` + the variant's suffix for every selected variant.
+  auto each_variant = [&](const std::string& name, auto fn) {
+    for (const auto& v : variants) {
+      ms(benchmark::RegisterBenchmark((name + v.suffix).c_str(),
+                                      [fn, v](benchmark::State& st) { fn(st, v); }));
+    }
+  };
   for (int p : SelectedPresets()) {
-    ms(benchmark::RegisterBenchmark("BM_UnetCall", BM_UnetCall))->Args({p});
+    const std::string ps = std::to_string(p);
+    each_variant("BM_UnetCall/" + ps,
+                 [p](benchmark::State& st, const Variant& v) { BM_UnetCall(st, p, v); });
     for (int n : {1, 2, 4, 8, 10, 16}) {
       if (smoke && n > 2) break;
-      ms(benchmark::RegisterBenchmark("BM_FlowEuler", BM_FlowEuler))->Args({p, n});
+      each_variant("BM_FlowEuler/" + ps + "/" + std::to_string(n),
+                   [p, n](benchmark::State& st, const Variant& v) { BM_FlowEuler(st, p, n, v); });
     }
-    ms(benchmark::RegisterBenchmark("BM_Ddpm100", BM_Ddpm100))->Args({p});
-    ms(benchmark::RegisterBenchmark("BM_Ddim10", BM_Ddim10))->Args({p});
+    each_variant("BM_Ddpm100/" + ps,
+                 [p](benchmark::State& st, const Variant& v) { BM_Ddpm100(st, p, v); });
+    each_variant("BM_Ddim10/" + ps,
+                 [p](benchmark::State& st, const Variant& v) { BM_Ddim10(st, p, v); });
     for (int b : {2, 64}) {
       if (smoke && b > 2) break;
       for (int cl : {0, 1}) {
@@ -270,13 +411,17 @@ void Register() {
           [name = info.name, p](benchmark::State& st) { BM_TrainStep(st, name, p); }));
       for (int b : {1, 50}) {
         if (smoke && b > 1) break;
-        ms(benchmark::RegisterBenchmark(
-            ("BM_Chunk" + suffix + "/" + std::to_string(b)).c_str(),
-            [name = info.name, p, b](benchmark::State& st) { BM_Chunk(st, name, p, b); }));
+        each_variant("BM_Chunk" + suffix + "/" + std::to_string(b),
+                     [name = info.name, p, b](benchmark::State& st, const Variant& v) {
+                       BM_Chunk(st, name, p, b, v);
+                     });
       }
     }
     for (int cache : {1, 0}) {
-      ms(benchmark::RegisterBenchmark("BM_MtpChunk", BM_MtpChunk))->Args({p, cache});
+      each_variant("BM_MtpChunk/" + ps + "/" + std::to_string(cache),
+                   [p, cache](benchmark::State& st, const Variant& v) {
+                     BM_MtpChunk(st, p, cache != 0, v);
+                   });
     }
   }
 }

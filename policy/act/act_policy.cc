@@ -7,6 +7,7 @@
 
 #include "common/config.h"
 #include "common/error.h"
+#include "policy/inference_guard.h"
 
 namespace mtp::policy {
 namespace nn = torch::nn;
@@ -286,26 +287,27 @@ void ActPolicy::Reset(int batch) {
 at::Tensor ActPolicy::PredictChunk(const ObsWindow& window, Generators& gens) {
   (void)gens;  // z = 0 and no dropout: nothing is drawn
   MTP_CHECK(normalizer_.defined(), "PredictChunk before the normaliser was set");
-  at::NoGradGuard no_grad;
-  const at::Tensor& state = window.state;
-  const int64_t b = window.rgb.size(0);
-  const int n_obs = config_.obs.n_obs_steps;
-  if (state.dim() != 3 || state.size(0) != b || state.size(1) != n_obs ||
-      state.size(2) != config_.state_dim) {
-    throw InputError(Msg("observation window state has shape ", state.sizes(), ", expected [", b,
-                         ", ", n_obs, ", ", config_.state_dim, "]"));
-  }
-  ScopedStage chunk_stage(stage_times_, "chunk");
-  ActImageTokens tokens;
-  {
-    ScopedStage s(stage_times_, "spatial_encoder");
-    tokens = net_->EncodeImages(PrepareEvalImages(window.rgb));
-  }
-  ScopedStage s(stage_times_, "transformer");
-  auto current =
-      normalizer_.NormalizeState(state.select(1, n_obs - 1).to(device_, at::kFloat).contiguous());
-  auto latent = at::zeros({b, config_.act.latent_dim}, current.options());
-  return normalizer_.UnnormalizeAction(net_->Decode(tokens, current, latent, nullptr));
+  return RunInference([&] {
+    const at::Tensor& state = window.state;
+    const int64_t b = window.rgb.size(0);
+    const int n_obs = config_.obs.n_obs_steps;
+    if (state.dim() != 3 || state.size(0) != b || state.size(1) != n_obs ||
+        state.size(2) != config_.state_dim) {
+      throw InputError(Msg("observation window state has shape ", state.sizes(), ", expected [", b,
+                           ", ", n_obs, ", ", config_.state_dim, "]"));
+    }
+    ScopedStage chunk_stage(stage_times_, "chunk");
+    ActImageTokens tokens;
+    {
+      ScopedStage s(stage_times_, "spatial_encoder");
+      tokens = net_->EncodeImages(PrepareEvalImages(window.rgb));
+    }
+    ScopedStage s(stage_times_, "transformer");
+    auto current =
+        normalizer_.NormalizeState(state.select(1, n_obs - 1).to(device_, at::kFloat).contiguous());
+    auto latent = at::zeros({b, config_.act.latent_dim}, current.options());
+    return normalizer_.UnnormalizeAction(net_->Decode(tokens, current, latent, nullptr));
+  });
 }
 
 at::Tensor ActPolicy::PredictFromHistory(const ObsWindow& window, Generators& gens) {

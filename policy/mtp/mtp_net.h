@@ -72,6 +72,7 @@ class MtpNetImpl : public torch::nn::Module {
   int cond_dim() const { return cond_dim_; }
   ImageEncoder& spatial_encoder() { return spatial_; }
   ImageEncoder& flow_encoder() { return flow_encoder_; }
+  ConditionalUnet1D& unet() { return unet_; }
   // Parameters the tests inspect (undefined when the fusion has none).
   const torch::Tensor& position_embedding() const { return position_; }
   const torch::Tensor& cls_query() const { return cls_; }

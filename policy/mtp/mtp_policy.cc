@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "policy/action_head.h"
 #include "policy/flow_input.h"
+#include "policy/inference_guard.h"
 #include "policy/unet/unet_policy.h"
 
 namespace mtp::policy {
@@ -100,7 +101,7 @@ void MtpPolicy::Observe(const std::vector<Observation>& obs) {
     flow_window_ = at::cat({flow_window_.narrow(1, 1, t - 1), flows.unsqueeze(1)}, 1);
   }
   if (!config_.mtp.cache_flow_features) return;
-  at::NoGradGuard no_grad;
+  InferenceScope guard;
   ScopedStage stage(stage_times_, "flow_encoder");
   auto tokens = net_->EncodeFlows(flows.to(device_)).unsqueeze(1);  // one encoding per new flow
   if (first) {
@@ -113,17 +114,18 @@ void MtpPolicy::Observe(const std::vector<Observation>& obs) {
 at::Tensor MtpPolicy::PredictFromHistory(const ObsWindow& window, Generators& gens) {
   ObsWindow w = window;
   w.flow = flow_window_;
-  return Predict(w, config_.mtp.cache_flow_features ? token_window_ : at::Tensor(), gens);
+  return RunInference([&] {
+    return Predict(w, config_.mtp.cache_flow_features ? token_window_ : at::Tensor(), gens);
+  });
 }
 
 at::Tensor MtpPolicy::PredictChunk(const ObsWindow& window, Generators& gens) {
-  return Predict(window, at::Tensor(), gens);
+  return RunInference([&] { return Predict(window, at::Tensor(), gens); });
 }
 
 at::Tensor MtpPolicy::Predict(const ObsWindow& window, const at::Tensor& tokens_in,
                               Generators& gens) {
   MTP_CHECK(normalizer_.defined(), "PredictChunk before the normaliser was set");
-  at::NoGradGuard no_grad;
   const auto& c = config_;
   const int64_t b = window.rgb.size(0), t = c.optical_flow.steps, crop = c.obs.CropSize();
   if (window.state.dim() != 3 || window.state.size(0) != b ||
@@ -154,10 +156,7 @@ at::Tensor MtpPolicy::Predict(const ObsWindow& window, const at::Tensor& tokens_
         normalizer_.NormalizeState(window.state.select(1, -1).to(device_, at::kFloat).contiguous());
     cond = net_->Condition(spatial, tokens, state);
   }
-  Denoiser denoiser = [&](const at::Tensor& x, const at::Tensor& time) {
-    ScopedStage s(stage_times_, "sampler_step");
-    return net_->forward(x, time, cond);
-  };
+  Denoiser denoiser = UnetDenoiser(net_->unet(), cond, c.unet.cache_global_film, stage_times_);
   return normalizer_.UnnormalizeAction(
       SampleHead(c.mtp.head == "flow_matching", schedule_, denoiser, b, gens));
 }

@@ -6,6 +6,7 @@
 #include "common/config.h"
 #include "common/error.h"
 #include "policy/action_head.h"
+#include "policy/inference_guard.h"
 
 namespace mtp::policy {
 
@@ -47,29 +48,28 @@ UnetPolicy::UnetPolicy(const PolicyConfig& config, const at::Device& device, Obj
 
 at::Tensor UnetPolicy::PredictChunk(const ObsWindow& window, Generators& gen) {
   MTP_CHECK(normalizer_.defined(), "PredictChunk before the normaliser was set");
-  at::NoGradGuard no_grad;
-  const at::Tensor& rgb = window.rgb;
-  const at::Tensor& state = window.state;
-  const int64_t b = rgb.size(0);
-  if (state.dim() != 3 || state.size(0) != b || state.size(1) != config_.obs.n_obs_steps ||
-      state.size(2) != config_.state_dim) {
-    throw InputError(Msg("observation window state has shape ", state.sizes(), ", expected [", b,
-                         ", ", config_.obs.n_obs_steps, ", ", config_.state_dim, "]"));
-  }
-  ScopedStage chunk_stage(stage_times_, "chunk");
-  at::Tensor obs;
-  {
-    ScopedStage s(stage_times_, "spatial_encoder");
-    auto images = PrepareEvalImages(rgb);
-    obs = net_->EncodeObs(images,
-                          normalizer_.NormalizeState(state.to(device_, at::kFloat).contiguous()));
-  }
-  Denoiser denoiser = [&](const at::Tensor& x, const at::Tensor& t) {
-    ScopedStage s(stage_times_, "sampler_step");
-    return net_->forward(x, t, obs);
-  };
-  return normalizer_.UnnormalizeAction(
-      SampleHead(objective_ == Objective::kFlowMatching, schedule_, denoiser, b, gen));
+  return RunInference([&] {
+    const at::Tensor& rgb = window.rgb;
+    const at::Tensor& state = window.state;
+    const int64_t b = rgb.size(0);
+    if (state.dim() != 3 || state.size(0) != b || state.size(1) != config_.obs.n_obs_steps ||
+        state.size(2) != config_.state_dim) {
+      throw InputError(Msg("observation window state has shape ", state.sizes(), ", expected [", b,
+                           ", ", config_.obs.n_obs_steps, ", ", config_.state_dim, "]"));
+    }
+    ScopedStage chunk_stage(stage_times_, "chunk");
+    at::Tensor obs;
+    {
+      ScopedStage s(stage_times_, "spatial_encoder");
+      auto images = PrepareEvalImages(rgb);
+      obs = net_->EncodeObs(images,
+                            normalizer_.NormalizeState(state.to(device_, at::kFloat).contiguous()));
+    }
+    Denoiser denoiser =
+        UnetDenoiser(net_->unet(), obs, config_.unet.cache_global_film, stage_times_);
+    return normalizer_.UnnormalizeAction(
+        SampleHead(objective_ == Objective::kFlowMatching, schedule_, denoiser, b, gen));
+  });
 }
 
 LossOutput UnetPolicy::ComputeLoss(const Batch& batch, at::Generator& gen) {
