@@ -1,7 +1,8 @@
 // Policy microbenchmarks (Google Benchmark; run with --benchmark_format=json):
 //   BM_UnetCall/<preset>                     one U-Net forward, batch 1
-//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps), batch
-//   1 BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
+//   BM_FlowEuler/<preset>/<N_step>           FP PredictChunk (encoder + N_step Euler steps),
+//                                            batch 1
+//   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
 //   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
 //   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
 //   BM_Chunk/<policy>/<preset>/<batch>       one PredictChunk of a batch of 1 or 50 episodes
@@ -14,10 +15,12 @@
 // Inference variants, each measured in the same run (a suffix is appended to the name of every
 // inference benchmark above, i.e. all but BM_Encoder and BM_TrainStep, only when its variable
 // is set):
-//   MTP_BENCH_GUARDS=nograd,inference   autograd guard of the policies   -> /guard:<name>
-//   MTP_BENCH_THREADS=1,2               intra-op threads (at::set_num_threads) -> /intra:<n>
-//   MTP_BENCH_FILM=1,0                  unet.cache_global_film (BM_UnetCall: the per-step call
-//                                       with the prepared condition)       -> /film:<0|1>
+//   MTP_BENCH_GUARDS=nograd,inference   autograd guard of the policies: /guard:<name>
+//   MTP_BENCH_THREADS=1,2               intra-op threads (at::set_num_threads): /intra:<n>
+//   MTP_BENCH_FILM=1,0                  unet.cache_global_film: /film:<0|1> (BM_UnetCall with
+//                                       1: the per-step call on the prepared condition)
+// Random interleaving (--benchmark_enable_random_interleaving=true) shuffles the repetitions of
+// all variants, so a change in the machine's load hits each variant alike.
 // Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_PRESETS=quick,cpu registers only the named ones
 // (the paper preset alone takes ~20 min on 2 cores). MTP_BENCH_SMOKE=1 registers only the quick
 // preset with tiny batches (the test suite runs each benchmark once that way).
