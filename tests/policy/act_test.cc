@@ -25,11 +25,6 @@ PolicyConfig ActPreset(const std::string& preset) {
   return c;
 }
 
-MinMaxNormalizer UnitNormalizer(const PolicyConfig& c) {
-  return {-at::ones({c.state_dim}), at::ones({c.state_dim}), -at::ones({c.action_dim}),
-          at::ones({c.action_dim})};
-}
-
 // The window of one frame of episode 0 at step t.
 ObsWindow Window(const tasks::Dataset& ds, int t) {
   auto frame = at::from_blob(const_cast<uint8_t*>(ds.episodes[0].frame(t, kHW, kHW)), {kHW, kHW, 3},

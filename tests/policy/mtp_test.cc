@@ -21,24 +21,6 @@ namespace {
 using namespace synthetic;  // NOLINT
 using MtpTest = TempDirTest;
 
-// A random raw observation window (frames at image_size) for `c`, with flows if it needs them.
-ObsWindow RandomWindow(const PolicyConfig& c, int64_t b, uint64_t seed) {
-  auto gen = MakeGenerator(seed);
-  const int s = c.obs.image_size, n = c.obs.n_obs_steps, crop = c.obs.CropSize();
-  ObsWindow w;
-  w.rgb = at::randint(0, 256, {b, n, 3, s, s}, gen, at::TensorOptions().dtype(at::kByte));
-  w.state = at::randn({b, n, c.state_dim}, gen);
-  if (c.HasTemporalStream()) {
-    w.flow = at::rand({b, c.optical_flow.steps, 2, crop, crop}, gen) * 2 - 1;
-  }
-  return w;
-}
-
-MinMaxNormalizer UnitNormalizer(const PolicyConfig& c) {
-  return {-at::ones({c.state_dim}), at::ones({c.state_dim}), -at::ones({c.action_dim}),
-          at::ones({c.action_dim})};
-}
-
 bool IsTwoStream(const PolicyInfo& p) { return p.temporal_stream; }
 
 TEST(MtpConfigTest, VariantsSetTheirValuesAndTheBlocksRoundTrip) {
