@@ -22,23 +22,23 @@ namespace mtp::sim {
 // Physics configuration. Defaults are ManiSkill's rates and the contact settings chosen for the
 // tasks' cubes of half-size 2 cm (docs/physics.md, "Contacts and solver").
 struct WorldConfig {
-  double sim_freq = 100.0;         // Hz, physics step
-  int control_substeps = 5;        // physics steps per control step (20 Hz control)
-  int internal_substeps = 1;       // Bullet substeps inside one physics step, if contacts need it
+  double sim_freq = 100.0;    // Hz, physics step
+  int control_substeps = 5;   // physics steps per control step (20 Hz control)
+  int internal_substeps = 1;  // Bullet substeps inside one physics step, if contacts need it
   int solver_iterations = 50;
-  double contact_margin = 0.001;   // m, collision margin for convex shapes
+  double contact_margin = 0.001;  // m, collision margin for convex shapes
   double gravity = -9.81;
   double default_friction = 0.3;
   double default_restitution = 0.0;
-  std::string robot_urdf;          // "" = assets/robots/panda/panda.urdf
+  std::string robot_urdf;  // "" = assets/robots/panda/panda.urdf
   // Robot drive and contact details (docs/physics.md).
-  double drive_stiffness = 1000.0;   // N m/rad (N/m for the fingers), ManiSkill's Panda
-  double drive_damping = 100.0;      // N m s/rad
-  double drive_force_limit = 100.0;  // N m (N)
-  double finger_friction = 2.0;      // friction of the finger links (ManiSkill's finger pads)
-  bool robot_self_collision = false; // non-adjacent robot links collide (adjacent never do)
-  void Validate() const;           // throws InputError naming the bad field
-  void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
+  double drive_stiffness = 1000.0;    // N m/rad (N/m for the fingers), ManiSkill's Panda
+  double drive_damping = 100.0;       // N m s/rad
+  double drive_force_limit = 100.0;   // N m (N)
+  double finger_friction = 2.0;       // friction of the finger links (ManiSkill's finger pads)
+  bool robot_self_collision = false;  // non-adjacent robot links collide (adjacent never do)
+  void Validate() const;              // throws InputError naming the bad field
+  void Describe(ConfigFields* f);     // its fields for YAML (common/config_fields.h)
 };
 
 enum class BodyType { kDynamic, kStatic, kKinematic, kVisualOnly };
@@ -54,7 +54,7 @@ struct ActorSpec {
   double density = 1000.0;  // kg/m^3; mass = density * volume
   double friction = 0.3;
   double restitution = 0.0;
-  Pose pose;                // initial pose
+  Pose pose;  // initial pose
 };
 
 using ActorId = int;
@@ -62,8 +62,8 @@ using ActorId = int;
 // One contact point between two bodies after the last physics step.
 struct ContactPoint {
   Eigen::Vector3d position_world;
-  Eigen::Vector3d normal_on_b;   // world frame, pointing from b towards a
-  double normal_force = 0.0;     // N (impulse / dt)
+  Eigen::Vector3d normal_on_b;  // world frame, pointing from b towards a
+  double normal_force = 0.0;    // N (impulse / dt)
 };
 
 // Full world state in ManiSkill's env_states layout: each actor 13 values (position, quaternion

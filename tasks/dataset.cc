@@ -168,8 +168,8 @@ void DatasetWriter::Add(const EpisodeRecord& e) {
   WriteArray(g, "actions", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {t, hsize_t(e.action_dim)},
              e.actions.data());
   if (!e.executed_actions.empty())
-    WriteArray(g, "executed_actions", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT,
-               {t, hsize_t(e.action_dim)}, e.executed_actions.data());
+    WriteArray(g, "executed_actions", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, {t, hsize_t(e.action_dim)},
+               e.executed_actions.data());
   WriteArray(g, "terminated", bt, bt, {t}, e.terminated.data());
   WriteArray(g, "truncated", bt, bt, {t}, e.truncated.data());
   WriteArray(g, "success", bt, bt, {t}, e.success.data());

@@ -29,21 +29,21 @@ std::string DatasetJsonPath(const std::string& h5_path);
 struct EpisodeRecord {
   int episode_id = 0;
   std::uint64_t seed = 0;
-  int num_steps = 0;                       // T
+  int num_steps = 0;  // T
   int action_dim = 0;
-  std::vector<float> actions;              // [T, A]: the expert's labels
+  std::vector<float> actions;  // [T, A]: the expert's labels
   // [T, A], only when action noise made the stepped actions differ from the labels; empty
   // otherwise (then the labels are what was stepped).
   std::vector<float> executed_actions;
-  std::vector<std::uint8_t> terminated;    // [T] 0/1
-  std::vector<std::uint8_t> truncated;     // [T]
-  std::vector<std::uint8_t> success;       // [T]
+  std::vector<std::uint8_t> terminated;           // [T] 0/1
+  std::vector<std::uint8_t> truncated;            // [T]
+  std::vector<std::uint8_t> success;              // [T]
   std::vector<std::vector<double>> actor_states;  // [actor][(T+1) * 13]
-  std::vector<double> robot_states;        // [(T+1) * 31]
-  std::vector<std::uint8_t> rgb;           // [(T+1) * H * W * 3]; empty = no rgb stored
-  std::vector<float> qpos, qvel;           // [(T+1) * 9]
-  std::vector<float> tcp_pose;             // [(T+1) * 7]
-  std::vector<float> goal_pos;             // [(T+1) * 3] or empty
+  std::vector<double> robot_states;               // [(T+1) * 31]
+  std::vector<std::uint8_t> rgb;                  // [(T+1) * H * W * 3]; empty = no rgb stored
+  std::vector<float> qpos, qvel;                  // [(T+1) * 9]
+  std::vector<float> tcp_pose;                    // [(T+1) * 7]
+  std::vector<float> goal_pos;                    // [(T+1) * 3] or empty
 };
 
 class DatasetWriter {

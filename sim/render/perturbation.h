@@ -20,14 +20,16 @@ class ConfigFields;
 namespace mtp::sim {
 
 struct PerturbationConfig {
-  int num_distractors = 3;              // K of "static_distractors"
-  double keep_out = 0.12;               // m, xy distance from every keep-out point
+  int num_distractors = 3;                  // K of "static_distractors"
+  double keep_out = 0.12;                   // m, xy distance from every keep-out point
   double min_size = 0.02, max_size = 0.06;  // m, extent of each distractor dimension
   // Table top (z = 0) area distractors stand on: the tasks' table, less 5 cm at each edge.
   Eigen::Vector2d table_lo{-0.7245, -1.209}, table_hi{0.4845, 1.209};
-  double image_margin = 4;              // px: a distractor's centre and top are at least this far inside the image
-  std::string distractor_mesh_dir = "distractors";  // under assets/: every *.obj there is a candidate
-  int first_segmentation_id = 0;        // 0: one above the largest id in the scene
+  double image_margin =
+      4;  // px: a distractor's centre and top are at least this far inside the image
+  std::string distractor_mesh_dir =
+      "distractors";              // under assets/: every *.obj there is a candidate
+  int first_segmentation_id = 0;  // 0: one above the largest id in the scene
 
   // Throws InputError naming the bad field.
   void Validate() const;
@@ -37,10 +39,10 @@ struct PerturbationConfig {
 // What one condition changes for one episode.
 struct VisualPerturbation {
   std::string condition;
-  Lights lights;                       // the lights to render with
+  Lights lights;                        // the lights to render with
   std::vector<SceneBody> extra_bodies;  // render-only bodies (static distractors)
-  ScenePoses extra_poses;              // their poses, same order
-  double saturation = 1.0;             // post-process factor; 1 leaves the image as rendered
+  ScenePoses extra_poses;               // their poses, same order
+  double saturation = 1.0;              // post-process factor; 1 leaves the image as rendered
 
   // Appends the extra bodies / poses to a scene (before Renderer::SetScene) and to each frame's
   // poses (before Renderer::Render).

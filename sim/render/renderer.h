@@ -70,7 +70,7 @@ struct RendererConfig {
   int msaa_samples = 0;
   std::array<float, 3> background{0, 0, 0};  // colour where nothing is drawn
   int shadow_map_size = 1024;                // texels per side, per directional light
-  double shadow_extent = 1.5;                // m: shadows are computed within this radius of the origin
+  double shadow_extent = 1.5;  // m: shadows are computed within this radius of the origin
 };
 
 class Renderer {

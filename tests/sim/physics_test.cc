@@ -1,5 +1,5 @@
-// Contact behaviour of the tasks' cube (half-size 0.02 m, edge 4 cm, 0.064 kg), robot stability under random
-// actions, determinism and exact save/restore, bad input.
+// Contact behaviour of the tasks' cube (half-size 0.02 m, edge 4 cm, 0.064 kg), robot stability
+// under random actions, determinism and exact save/restore, bad input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -100,8 +100,8 @@ TEST(Physics, GripperPushesCube) {
 }
 
 // Grasp contacts: lower the open gripper over a cube and close it (target -0.01 squeezes): both
-// finger pads report contacts with normal forces. (Lifting a cube of half-size 2 cm is not tested: see
-// docs/physics.md "Known limitations", the squeeze does not converge at 50 solver iterations.)
+// finger pads report contacts with normal forces. (Lifting a cube of half-size 2 cm is not tested:
+// see docs/physics.md "Known limitations", the squeeze does not converge at 50 solver iterations.)
 TEST(Physics, GraspContactsReportNormalForces) {
   World world;
   Robot& robot = world.robot();

@@ -1,13 +1,14 @@
 // Every registered task (loop over the registry): seeded reset reproducibility, exact state
 // save/restore, NaN-action rejection, observation layout, truncation. (The randomisation ranges
 // are covered by task_flags_test.)
+#include "tasks/env.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 #include <set>
 
 #include "common/error.h"
-#include "tasks/env.h"
 #include "tasks/registry.h"
 
 namespace mtp::tasks {

@@ -259,8 +259,8 @@ TEST(Renderer, SurfacelessFallbackRendersTheSameImage) {
 
 TEST(Renderer, PandaMeshesRenderWithTheirOwnIds) {
   const ExampleScene ex = MakeExampleScene({0.05, 0.05}, {0.25, 0.05}, /*with_robot=*/true);
-  // The rest pose (kPandaRestQpos) puts the TCP (hand + 0.1034 along hand z) near (0, 0, 0.17), pointing
-  // down.
+  // The rest pose (kPandaRestQpos) puts the TCP (hand + 0.1034 along hand z) near (0, 0, 0.17),
+  // pointing down.
   const Pose& hand = ex.poses[ex.poses.size() - 3];
   const Eigen::Vector3d tcp = hand.ToIsometry() * Eigen::Vector3d(0, 0, 0.1034);
   EXPECT_NEAR((tcp - Eigen::Vector3d(0, 0, 0.17)).norm(), 0, 0.03) << tcp.transpose();
