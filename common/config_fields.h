@@ -18,7 +18,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
-
 #include <functional>
 #include <map>
 #include <string>

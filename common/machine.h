@@ -8,10 +8,10 @@
 namespace mtp {
 
 struct MachineInfo {
-  std::string host;   // gethostname()
-  std::string cpu;    // /proc/cpuinfo "model name"
-  int cores = 0;      // std::thread::hardware_concurrency()
-  std::string blas;   // the BLAS library libtorch calls (LoadedBlas())
+  std::string host;  // gethostname()
+  std::string cpu;   // /proc/cpuinfo "model name"
+  int cores = 0;     // std::thread::hardware_concurrency()
+  std::string blas;  // the BLAS library libtorch calls (LoadedBlas())
 };
 
 // Reads the facts now (the BLAS entry reflects the libraries mapped into this process).

@@ -197,10 +197,10 @@ MTP_INLINE float IterateImpl(const IterateArgs& a) {
       u2[w] = u2[w - 1];
       err += e;
     } else {
-      std::memcpy(U1 + static_cast<std::ptrdiff_t>(h) * s, U1 + static_cast<std::ptrdiff_t>(h - 1) * s,
-                  sizeof(float) * (w + 1));
-      std::memcpy(U2 + static_cast<std::ptrdiff_t>(h) * s, U2 + static_cast<std::ptrdiff_t>(h - 1) * s,
-                  sizeof(float) * (w + 1));
+      std::memcpy(U1 + static_cast<std::ptrdiff_t>(h) * s,
+                  U1 + static_cast<std::ptrdiff_t>(h - 1) * s, sizeof(float) * (w + 1));
+      std::memcpy(U2 + static_cast<std::ptrdiff_t>(h) * s,
+                  U2 + static_cast<std::ptrdiff_t>(h - 1) * s, sizeof(float) * (w + 1));
     }
     if (y >= 1) {
       const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y - 1) * s;
@@ -398,7 +398,8 @@ void FastTvl1::Downsample(const Plane& src, Plane* dst) {
   const int radius = std::clamp(static_cast<int>(std::ceil(3 * sigma)), 1, 15);
   float k[32];
   float sum = 0;
-  for (int i = -radius; i <= radius; ++i) sum += k[i + radius] = std::exp(-0.5f * i * i / (sigma * sigma));
+  for (int i = -radius; i <= radius; ++i)
+    sum += k[i + radius] = std::exp(-0.5f * i * i / (sigma * sigma));
   for (int i = 0; i <= 2 * radius; ++i) k[i] /= sum;
   const int s = stride_;
   // Horizontal pass src -> m1_ (through a row copy with replicated ends, so the tap loop has
@@ -503,7 +504,7 @@ void FastTvl1::Upsample(const Level& coarse, Level* fine) {
 // rho(u) = rho_c + I1x u1 + I1y u2, with inv_grad = 1 / |grad I1|^2 (0 where there is no
 // gradient or the warped point leaves the image).
 void FastTvl1::Warp(const Level& L) {
-  const WarpArgs a{L.w,      L.h,      stride_,  L.i0.data,      L.packed,   L.u1.data,
+  const WarpArgs a{L.w,       L.h,      stride_,  L.i0.data,      L.packed,   L.u1.data,
                    L.u2.data, ix_.data, iy_.data, inv_grad_.data, rho_c_.data};
   if (config_.bicubic) {
     WarpCubic(a);
@@ -619,9 +620,9 @@ void FastTvl1::Compute(const cv::Mat& prev, const cv::Mat& next, cv::Mat* flow) 
         for (int y = 0; y < L.h; ++y) u->data[y * s + L.w] = u->data[y * s + L.w - 1];
         std::memcpy(u->data + L.h * s, u->data + (L.h - 1) * s, sizeof(float) * (L.w + 1));
       }
-      const IterateArgs args{L.w, L.h, s, lt, theta, taut, L.u1.data, L.u2.data, ix_.data,
-                             iy_.data, inv_grad_.data, rho_c_.data, p11_.data, p12_.data,
-                             p21_.data, p22_.data};
+      const IterateArgs args{L.w,       L.h,       s,         lt,       theta,          taut,
+                             L.u1.data, L.u2.data, ix_.data,  iy_.data, inv_grad_.data, rho_c_.data,
+                             p11_.data, p12_.data, p21_.data, p22_.data};
       for (int it = 1; it <= config_.iterations; ++it) {
         ++iters;
         if (it % config_.check_every == 0) {
@@ -660,7 +661,8 @@ void FastTvl1::MedianFilter(const cv::Mat& src, int ksize, cv::Mat* dst) {
     MedianPlane3(in.data() + 8, w, h, s, out.data() + 8);
   }
   dst->create(h, w, CV_32FC1);
-  for (int y = 0; y < h; ++y) std::memcpy(dst->ptr<float>(y), out.data() + 8 + y * s, sizeof(float) * w);
+  for (int y = 0; y < h; ++y)
+    std::memcpy(dst->ptr<float>(y), out.data() + 8 + y * s, sizeof(float) * w);
 }
 
 }  // namespace mtp::flow

@@ -101,8 +101,8 @@ class Policy {
   // The action head's sampler for a batch of `b` chunks: Euler integration of the flow-matching
   // velocity field (flow_matching true) or DDPM / DDIM (diffusion.sampler) with `denoiser`;
   // returns normalised actions [b, pred_horizon, A].
-  at::Tensor SampleHead(bool flow_matching, const DdpmSchedule& schedule,
-                        const Denoiser& denoiser, int64_t b, Generators& gens) const;
+  at::Tensor SampleHead(bool flow_matching, const DdpmSchedule& schedule, const Denoiser& denoiser,
+                        int64_t b, Generators& gens) const;
   // Validates a batch's shapes and finiteness.
   void CheckBatch(const Batch& batch) const;
   // uint8 full frames [B, n, 3, H, W] -> float [-1, 1] [B, n, 3, crop, crop] (evaluation view).

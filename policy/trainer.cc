@@ -1,11 +1,10 @@
 #include "policy/trainer.h"
-#include "common/config_fields.h"
 
 #include <ATen/Parallel.h>
 #include <torch/cuda.h>
-#include <torch/types.h>
 #include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
+#include <torch/types.h>
 
 #include <chrono>
 #include <cmath>
@@ -14,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "common/progress.h"
 #include "policy/checkpoint.h"
@@ -90,8 +90,8 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
   config.Validate(/*need_dims=*/true);
   const at::Device device = ParseDevice(options.device);
   const auto& tc = config.train;
-  const int threads = tc.num_threads > 0 ? tc.num_threads
-                                         : static_cast<int>(std::thread::hardware_concurrency());
+  const int threads =
+      tc.num_threads > 0 ? tc.num_threads : static_cast<int>(std::thread::hardware_concurrency());
   at::set_num_threads(std::max(1, threads));
   TrainingData data(dataset, config, options.progress);
   if (options.resume && !std::filesystem::exists(options.out_path)) {
@@ -121,9 +121,8 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
     auto dst = ema->network().parameters();
     for (size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
   }
-  const int64_t end = options.stop_after >= 0
-                          ? std::min<int64_t>(options.stop_after, tc.iterations)
-                          : tc.iterations;
+  const int64_t end = options.stop_after >= 0 ? std::min<int64_t>(options.stop_after, tc.iterations)
+                                              : tc.iterations;
 
   // --- Outputs.
   WriteTextFile(options.out_path + ".config.yaml", ToYamlText(config));
@@ -161,8 +160,8 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
     }
     const double loss = out.metrics.at("loss");
     if (!std::isfinite(loss)) {
-      throw InputError(Msg("step ", step, ": the loss is not finite (", loss,
-                           "); the last checkpoint is kept"));
+      throw InputError(
+          Msg("step ", step, ": the loss is not finite (", loss, "); the last checkpoint is kept"));
     }
     optimizer.zero_grad();
     out.loss.backward();

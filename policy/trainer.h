@@ -12,12 +12,12 @@
 namespace mtp::policy {
 
 struct TrainOptions {
-  std::string out_path;     // the checkpoint file written (and read on resume)
-  bool resume = false;      // continue from out_path (InputError if it does not exist)
+  std::string out_path;        // the checkpoint file written (and read on resume)
+  bool resume = false;         // continue from out_path (InputError if it does not exist)
   std::string device = "cpu";  // "cpu" | "cuda" | "cuda:N"
-  std::string log_path;     // CSV of losses; "" = out_path + ".log.csv"
-  bool progress = true;     // draw the progress bar on stderr
-  int64_t stop_after = -1;  // stop (checkpointing) once this many steps are done; -1 = run all
+  std::string log_path;        // CSV of losses; "" = out_path + ".log.csv"
+  bool progress = true;        // draw the progress bar on stderr
+  int64_t stop_after = -1;     // stop (checkpointing) once this many steps are done; -1 = run all
 };
 
 struct TrainSummary {

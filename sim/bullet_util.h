@@ -2,16 +2,15 @@
 // implicit PD joint drive. Not part of the public contract.
 #pragma once
 
-#include <btBulletDynamicsCommon.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
-
-#include <unordered_map>
+#include <btBulletDynamicsCommon.h>
 
 #include <Eigen/Geometry>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "sim/types.h"
@@ -22,7 +21,9 @@ namespace mtp::sim::internal {
 
 inline btVector3 ToBt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
 inline Eigen::Vector3d FromBt(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
-inline btQuaternion ToBt(const Eigen::Quaterniond& q) { return btQuaternion(q.x(), q.y(), q.z(), q.w()); }
+inline btQuaternion ToBt(const Eigen::Quaterniond& q) {
+  return btQuaternion(q.x(), q.y(), q.z(), q.w());
+}
 inline Eigen::Quaterniond FromBt(const btQuaternion& q) {
   return Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
 }
@@ -43,7 +44,8 @@ inline Eigen::Isometry3d FromBt(const btTransform& t) {
 // Collision shape for a Shape (box, sphere, capsule, cylinder, mesh as convex hull); `margin` is
 // Bullet's collision margin (kept inside boxes/cylinders, added outside hulls). Throws InputError
 // naming `where` for non-positive sizes or an unreadable mesh.
-std::unique_ptr<btCollisionShape> MakeShape(const Shape& shape, double margin, const std::string& where);
+std::unique_ptr<btCollisionShape> MakeShape(const Shape& shape, double margin,
+                                            const std::string& where);
 // Volume of a Shape in m^3 (mesh: enclosed volume of the triangle mesh, scaled).
 double ShapeVolume(const Shape& shape, const std::string& where);
 
@@ -55,7 +57,8 @@ double ShapeVolume(const Shape& shape, const std::string& where);
 // pushes with k (q* - q) like ManiSkill's drives (a pre-computed explicit torque would not).
 class ImplicitPdDrive : public btMultiBodyConstraint {
  public:
-  ImplicitPdDrive(btMultiBody* body, int link, double stiffness, double damping, double force_limit);
+  ImplicitPdDrive(btMultiBody* body, int link, double stiffness, double damping,
+                  double force_limit);
   void SetTarget(double q) { target_ = q; }
   double target() const { return target_; }
   // Drive force (N m or N) of the last solve.
@@ -160,8 +163,9 @@ class CanonicalSolver : public btMultiBodyConstraintSolver {
  public:
   // Records the current multibody-constraint order of `world` as the canonical one.
   void SetConstraintOrder(btMultiBodyDynamicsWorld* world);
-  void solveMultiBodyGroup(btCollisionObject** bodies, int num_bodies, btPersistentManifold** manifolds,
-                           int num_manifolds, btTypedConstraint** constraints, int num_constraints,
+  void solveMultiBodyGroup(btCollisionObject** bodies, int num_bodies,
+                           btPersistentManifold** manifolds, int num_manifolds,
+                           btTypedConstraint** constraints, int num_constraints,
                            btMultiBodyConstraint** mb_constraints, int num_mb_constraints,
                            const btContactSolverInfo& info, btIDebugDraw* debug,
                            btDispatcher* dispatcher) override;

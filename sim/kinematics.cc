@@ -1,13 +1,12 @@
 #include "sim/kinematics.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/tree.hpp>
 #include <kdl_parser/kdl_parser.hpp>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Geometry>
 
 #include "common/error.h"
 
@@ -81,8 +80,8 @@ Kinematics::Kinematics(const RobotModel& model) : impl_(std::make_unique<Impl>()
     throw InputError(Msg("robot URDF '", model.source, "': KDL has no chain to the TCP link"));
   if (!model.tcp_offset.isApprox(Eigen::Isometry3d::Identity())) {
     const Eigen::Vector3d t = model.tcp_offset.translation();
-    impl_->tcp_chain.addSegment(
-        KDL::Segment("tcp", KDL::Joint(KDL::Joint::None), KDL::Frame(KDL::Vector(t.x(), t.y(), t.z()))));
+    impl_->tcp_chain.addSegment(KDL::Segment("tcp", KDL::Joint(KDL::Joint::None),
+                                             KDL::Frame(KDL::Vector(t.x(), t.y(), t.z()))));
   }
   if (impl_->tcp_chain.getNrOfJoints() != 7)
     throw InputError(Msg("robot URDF '", model.source, "': the chain to the TCP has ",

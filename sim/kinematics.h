@@ -14,11 +14,11 @@
 namespace mtp::sim {
 
 struct IkOptions {
-  int max_iterations = 100;      // spec: at most 100
-  double position_tolerance = 1e-5;   // m
-  double rotation_tolerance = 1e-4;   // rad
-  double damping = 1e-3;         // damped least squares lambda
-  double max_step = 0.3;         // rad, largest joint change per iteration
+  int max_iterations = 100;          // spec: at most 100
+  double position_tolerance = 1e-5;  // m
+  double rotation_tolerance = 1e-4;  // rad
+  double damping = 1e-3;             // damped least squares lambda
+  double max_step = 0.3;             // rad, largest joint change per iteration
 };
 
 class Kinematics {

@@ -75,8 +75,8 @@ std::string ResolveMesh(const std::string& ref, const std::string& base_dir) {
 }
 
 // Converts a urdf geometry; returns false (and a warning) if it cannot be used.
-bool ToShape(const urdf::GeometrySharedPtr& g, const std::string& base_dir, const std::string& where,
-             Shape* shape, std::vector<std::string>* warnings) {
+bool ToShape(const urdf::GeometrySharedPtr& g, const std::string& base_dir,
+             const std::string& where, Shape* shape, std::vector<std::string>* warnings) {
   if (!g) return false;
   switch (g->type) {
     case urdf::Geometry::BOX: {
@@ -162,17 +162,26 @@ RobotModel ParseRobotModel(const std::string& xml, const std::string& source,
           l.joint_origin = ToPose(j->parent_to_joint_origin_transform).ToIsometry();
           l.axis = Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z);
           switch (j->type) {
-            case urdf::Joint::FIXED: l.joint = JointKind::kFixed; break;
-            case urdf::Joint::REVOLUTE: l.joint = JointKind::kRevolute; break;
-            case urdf::Joint::CONTINUOUS: l.joint = JointKind::kRevolute; break;
-            case urdf::Joint::PRISMATIC: l.joint = JointKind::kPrismatic; break;
+            case urdf::Joint::FIXED:
+              l.joint = JointKind::kFixed;
+              break;
+            case urdf::Joint::REVOLUTE:
+              l.joint = JointKind::kRevolute;
+              break;
+            case urdf::Joint::CONTINUOUS:
+              l.joint = JointKind::kRevolute;
+              break;
+            case urdf::Joint::PRISMATIC:
+              l.joint = JointKind::kPrismatic;
+              break;
             default:
               throw InputError(Msg("robot URDF '", source, "': joint '", j->name,
                                    "' has an unsupported type (floating/planar)"));
           }
           if (l.joint != JointKind::kFixed) {
             if (l.axis.norm() < 1e-9)
-              throw InputError(Msg("robot URDF '", source, "': joint '", j->name, "' has a zero axis"));
+              throw InputError(
+                  Msg("robot URDF '", source, "': joint '", j->name, "' has a zero axis"));
             l.axis.normalize();
             if (j->type == urdf::Joint::CONTINUOUS || !j->limits) {
               l.lower = -1e9;
@@ -227,7 +236,8 @@ RobotModel ParseRobotModel(const std::string& xml, const std::string& source,
     (l.joint == JointKind::kRevolute ? revolute : prismatic).push_back(static_cast<int>(i));
   }
   if (revolute.size() != 7 || prismatic.size() != 2) {
-    throw InputError(Msg("robot URDF '", source, "': expected 7 revolute arm joints and 2 prismatic ",
+    throw InputError(Msg("robot URDF '", source,
+                         "': expected 7 revolute arm joints and 2 prismatic ",
                          "finger joints, found ", revolute.size(), " revolute and ",
                          prismatic.size(), " prismatic"));
   }

@@ -22,28 +22,28 @@ struct CollisionGeom {
 
 struct RobotLinkModel {
   std::string name;
-  int parent = -1;                 // parent link index, -1 for the root
-  std::string joint_name;          // joint connecting parent -> this link ("" for the root)
+  int parent = -1;         // parent link index, -1 for the root
+  std::string joint_name;  // joint connecting parent -> this link ("" for the root)
   JointKind joint = JointKind::kFixed;
   Eigen::Isometry3d joint_origin = Eigen::Isometry3d::Identity();  // child frame in parent frame
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();                 // in this link's frame
-  double lower = 0, upper = 0;     // joint limits (rad or m)
-  double mass = 0;                 // kg (0 = no <inertial>)
-  Eigen::Vector3d com = Eigen::Vector3d::Zero();            // in this link's frame
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();        // about com, link-frame axes
+  double lower = 0, upper = 0;                                     // joint limits (rad or m)
+  double mass = 0;                                                 // kg (0 = no <inertial>)
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();                   // in this link's frame
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();               // about com, link-frame axes
   std::vector<VisualGeom> visuals;
   std::vector<CollisionGeom> collisions;
 };
 
 struct RobotModel {
-  std::string source;              // file path (for messages)
-  std::string xml;                 // URDF text (KDL parses the same text)
+  std::string source;                 // file path (for messages)
+  std::string xml;                    // URDF text (KDL parses the same text)
   std::vector<RobotLinkModel> links;  // root first, every parent before its children
-  std::array<int, 9> dof_links{};  // link index whose parent joint is dof i (arm 1..7, fingers)
+  std::array<int, 9> dof_links{};     // link index whose parent joint is dof i (arm 1..7, fingers)
   int hand_link = -1;
   int left_finger_link = -1;
   int right_finger_link = -1;
-  int tcp_link = -1;               // link the TCP is rigidly attached to
+  int tcp_link = -1;  // link the TCP is rigidly attached to
   Eigen::Isometry3d tcp_offset = Eigen::Isometry3d::Identity();  // TCP in tcp_link's frame
   std::vector<std::string> warnings;  // e.g. mesh files that could not be found
 

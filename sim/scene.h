@@ -11,8 +11,8 @@
 namespace mtp::sim {
 
 struct SceneBody {
-  std::string name;        // "table", "ground", "cube", "panda/panda_link3", ...
-  int segmentation_id = 0; // > 0; 0 is reserved for the background
+  std::string name;         // "table", "ground", "cube", "panda/panda_link3", ...
+  int segmentation_id = 0;  // > 0; 0 is reserved for the background
   std::vector<VisualGeom> geoms;
 };
 

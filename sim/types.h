@@ -23,7 +23,9 @@ struct Pose {
     return Pose{t.translation(), Eigen::Quaterniond(t.linear()).normalized()};
   }
   // (x, y, z, qw, qx, qy, qz), ManiSkill's pose layout.
-  std::array<double, 7> ToArray() const { return {p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z()}; }
+  std::array<double, 7> ToArray() const {
+    return {p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z()};
+  }
   Pose operator*(const Pose& o) const { return FromIsometry(ToIsometry() * o.ToIsometry()); }
   Pose Inverse() const { return FromIsometry(ToIsometry().inverse()); }
 };

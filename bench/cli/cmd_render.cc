@@ -55,7 +55,8 @@ void RunRender(const RenderArgs& a) {
   spdlog::info("render: {}", s.renderer().device_description());
   for (int t = 0; t < a.at_step; ++t)
     if (!s.Step())
-      throw InputError(Msg("--at-step ", a.at_step, " is beyond the episode's ", s.steps(), " steps"));
+      throw InputError(
+          Msg("--at-step ", a.at_step, " is beyond the episode's ", s.steps(), " steps"));
   const sim::Camera cam = a.camera == "base" ? s.policy_camera() : s.human_camera();
   sim::RenderRequest req;
   req.depth = !a.depth.empty() || want_flow;
@@ -77,12 +78,13 @@ void RunRender(const RenderArgs& a) {
     sim::ScenePoses p0, p1;
     s.Poses(&p0);
     if (!s.Step())
-      throw InputError(Msg("--flow-gt needs a next step, but step ", a.at_step, " is the episode's last"));
+      throw InputError(
+          Msg("--flow-gt needs a next step, but step ", a.at_step, " is the episode's last"));
     s.Poses(&p1);
     sim::RenderOutput f1;
     s.Render(cam, {false, true, true}, &f1);
-    sim::GtFlow gt = sim::ComputeGtFlow(s.scene(), p0, p1, cam, f0.depth, f0.segmentation,
-                                        f1.depth, f1.segmentation);
+    sim::GtFlow gt = sim::ComputeGtFlow(s.scene(), p0, p1, cam, f0.depth, f0.segmentation, f1.depth,
+                                        f1.segmentation);
     const double valid = cv::countNonZero(gt.valid) / static_cast<double>(gt.valid.total());
     spdlog::info("render: ground-truth flow step {} -> {}, {:.1f}% of pixels valid", a.at_step,
                  a.at_step + 1, 100 * valid);
@@ -123,7 +125,8 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "RGB PNG")->required();
   cmd->add_option("--depth", args->depth, "16-bit PNG of depth in mm");
   cmd->add_option("--seg", args->seg, "16-bit PNG of segmentation ids");
-  cmd->add_option("--flow-gt", args->flow_gt, "Middlebury .flo of the ground-truth flow to the next step");
+  cmd->add_option("--flow-gt", args->flow_gt,
+                  "Middlebury .flo of the ground-truth flow to the next step");
   cmd->add_option("--flow-png", args->flow_png, "colour-wheel PNG of the ground-truth flow");
   cmd->add_option("--flow-mask", args->flow_mask, "PNG of the flow's validity mask (255 = valid)");
   cmd->callback([args] { RunRender(*args); });

@@ -1,10 +1,9 @@
 // `mtpbench replay FILE.h5`: re-simulates every episode of a dataset from its first env_state
 // with its recorded actions; reports the largest state deviation and whether each episode's
 // success is reproduced. Exits 1 if any success is not reproduced.
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "bench/cli/commands.h"
@@ -33,8 +32,10 @@ void AddReplayCommand(CLI::App& app) {
     for (const auto& e : eps) {
       max_dev = std::max(max_dev, e.max_state_deviation);
       const bool same = e.replayed_success == e.stored_success;
-      if (same) ++reproduced;
-      else not_reproduced.push_back(e.episode_id);
+      if (same)
+        ++reproduced;
+      else
+        not_reproduced.push_back(e.episode_id);
       if (*verbose)
         std::printf("%s\n", nlohmann::json({{"episode_id", e.episode_id},
                                             {"max_state_deviation", e.max_state_deviation},

@@ -14,17 +14,28 @@ namespace {
 
 std::string ErrorName(EGLint e) {
   switch (e) {
-    case EGL_SUCCESS: return "EGL_SUCCESS";
-    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-    default: return Msg("EGL error 0x", std::hex, e);
+    case EGL_SUCCESS:
+      return "EGL_SUCCESS";
+    case EGL_NOT_INITIALIZED:
+      return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ACCESS:
+      return "EGL_BAD_ACCESS";
+    case EGL_BAD_ALLOC:
+      return "EGL_BAD_ALLOC";
+    case EGL_BAD_ATTRIBUTE:
+      return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG:
+      return "EGL_BAD_CONFIG";
+    case EGL_BAD_CONTEXT:
+      return "EGL_BAD_CONTEXT";
+    case EGL_BAD_DISPLAY:
+      return "EGL_BAD_DISPLAY";
+    case EGL_BAD_MATCH:
+      return "EGL_BAD_MATCH";
+    case EGL_BAD_PARAMETER:
+      return "EGL_BAD_PARAMETER";
+    default:
+      return Msg("EGL error 0x", std::hex, e);
   }
 }
 
@@ -71,7 +82,8 @@ std::vector<Device> QueryDevices() {
 EglContext::EglContext(const std::string& requested) {
   std::string device = requested;
   if (const char* env = std::getenv("MTP_EGL_DEVICE"); env && *env) device = env;
-  const bool numeric = !device.empty() && device.find_first_not_of("0123456789") == std::string::npos;
+  const bool numeric =
+      !device.empty() && device.find_first_not_of("0123456789") == std::string::npos;
   if (device != "auto" && device != "nvidia" && device != "software" && device != "none" &&
       device != "surfaceless" && !numeric)
     throw InputError(Msg("EGL device '", device,
@@ -90,7 +102,8 @@ EglContext::EglContext(const std::string& requested) {
     // Fallback: Mesa's surfaceless platform renders without any device node.
     const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (HasExtension(client, "EGL_MESA_platform_surfaceless"))
-      display = eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+      display =
+          eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     if (display == EGL_NO_DISPLAY || !eglInitialize(display, nullptr, nullptr))
       throw SystemError(
           "no EGL device found (EGL device platform reports none, surfaceless Mesa platform "
@@ -118,10 +131,13 @@ EglContext::EglContext(const std::string& requested) {
     const Device& d = devices[index];
     display = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, d.handle, nullptr);
     if (display == EGL_NO_DISPLAY || !eglInitialize(display, nullptr, nullptr))
-      throw SystemError(Msg("EGL device ", index, " cannot be initialised: ",
-                            ErrorName(eglGetError())));
+      throw SystemError(
+          Msg("EGL device ", index, " cannot be initialised: ", ErrorName(eglGetError())));
     where = Msg("EGL device ", index, " (",
-                d.nvidia ? "NVIDIA" : d.software ? "Mesa software" : "other", ")");
+                d.nvidia     ? "NVIDIA"
+                : d.software ? "Mesa software"
+                             : "other",
+                ")");
   }
   display_ = display;
 
@@ -139,13 +155,17 @@ EglContext::EglContext(const std::string& requested) {
     if (!eglChooseConfig(display, attribs, &config, 1, &n) || n < 1)
       throw SystemError(Msg("EGL on ", where, " has no OpenGL config"));
   }
-  const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 3,
+  const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                3,
+                                EGL_CONTEXT_MINOR_VERSION,
+                                3,
                                 EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                                EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                EGL_NONE};
   EGLContext ctx = eglCreateContext(display, config, EGL_NO_CONTEXT, ctx_attribs);
   if (ctx == EGL_NO_CONTEXT)
-    throw SystemError(Msg("cannot create an OpenGL 3.3 core context on ", where, ": ",
-                          ErrorName(eglGetError())));
+    throw SystemError(
+        Msg("cannot create an OpenGL 3.3 core context on ", where, ": ", ErrorName(eglGetError())));
   context_ = ctx;
   MakeCurrent();
   description_ = Msg(where, ": ", reinterpret_cast<const char*>(glGetString(GL_RENDERER)),

@@ -72,7 +72,8 @@ GtFlow ComputeGtFlow(const SceneDescription& scene, const ScenePoses& poses0,
       // Visible at t+1 if one of the (up to) four pixels whose centres surround (u1, v1) shows
       // the same body at a matching depth: sampling at pixel centres alone would reject points
       // that land within half a pixel of their own silhouette's edge.
-      const int ca = static_cast<int>(std::floor(u1 - 0.5)), ra = static_cast<int>(std::floor(v1 - 0.5));
+      const int ca = static_cast<int>(std::floor(u1 - 0.5)),
+                ra = static_cast<int>(std::floor(v1 - 0.5));
       double best = 1e30, lo = 1e30, hi = -1e30;
       for (int rr = ra; rr <= ra + 1; ++rr)
         for (int cc = ca; cc <= ca + 1; ++cc) {

@@ -1,7 +1,8 @@
-// Ground-truth optical flow between two consecutive frames of the same camera: for each pixel of frame t, the surface point seen there (from frame t's
-// depth and segmentation id -> body) is moved rigidly with its body, pose_{t+1} * pose_t^-1, and
-// projected into frame t+1. Flow is in pixels, (dx, dy) = (u_{t+1} - u_t, v_{t+1} - v_t), with
-// u_t = col + 0.5, v_t = row + 0.5 (pixel centres; see sim/render/camera.h).
+// Ground-truth optical flow between two consecutive frames of the same camera: for each pixel of
+// frame t, the surface point seen there (from frame t's depth and segmentation id -> body) is moved
+// rigidly with its body, pose_{t+1} * pose_t^-1, and projected into frame t+1. Flow is in pixels,
+// (dx, dy) = (u_{t+1} - u_t, v_{t+1} - v_t), with u_t = col + 0.5, v_t = row + 0.5 (pixel centres;
+// see sim/render/camera.h).
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -28,13 +28,13 @@ class LiftPegUprightExpert : public Expert {
   Phase phase_ = Phase::kAbove;
   int phase_steps_ = 0;
   double approach_height_ = 0.07;
-  double speed_ = 0.08;          // m per step commanded while moving freely
-  double grasp_offset_ = 0.09;   // m from the peg centre towards its -x end
-  double tilt_rate_ = 0.5;       // rad of elevation commanded ahead per step
-  double overshoot_ = 0.3;       // rad past vertical that the TCP's circle aims at most
-  double drag_to_x_ = 0.0;       // peg centre x to drag the peg back to before tilting
+  double speed_ = 0.08;         // m per step commanded while moving freely
+  double grasp_offset_ = 0.09;  // m from the peg centre towards its -x end
+  double tilt_rate_ = 0.5;      // rad of elevation commanded ahead per step
+  double overshoot_ = 0.3;      // rad past vertical that the TCP's circle aims at most
+  double drag_to_x_ = 0.0;      // peg centre x to drag the peg back to before tilting
   Eigen::Vector2d tilt_dir_ = Eigen::Vector2d(-1, 0);  // horizontal, far end -> grasped end
-  Eigen::Vector2d pivot_ = Eigen::Vector2d::Zero();     // far end at the grasp (xy)
+  Eigen::Vector2d pivot_ = Eigen::Vector2d::Zero();    // far end at the grasp (xy)
 };
 
 }  // namespace mtp::tasks

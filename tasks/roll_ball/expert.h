@@ -33,16 +33,16 @@ class RollBallExpert : public Expert {
   const RollBall& task_;
   Phase phase_ = Phase::kAbove;
   int phase_steps_ = 0;
-  double run_up_ = 0.08;       // m of run-up before the contact point
+  double run_up_ = 0.08;  // m of run-up before the contact point
   double approach_height_ = 0.09;
   double strike_z_ = 0.04;     // TCP height during the strike
   double strike_speed_ = 0.1;  // m per control step commanded during the strike
   Eigen::Vector2d strike_dir_ = Eigen::Vector2d::UnitX();
   Eigen::Vector2d contact_tcp_ = Eigen::Vector2d::Zero();
-  bool detour_ = false;        // run-up start too near the base: come round at strike height
+  bool detour_ = false;  // run-up start too near the base: come round at strike height
   bool around_done_ = false;
-  bool push_ = false;          // run-up cut short by the base: push from just behind the ball
-  double side_ = 0;            // detour side (+1 / -1 across the strike line), latched
+  bool push_ = false;  // run-up cut short by the base: push from just behind the ball
+  double side_ = 0;    // detour side (+1 / -1 across the strike line), latched
   Eigen::Vector2d lateral_sum_ = Eigen::Vector2d::Zero();  // strike: sum of lateral errors
   Eigen::Vector2d waypoint_ = Eigen::Vector2d::Zero();
 };

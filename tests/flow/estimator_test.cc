@@ -82,8 +82,8 @@ TEST(FlowEstimatorTest, FastWithinTenPercentOfTvl1) {
     // No single pair may be badly off either.
     EXPECT_LT(our, 1.5 * ref + 0.02) << p.name;
   }
-  EXPECT_LE(sum_fast, 1.1 * sum_ref) << "fast mean EPE " << sum_fast / pairs.size()
-                                     << ", tvl1 " << sum_ref / pairs.size();
+  EXPECT_LE(sum_fast, 1.1 * sum_ref)
+      << "fast mean EPE " << sum_fast / pairs.size() << ", tvl1 " << sum_ref / pairs.size();
 }
 
 TEST(FlowEstimatorTest, EveryMethodRunsAndReturnsFlowOfInputSize) {
@@ -150,7 +150,8 @@ TEST(FlowEstimatorTest, BadInputIsRejected) {
 }
 
 TEST(FlowConfigTest, ReadsYamlAndRejectsUnknownKeysAndBadValues) {
-  const FlowConfig c = ReadFlowConfig(YAML::Load("{method: fast, fast: {warps: 4, epsilon: 0.02}}"));
+  const FlowConfig c =
+      ReadFlowConfig(YAML::Load("{method: fast, fast: {warps: 4, epsilon: 0.02}}"));
   EXPECT_EQ(c.method, "fast");
   EXPECT_EQ(c.fast.warps, 4);
   EXPECT_DOUBLE_EQ(c.fast.epsilon, 0.02);
@@ -158,7 +159,8 @@ TEST(FlowConfigTest, ReadsYamlAndRejectsUnknownKeysAndBadValues) {
   EXPECT_THROW(ReadFlowConfig(YAML::Load("{method: fast, speed: 4}")), InputError);
   EXPECT_THROW(ReadFlowConfig(YAML::Load("{method: raft}")), InputError);
   EXPECT_THROW(ReadFlowConfig(YAML::Load("{method: tvl1, tvl1: {scale_step: 1.5}}")), InputError);
-  EXPECT_THROW(ReadFlowConfig(YAML::Load("{method: fast, fast: {median_filtering: 4}}")), InputError);
+  EXPECT_THROW(ReadFlowConfig(YAML::Load("{method: fast, fast: {median_filtering: 4}}")),
+               InputError);
   EXPECT_THROW(ReadFlowConfig(YAML::Load("{method: fast, fast: {warps: many}}")), InputError);
   EXPECT_THROW(MakeFlowEstimator("nope"), InputError);
 }
@@ -173,7 +175,8 @@ TEST(FlowConfigTest, CanonicalTextAndHashOfTheDefaultsArePinned) {
             "check_every=10;median_filtering=3;bicubic=1;upsample_dual=1;");
   EXPECT_EQ(FlowParamsHash(c), 0x4eebb62bc5a0bc5eull);
   // The field table round-trips every block (YAML text -> the same canonical text).
-  FlowConfig d = ReadFlowConfig(YAML::Load("{method: tvl1, tvl1: {warps: 3}, dis: {patch_size: 8}}"));
+  FlowConfig d =
+      ReadFlowConfig(YAML::Load("{method: tvl1, tvl1: {warps: 3}, dis: {patch_size: 8}}"));
   EXPECT_EQ(d.tvl1.warps, 3);
   EXPECT_EQ(d.dis.patch_size, 8);
   d.tvl1.warps = 5;

@@ -80,7 +80,7 @@ TEST(FlowRingBufferTest, NetworkInputIsClippedScaledAndOrdered) {
   rb.Push(Frame(30));  // flow (5, 30): dy clipped to 20
   std::vector<float> in(2 * 2 * 64, -9);
   rb.ToNetworkInput(in.data());
-  for (int i = 0; i < 128; ++i) EXPECT_EQ(in[i], 0.0f);    // oldest: zero flow
+  for (int i = 0; i < 128; ++i) EXPECT_EQ(in[i], 0.0f);           // oldest: zero flow
   for (int i = 128; i < 192; ++i) EXPECT_FLOAT_EQ(in[i], 0.25f);  // dx 5 / 20
   for (int i = 192; i < 256; ++i) EXPECT_FLOAT_EQ(in[i], 1.0f);   // dy 30 -> 20 -> 1
 }

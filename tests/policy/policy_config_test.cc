@@ -1,10 +1,9 @@
-#include "policy/config.h"
-#include "common/config_fields.h"
-
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include "common/config_fields.h"
 #include "common/error.h"
+#include "policy/config.h"
 #include "policy/registry.h"
 
 namespace mtp::policy {
@@ -77,8 +76,8 @@ TEST(ConfigTest, ExpandedYamlRoundTripsEveryField) {
 
 TEST(ConfigTest, RegistryListsVariantsAndAppliesThem) {
   const auto names = PolicyNames();
-  for (const char* n : {"dp", "fp", "dp_single_obs", "fp_single_obs", "dp_multi_obs",
-                        "fp_multi_obs"}) {
+  for (const char* n :
+       {"dp", "fp", "dp_single_obs", "fp_single_obs", "dp_multi_obs", "fp_multi_obs"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
   }
   PolicyConfig c;

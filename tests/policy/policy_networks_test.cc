@@ -1,15 +1,14 @@
 // Shapes and parameter counts of every module for every preset. Counts are checked against a
 // hand formula written here from the layer list (independently of the module code), and the
 // ResNet18 trunk against torchvision's published count.
-#include "policy/networks.h"
-#include "common/config_fields.h"
-
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "common/config_fields.h"
 #include "policy/config.h"
+#include "policy/networks.h"
 #include "policy/samplers.h"
 
 namespace mtp::policy {
@@ -136,7 +135,8 @@ TEST(NetworksTest, UnetShapesAndCountsForEveryPreset) {
     auto y = unet->forward(x, at::tensor({0.0f, 50.0f, 99.0f}), at::randn({3, g}));
     EXPECT_EQ(y.sizes(), x.sizes());
     ObsUnetNet net(c);
-    EXPECT_EQ(CountParameters(*net), EncoderParams(c.encoder) + UnetParams(c.action_dim, g, c.unet));
+    EXPECT_EQ(CountParameters(*net),
+              EncoderParams(c.encoder) + UnetParams(c.action_dim, g, c.unet));
     const int crop = c.obs.CropSize();
     auto feat = net->EncodeObs(at::rand({3, c.obs.n_obs_steps, 3, crop, crop}),
                                at::randn({3, c.obs.n_obs_steps, c.state_dim}));

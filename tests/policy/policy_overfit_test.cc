@@ -2,8 +2,8 @@
 // (EMA weights, loaded back from the checkpoint) match the demonstration.
 #include <gtest/gtest.h>
 
-#include "common/error.h"
 #include "common/config_fields.h"
+#include "common/error.h"
 #include "policy/checkpoint.h"
 #include "tests/policy/synthetic.h"
 
@@ -34,7 +34,8 @@ void OverfitOneDemonstration(const std::string& name, int iterations, const Temp
                 summary.last_loss, err);
     EXPECT_LT(err, 0.1);
     // The run recorded its expanded config and its loss log.
-    const auto cfg = FromYamlText<PolicyConfig>(ReadAll(dir.Path(name + ".ckpt.config.yaml")), "config");
+    const auto cfg =
+        FromYamlText<PolicyConfig>(ReadAll(dir.Path(name + ".ckpt.config.yaml")), "config");
     EXPECT_EQ(cfg.action_dim, kA);
     EXPECT_EQ(cfg.train.iterations, c.train.iterations);
     EXPECT_NE(ReadAll(dir.Path(name + ".ckpt.log.csv")).find(Msg("\n", iterations, ",")),

@@ -1,5 +1,3 @@
-#include "policy/samplers.h"
-
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 #include <torch/nn/module.h>
@@ -9,6 +7,7 @@
 #include <cmath>
 
 #include "policy/networks.h"
+#include "policy/samplers.h"
 
 namespace mtp::policy {
 namespace {
@@ -51,7 +50,8 @@ TEST(SamplersTest, OneDdpmStepByHand) {
   const double at = s.alphas_cumprod[30], ap = s.alphas_cumprod[29];
   const double alpha = at / ap, beta = 1 - alpha;
   const double x0 = (x - std::sqrt(1 - at) * eps) / std::sqrt(at);
-  const double mean = std::sqrt(ap) * beta / (1 - at) * x0 + std::sqrt(alpha) * (1 - ap) / (1 - at) * x;
+  const double mean =
+      std::sqrt(ap) * beta / (1 - at) * x0 + std::sqrt(alpha) * (1 - ap) / (1 - at) * x;
   const double var = (1 - ap) / (1 - at) * beta;
   auto prev = DdpmStep(s, at::full({1}, eps, at::kDouble), 30, at::full({1}, x, at::kDouble),
                        at::full({1}, z, at::kDouble), true);
@@ -136,7 +136,7 @@ void ExpectTwoModes(const at::Tensor& samples) {
 enum class Kind { kDdpm, kFlow };
 
 ToyNet TrainToy(Kind kind) {
-  at::manual_seed(0);  // module initialisation only
+  at::manual_seed(0);      // module initialisation only
   at::set_num_threads(1);  // tiny matrices: threading costs more than it saves
   ToyNet net;
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(3e-3));

@@ -193,7 +193,8 @@ bool WeightsDiffer(Policy& a, Policy& b) {
 
 // Every registered policy trains a few steps, saves, loads and predicts to the bit, and the
 // loaded weights are the trained ones (not a fresh policy's). gt variants need a dataset replayed
-// through the renderer (tests/bench/gt_flow_replay_test.cc): their weights are perturbed and saved here.
+// through the renderer (tests/bench/gt_flow_replay_test.cc): their weights are perturbed and saved
+// here.
 TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
