@@ -43,7 +43,7 @@ find_package(OpenMP)
 find_package(Torch REQUIRED)
 
 include(cmake/mtp.cmake)
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra)
 if(MTP_WERROR)
   add_compile_options(-Werror)
 endif()

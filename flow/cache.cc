@@ -99,7 +99,7 @@ std::uint64_t FramesFingerprint(const std::vector<FrameSequence>& episodes) {
 
 FlowCache ComputeFlowCache(const std::vector<FrameSequence>& episodes, const FlowConfig& config,
                            int threads, bool progress) {
-  ValidateFlowConfig(config);
+  config.Validate();
   if (threads < 1) throw InputError(Msg("flow cache threads must be >= 1, got ", threads));
   FlowCache cache;
   cache.params_hash_ = FlowParamsHash(config);

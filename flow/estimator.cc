@@ -203,8 +203,6 @@ FlowConfig ReadFlowConfig(const YAML::Node& node, const std::string& where) {
   return c;
 }
 
-void ValidateFlowConfig(const FlowConfig& c, const std::string& where) { c.Validate(where); }
-
 void FlowConfig::Validate(const std::string& where) const {
   const FlowConfig& c = *this;
   const std::string m = c.method;
@@ -251,7 +249,7 @@ void FlowConfig::Validate(const std::string& where) const {
     Require(f.poly_n == 5 || f.poly_n == 7, w + "poly_n", "5 or 7", f.poly_n);
     Require(f.poly_sigma > 0, w + "poly_sigma", "> 0", f.poly_sigma);
   } else if (m == "fast") {
-    ValidateFastConfig(c.fast, where + ".fast");
+    c.fast.Validate(where + ".fast");
   } else {
     throw InputError(Msg("config key '", where, ".method' must be one of ",
                          JoinNames(FlowMethods()), ", got '", m, "'"));

@@ -77,6 +77,8 @@ struct FastConfig {
   bool bicubic = true;        // bicubic (else bilinear) warping of the second image
   bool upsample_dual = true;  // warm-start the dual variables from the coarser level (else 0)
   void Describe(ConfigFields* f);
+  // Throws InputError naming `where`.key for an out-of-range value.
+  void Validate(const std::string& where = "flow.fast") const;
 };
 
 // Which estimator and the parameters of each (only the chosen method's block is used).
@@ -98,8 +100,6 @@ struct FlowConfig {
 // defaults, through the field table. Unknown keys and out-of-range values throw InputError
 // naming `where` and the key.
 FlowConfig ReadFlowConfig(const YAML::Node& node, const std::string& where = "flow");
-// config.Validate(where) (kept for callers of the free function).
-void ValidateFlowConfig(const FlowConfig& config, const std::string& where = "flow");
 // The chosen method and all of its parameters as one canonical text, e.g.
 // "fast:tau=0.25;lambda=0.15;...". Two configs give the same flow iff they have the same text.
 std::string CanonicalFlowParams(const FlowConfig& config);

@@ -319,7 +319,8 @@ void Pack(const float* i1, const float* i1x, const float* i1y, int w, int h, int
 
 }  // namespace
 
-void ValidateFastConfig(const FastConfig& f, const std::string& where) {
+void FastConfig::Validate(const std::string& where) const {
+  const FastConfig& f = *this;
   const std::string w = where + ".";
   Require(f.tau > 0 && f.tau <= 0.25, w + "tau", "in (0, 0.25]", f.tau);
   Require(f.lambda > 0, w + "lambda", "> 0", f.lambda);
@@ -335,9 +336,7 @@ void ValidateFastConfig(const FastConfig& f, const std::string& where) {
           w + "median_filtering", "1, 3 or 5", f.median_filtering);
 }
 
-FastTvl1::FastTvl1(const FastConfig& config) : config_(config) {
-  ValidateFastConfig(config, "flow.fast");
-}
+FastTvl1::FastTvl1(const FastConfig& config) : config_(config) { config.Validate("flow.fast"); }
 
 void FastTvl1::Allocate(int width, int height) {
   if (width == width_ && height == height_) return;

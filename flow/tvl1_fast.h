@@ -27,9 +27,6 @@
 
 namespace mtp::flow {
 
-// Throws InputError naming `where`.key for an out-of-range FastConfig value.
-void ValidateFastConfig(const FastConfig& config, const std::string& where);
-
 class FastTvl1 {
  public:
   explicit FastTvl1(const FastConfig& config);

@@ -1,10 +1,12 @@
 #include "policy/trainer.h"
 
+// First: torch/nn/utils/clip_grad.h uses torch::Tensor without including its header.
+#include <torch/types.h>
+
 #include <ATen/Parallel.h>
 #include <torch/cuda.h>
 #include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
-#include <torch/types.h>
 
 #include <chrono>
 #include <cmath>

@@ -5,6 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git ccache python3
+  clang-format
   libeigen3-dev libbullet-dev
   liburdfdom-dev liborocos-kdl-dev libkdl-parser-dev
   libopencv-dev libopencv-contrib-dev

@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Builds mtpbench (release preset) and runs the whole test suite with ctest.
-# Usage: bash scripts/test.sh [extra ctest args]
+# Usage: bash scripts/test.sh [extra ctest args]   (e.g. -LE slow, -L egl, -R Physics)
+# With CI=true warnings are errors (-DMTP_WERROR=ON).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-cmake --preset release >/dev/null
+werror=OFF
+if [[ ${CI:-} == true ]]; then werror=ON; fi
+cmake --preset release -DMTP_WERROR="$werror" >/dev/null
 cmake --build --preset release -j"$(nproc)"
 ctest --preset release -j"$(nproc)" --timeout 900 "$@"

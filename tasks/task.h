@@ -74,7 +74,7 @@ class Task {
   // Success and helper flags of the current world state.
   virtual Flags Evaluate(const sim::World& world) const = 0;
   // Called once per control step after Evaluate(), for tasks whose reward latches state.
-  virtual void Update(const sim::World& world, const Flags& flags) {}
+  virtual void Update(const sim::World& /*world*/, const Flags& /*flags*/) {}
   // ManiSkill's dense reward from the flags (Evaluate() puts every quantity it needs there);
   // success gives max_reward().
   virtual double DenseReward(const Flags& flags) const = 0;
@@ -84,7 +84,7 @@ class Task {
   // Privileged state for experts, rewards and tests (never for learned policies).
   virtual std::vector<NamedState> PrivilegedState(const sim::World& world) const = 0;
   // World position of the goal marker, if the task has one.
-  virtual std::optional<Eigen::Vector3d> Goal(const sim::World& world) const { return {}; }
+  virtual std::optional<Eigen::Vector3d> Goal(const sim::World& /*world*/) const { return {}; }
   // Whether goal_pos is part of the policy's agent state (PullCube, as in ManiSkill).
   virtual bool goal_in_observation() const { return false; }
 
@@ -93,7 +93,7 @@ class Task {
 
   // Per-episode task state beyond the world (e.g. a latch), for exact save/restore.
   virtual std::vector<double> EpisodeState() const { return {}; }
-  virtual void SetEpisodeState(const std::vector<double>& state) {}
+  virtual void SetEpisodeState(const std::vector<double>& /*state*/) {}
 
   // The task's scripted expert (its default control mode).
   virtual std::unique_ptr<Expert> MakeExpert() const = 0;

@@ -2,16 +2,54 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Labels: every test carries its folder's name (common, sim, render, tasks, flow, policy, eval,
+# cli, smoke); `slow` marks the binaries that train networks or drive whole CLI runs (tens of
+# seconds each), `egl` those that open an EGL context. `ctest --preset fast` skips `slow`;
+# `ctest --preset release -LE egl` runs what works without a renderer.
+set(MTP_SLOW_TESTS mtp_test act_test policy_overfit_test policy_training_test
+    policy_samplers_test cli.env_cli_test cli.eval_cli_test cli.render_cli_test
+    cli.suite_mpi_test cli.tasks_cli_test cli.train_cli_test)
+set(MTP_EGL_TESTS eval_rollout_test gt_flow_replay_test gt_flow_test perturbation_test
+    renderer_test world_render_test cli.eval_cli_test cli.render_cli_test cli.suite_mpi_test
+    smoke.bench_render)
+
+# mtp_test_labels(NAME FOLDER_LABEL OUT): the label list of test binary or script NAME.
+function(mtp_test_labels name folder out)
+  set(labels ${folder})
+  if(name IN_LIST MTP_SLOW_TESTS)
+    list(APPEND labels slow)
+  endif()
+  if(name IN_LIST MTP_EGL_TESTS)
+    list(APPEND labels egl)
+  endif()
+  set(${out} "${labels}" PARENT_SCOPE)
+endfunction()
+
+# `cmake --build --preset asan --target mtp_gtests` builds every GoogleTest binary and nothing else.
+add_custom_target(mtp_gtests)
+
 function(mtp_add_tests dir lib)
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cc)
+  get_filename_component(folder ${dir} NAME)
+  if(folder STREQUAL "bench")
+    set(folder eval)
+  endif()
   foreach(src ${tests})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_link_libraries(${name} PRIVATE ${lib} GTest::gtest GTest::gmock GTest::gtest_main)
+    add_dependencies(mtp_gtests ${name})
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                          PROPERTIES ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR}"
                          WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+    # Discovered tests exist only at ctest time: label them from a file ctest includes after
+    # the discovery file (a list value cannot pass through gtest_discover_tests' PROPERTIES).
+    mtp_test_labels(${name} ${folder} labels)
+    set(label_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+    file(WRITE ${label_file}
+         "if(${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${label_file})
   endforeach()
 endfunction()
 
@@ -28,12 +66,16 @@ file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.s
 foreach(script ${cli_tests})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:mtpbench>)
-  set_tests_properties(cli.${name} PROPERTIES ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR}")
+  mtp_test_labels(cli.${name} cli labels)
+  set_tests_properties(cli.${name} PROPERTIES ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR}"
+                                              LABELS "${labels}")
 endforeach()
 
 # Every microbenchmark binary runs once with a tiny budget so it cannot rot.
 foreach(b ${MTP_MICROBENCHMARKS})
   add_test(NAME smoke.${b} COMMAND ${b} --benchmark_min_time=0.0001 --benchmark_format=json
                                          --benchmark_out=${CMAKE_BINARY_DIR}/${b}.smoke.json)
-  set_tests_properties(smoke.${b} PROPERTIES ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR};MTP_BENCH_SMOKE=1")
+  mtp_test_labels(smoke.${b} smoke labels)
+  set_tests_properties(smoke.${b} PROPERTIES ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR};MTP_BENCH_SMOKE=1"
+                                             LABELS "${labels}")
 endforeach()

@@ -577,8 +577,8 @@ class JobRunner {
     std::error_code ec;
     fs::remove_all(dc.out_dir, ec);
     ProgressBar bar("demos " + task, suite_.demos);
-    const auto st =
-        tasks::GenerateDemos(dc, renderer_.get(), [&](int kept, int tried) { bar.Update(kept); });
+    const auto st = tasks::GenerateDemos(dc, renderer_.get(),
+                                         [&](int kept, int /*tried*/) { bar.Update(kept); });
     bar.Finish(Msg(st.kept, "/", st.tried, " kept"));
     fs::rename(dc.out_dir, dir);
   }

@@ -13,7 +13,7 @@ namespace {
 constexpr double kMaxPivotX = 0.0;
 }  // namespace
 
-void LiftPegUprightExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
+void LiftPegUprightExpert::Reset(const sim::World& /*world*/, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
   approach_height_ = Uniform(rng, 0.045, 0.06);

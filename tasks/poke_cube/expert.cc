@@ -4,7 +4,7 @@
 
 namespace mtp::tasks {
 
-void PokeCubeExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
+void PokeCubeExpert::Reset(const sim::World& /*world*/, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
   // Grasp behind the centre: the peg head then reaches the farthest goals (x up to 0.42) with

@@ -4,7 +4,7 @@
 
 namespace mtp::tasks {
 
-void PullCubeExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
+void PullCubeExpert::Reset(const sim::World& /*world*/, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   approach_height_ = Uniform(rng, 0.06, 0.09);
   standoff_ = Uniform(rng, 0.03, 0.045);

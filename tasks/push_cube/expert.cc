@@ -4,7 +4,7 @@
 
 namespace mtp::tasks {
 
-void PushCubeExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
+void PushCubeExpert::Reset(const sim::World& /*world*/, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   approach_height_ = Uniform(rng, 0.05, 0.08);
   standoff_ = Uniform(rng, 0.035, 0.05);

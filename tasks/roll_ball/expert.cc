@@ -47,7 +47,7 @@ constexpr double kMinBaseDistance = 0.3;
 constexpr double kDetourBaseDistance = 0.34;
 }  // namespace
 
-void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
+void RollBallExpert::Reset(const sim::World& /*world*/, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
   detour_ = false;

@@ -58,7 +58,7 @@ Flags RollBall::Evaluate(const sim::World& world) const {
   return f;
 }
 
-void RollBall::Update(const sim::World& world, const Flags& flags) {
+void RollBall::Update(const sim::World& /*world*/, const Flags& flags) {
   reached_ = flags.Bool("reached");
 }
 

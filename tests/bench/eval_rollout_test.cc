@@ -152,7 +152,7 @@ class GtFlowProbe : public policy::Policy {
   explicit GtFlowProbe(policy::PolicyConfig c) : Policy(std::move(c), at::kCPU) {}
   torch::nn::Module& network() override { return module_; }
   bool needs_gt_flow() const override { return true; }
-  at::Tensor PredictChunk(const policy::ObsWindow& w, policy::Generators& gens) override {
+  at::Tensor PredictChunk(const policy::ObsWindow& w, policy::Generators& /*gens*/) override {
     auto a = at::zeros({w.rgb.size(0), config_.obs.pred_horizon, config_.action_dim});
     a.select(2, 0).fill_(0.8);  // +x at 80% of the controller's range
     return a;

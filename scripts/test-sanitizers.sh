@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Builds the GoogleTest binaries under the sanitizers and runs them:
+#   asan: address + undefined behaviour (UB aborts the test), every test not labelled slow;
+#   tsan: thread sanitizer, the tests whose code runs worker threads (flow cache, batch loader).
+# Usage: bash scripts/test-sanitizers.sh [asan|tsan|all]   (default all)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+which="${1:-all}"
+case "$which" in asan | tsan | all) ;; *)
+  echo "test-sanitizers: unknown run '$which' (use asan, tsan or all)" >&2
+  exit 2
+  ;;
+esac
+jobs="$(nproc)"
+supp="$PWD/tests/sanitizers"
+
+if [[ $which == asan || $which == all ]]; then
+  cmake --preset asan -DMTP_BUILD_BENCH=OFF >/dev/null
+  cmake --build --preset asan -j"$jobs" --target mtp_gtests
+  # Leaks are checked; the suppressions name only third-party libraries (Mesa, libtorch).
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1" \
+    LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0" \
+    UBSAN_OPTIONS="print_stacktrace=1" \
+    ctest --preset asan -j"$jobs" --timeout 900 -LE slow
+fi
+
+if [[ $which == tsan || $which == all ]]; then
+  cmake --preset tsan -DMTP_BUILD_BENCH=OFF >/dev/null
+  cmake --build --preset tsan -j"$jobs" --target cache_test policy_training_test
+  TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp" \
+    ctest --preset tsan -j"$jobs" --timeout 900 -R '^(FlowCacheTest|DataTest)\.'
+fi
