@@ -75,7 +75,7 @@ ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vecto
   const double table_thickness = 0.9196;
   Pose ground;
   ground.p = Eigen::Vector3d(0, 0, -table_thickness);
-  // Colours as sim::World gives them (world.cc BuildScene).
+  // Colours as sim::World gives them (sim/scene_description.cc).
   add("ground", 1, Geom(ShapeType::kPlane, Eigen::Vector3d::Ones(), {0.5, 0.5, 0.5, 1}, "ground"),
       ground);
   Pose table;
