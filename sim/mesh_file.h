@@ -1,5 +1,5 @@
 // Mesh files (OBJ, glTF, STL) read with assimp: one path rule and one error rule for the
-// collision shapes (sim/bullet_util.h) and the renderer's meshes (sim/render/mesh.h).
+// collision shapes (sim/deterministic_bullet.h) and the renderer's meshes (sim/render/mesh.h).
 #pragma once
 
 #include <assimp/scene.h>

@@ -1,6 +1,6 @@
 // The Panda as a btMultiBody built from a RobotModel (URDF), with implicit PD drives and
-// speculative joint limits (sim/bullet_util.h). Internal to sim/: World owns one and hands it out
-// as a Robot.
+// speculative joint limits (sim/deterministic_bullet.h). Internal to sim/: World owns one and hands
+// it out as a Robot.
 #pragma once
 
 #include <BulletCollision/CollisionShapes/btCompoundShape.h>
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/bullet_util.h"
+#include "sim/deterministic_bullet.h"
 #include "sim/robot.h"
 #include "sim/robot_model.h"
 #include "sim/world.h"

@@ -1,4 +1,4 @@
-#include "sim/bullet_util.h"
+#include "sim/deterministic_bullet.h"
 
 #include <BulletCollision/CollisionDispatch/btBoxBoxDetector.h>
 #include <BulletCollision/CollisionDispatch/btCollisionObjectWrapper.h>

@@ -1,5 +1,8 @@
-// Internal helpers of sim/: Eigen <-> Bullet conversions, collision shapes from Shape, and the
-// implicit PD joint drive. Not part of the public contract.
+// The determinism core of sim/: what makes a Bullet step a function of the bodies and contact
+// points only, so that save/restore is exact and a run is bit-reproducible. The implicit PD joint
+// drive, speculative joint limits, complete single-frame box-box contacts, and the canonical
+// dispatcher and solver order; plus the Eigen <-> Bullet conversions and collision shapes from
+// Shape that they and World use. Internal to sim/, not part of the public contract.
 #pragma once
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
