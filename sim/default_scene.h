@@ -1,7 +1,7 @@
 // The "default" physics scene: the Panda at its rest pose with seeded arm noise and one blue cube
 // (half-size 2 cm, edge 4 cm, PushCube's cube) at a seeded position on the table. `mtpbench env
-// --scene default`, `mtpbench render --scene default` and bench_physics step it; sim/render's
-// ExampleScene draws the same cube without a World.
+// --scene default`, `mtpbench render --scene default` and bench_physics step it; the render
+// tests' ExampleScene (tests/sim/render/example_scene.h) draws the same cube without a World.
 #pragma once
 
 #include <cstdint>

@@ -17,7 +17,10 @@ endfunction()
 
 mtp_add_tests(common mtp_common)
 mtp_add_tests(sim mtp_sim)
-mtp_add_tests(sim/render mtp_render)
+# The render tests' hand-built scene (no World), compiled once for the binaries of sim/render.
+add_library(mtp_example_scene STATIC sim/render/example_scene.cc)
+target_link_libraries(mtp_example_scene PUBLIC mtp_sim)
+mtp_add_tests(sim/render "mtp_render;mtp_example_scene")
 mtp_add_tests(tasks mtp_tasks)
 mtp_add_tests(flow mtp_flow)
 mtp_add_tests(policy mtp_policy)

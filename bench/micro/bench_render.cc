@@ -6,7 +6,6 @@
 
 #include <Eigen/Core>
 
-#include "sim/render/example_scene.h"
 #include "sim/render/renderer.h"
 #include "sim/world.h"
 

@@ -5,7 +5,7 @@
 
 #include "common/error.h"
 #include "sim/render/camera.h"
-#include "sim/render/example_scene.h"
+#include "tests/sim/render/example_scene.h"
 #include "tests/sim/render/shared_renderer.h"
 
 namespace mtp::sim {

@@ -10,7 +10,7 @@
 #include <fstream>
 
 #include "common/error.h"
-#include "sim/render/example_scene.h"
+#include "tests/sim/render/example_scene.h"
 
 namespace mtp::sim {
 namespace {
@@ -82,8 +82,8 @@ TEST(Mesh, TargetHasFiveAlternatingRings) {
 }
 
 TEST(Mesh, ProjectMeshesLoadWithMaterialsAndAreClosed) {
-  for (const char* link : PandaLinkNames()) {
-    const MeshData& m = LoadMeshFile(std::string("robots/panda/meshes/") + link + ".obj");
+  for (const std::string& link : PandaLinkNames()) {
+    const MeshData& m = LoadMeshFile("robots/panda/meshes/" + link + ".obj");
     EXPECT_GT(m.indices.size(), 36u) << link;
     EXPECT_TRUE(m.cullable) << link << " should be made of closed parts";
     bool dark = false, light = false;
@@ -92,7 +92,7 @@ TEST(Mesh, ProjectMeshesLoadWithMaterialsAndAreClosed) {
       light |= c.minCoeff() > 0.5f;
     }
     EXPECT_TRUE(light) << link;  // white links or grey hand
-    if (std::string(link) == "panda_link1") {
+    if (link == "panda_link1") {
       EXPECT_TRUE(dark) << "joint caps are dark";
     }
   }
