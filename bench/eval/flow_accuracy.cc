@@ -1,0 +1,346 @@
+#include "bench/eval/flow_accuracy.h"
+
+#include <spdlog/spdlog.h>
+#include <sys/utsname.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "common/build_info.h"
+#include "common/error.h"
+#include "flow/estimator.h"
+#include "flow/flo_io.h"
+#include "flow/synthetic.h"
+#include "sim/render/gt_flow.h"
+#include "sim/render/renderer.h"
+#include "tasks/demos.h"
+#include "tasks/env.h"
+#include "tasks/registry.h"
+#include "tasks/task.h"
+
+namespace mtp::eval {
+namespace {
+
+struct Pair {
+  std::string group;  // "synthetic" or the task name
+  std::string name;
+  cv::Mat prev, next, truth, valid;
+};
+
+// CPU time of the whole process (all threads, so OpenCV's workers count), ms.
+double ProcessCpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+std::string CpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown CPU";
+}
+
+// The build's commit (common/build_info.h, `git describe --always --dirty`), with a dirty tree
+// said in words.
+std::string CommitNote() {
+  std::string c = BuildCommit();
+  const std::string dirty = "-dirty";
+  if (c.size() > dirty.size() && c.compare(c.size() - dirty.size(), dirty.size(), dirty) == 0)
+    return c.substr(0, c.size() - dirty.size()) + " (with uncommitted changes)";
+  return c;
+}
+
+std::vector<Pair> SyntheticPairs(const FlowAccuracyOptions& a) {
+  std::vector<Pair> pairs;
+  for (const flow::MotionSpec& m : flow::StandardMotions())
+    for (int s = 0; s < a.seeds; ++s) {
+      flow::FlowPair p = flow::MakeSyntheticPair(m, a.size, a.seed * 1000 + 17 + s);
+      pairs.push_back(
+          {"synthetic", m.name + " seed " + std::to_string(s), p.prev, p.next, p.truth, p.valid});
+    }
+  return pairs;
+}
+
+// Runs each task's scripted expert from one seed and keeps every `stride`-th consecutive frame
+// pair (from step stride / 2 on) with the renderer's ground-truth flow, up to pairs_per_task.
+std::vector<Pair> RolloutPairs(const FlowAccuracyOptions& a, std::string* device) {
+  std::vector<Pair> pairs;
+  auto renderer = sim::Renderer::Create();
+  *device = renderer->device_description();
+  for (const std::string& task : tasks::TaskNames()) {
+    tasks::EnvConfig ec;
+    ec.task = task;
+    tasks::Env env(ec, renderer.get());
+    int kept = 0;
+    for (int e = 0; e < a.episodes; ++e) {
+      const std::uint64_t seed = a.seed * 1000 + 1 + e;
+      tasks::ExpertRunner expert(env, seed);  // the dataset's episode of this seed
+      tasks::Observation obs = expert.reset_observation();
+      const sim::Camera camera = env.task().policy_camera();
+      sim::ScenePoses poses0, poses1;
+      int in_episode = 0;
+      for (int t = 0; !expert.done() && in_episode < a.pairs_per_episode; ++t) {
+        env.world().ScenePosesInto(&poses0);
+        tasks::StepResult r = expert.Step();
+        if (t % a.stride == a.stride / 2) {
+          env.world().ScenePosesInto(&poses1);
+          const sim::GtFlow gt =
+              sim::RenderGtFlow(*renderer, env.world().scene(), poses0, poses1, camera);
+          pairs.push_back({task,
+                           task + " seed " + std::to_string(seed) + " step " + std::to_string(t),
+                           obs.rgb.clone(), r.obs.rgb.clone(), gt.flow, gt.valid});
+          ++in_episode;
+        }
+        obs = r.obs;
+        if (r.truncated) break;
+      }
+      kept += in_episode;
+    }
+    spdlog::info("flow-accuracy: {} pairs from {} {} rollouts", kept, a.episodes, task);
+  }
+  return pairs;
+}
+
+void WriteTestData(const std::vector<Pair>& pairs, const FlowAccuracyOptions& a) {
+  std::map<std::string, int> per_group;
+  std::filesystem::create_directories(a.write_test_data);
+  int i = 0;
+  for (const Pair& p : pairs) {
+    if (p.group == "synthetic" || per_group[p.group]++ >= a.test_pairs_per_task) continue;
+    const std::string stem = a.write_test_data + "/rollout_" + std::to_string(i++);
+    cv::Mat bgr;
+    cv::cvtColor(p.prev, bgr, cv::COLOR_RGB2BGR);
+    cv::imwrite(stem + "_a.png", bgr);
+    cv::cvtColor(p.next, bgr, cv::COLOR_RGB2BGR);
+    cv::imwrite(stem + "_b.png", bgr);
+    flow::WriteFlo(stem + "_truth.flo", p.truth);
+    cv::imwrite(stem + "_valid.png", p.valid);
+    std::ofstream(stem + ".txt") << p.name << "\n";
+  }
+  spdlog::info("flow-accuracy: wrote {} test pairs to {}", i, a.write_test_data);
+}
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  int n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += x, ++n;
+  return n ? s / n : NAN;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+std::string F(double v, int prec = 3) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+  return buf;
+}
+
+}  // namespace
+
+FlowAccuracyResult RunFlowAccuracy(const FlowAccuracyOptions& options) {
+  FlowAccuracyOptions a = options;
+  if (a.methods.empty()) a.methods = flow::FlowMethods();
+  for (const std::string& m : a.methods) flow::MakeFlowEstimator(m);  // validates names
+  std::vector<Pair> pairs = SyntheticPairs(a);
+  FlowAccuracyResult out;
+  out.methods = a.methods;
+  std::string& device = out.device;
+  std::string& rollout_note = out.rollout_note;
+  if (a.rollouts) {
+    try {
+      std::vector<Pair> r = RolloutPairs(a, &device);
+      pairs.insert(pairs.end(), r.begin(), r.end());
+    } catch (const SystemError& e) {
+      rollout_note = std::string("rollout pairs skipped: ") + e.what();
+      spdlog::warn("flow-accuracy: {}", rollout_note);
+    }
+  }
+  if (!a.write_test_data.empty()) WriteTestData(pairs, a);
+
+  // results[method][pair]
+  std::map<std::string, std::vector<FlowPairScore>>& results = out.scores;
+  for (const std::string& m : a.methods) {
+    auto est = flow::MakeFlowEstimator(m);
+    est->Compute(pairs[0].prev, pairs[0].next);  // warm-up: allocation, thread pool start
+    for (const Pair& p : pairs) {
+      cv::Mat f;
+      double ms = INFINITY, cpu = INFINITY;
+      for (int r = 0; r < a.repeat; ++r) {
+        const double c0 = ProcessCpuMs();
+        const auto t0 = std::chrono::steady_clock::now();
+        f = est->Compute(p.prev, p.next);
+        ms = std::min(
+            ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count());
+        cpu = std::min(cpu, ProcessCpuMs() - c0);
+      }
+      results[m].push_back({flow::MeanEndPointError(f, p.truth),
+                            flow::MeanEndPointError(f, p.truth, p.valid), ms, cpu});
+    }
+    spdlog::info("flow-accuracy: {} done", m);
+  }
+  for (const Pair& p : pairs) out.pairs.push_back({p.group, p.name});
+  return out;
+}
+
+std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAccuracyOptions& a,
+                                 const std::string& command) {
+  const std::vector<FlowAccuracyPair>& pairs = result.pairs;
+  const std::vector<std::string>& methods = result.methods;
+  const std::string& device = result.device;
+  const std::string& rollout_note = result.rollout_note;
+  // A copy: operator[] below, as on the run's own map.
+  std::map<std::string, std::vector<FlowPairScore>> results = result.scores;
+  std::vector<std::string> groups;
+  for (const FlowAccuracyPair& p : pairs)
+    if (std::find(groups.begin(), groups.end(), p.group) == groups.end()) groups.push_back(p.group);
+  auto collect = [&](const std::string& m, const std::string& group, bool rollouts_only,
+                     double FlowPairScore::*field) {
+    std::vector<double> v;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const bool synthetic = pairs[i].group == "synthetic";
+      if (!group.empty() && pairs[i].group != group) continue;
+      if (group.empty() && rollouts_only == synthetic) continue;
+      v.push_back(results[m][i].*field);
+    }
+    return v;
+  };
+  const bool have_rollouts = groups.size() > 1;
+  const bool has_tvl1 = results.count("tvl1") > 0;
+
+  std::ostringstream md;
+  md << "# Optical-flow accuracy and speed\n\n";
+  md << "End-point error (EPE, px; mean over pixels) and time per " << a.size << "x" << a.size
+     << " frame pair of every flow method. *valid*: pixels where the ground truth is defined "
+        "and the point stays visible in the second frame; *all*: every pixel (for rollouts the "
+        "renderer's flow is 0 where frame t shows no surface).\n\n";
+  md << "## How this was made\n\n";
+  md << "- command: `" << command << "`\n";
+  md << "- commit: " << CommitNote() << "\n";
+  {
+    char buf[64];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
+    md << "- date: " << buf << "\n";
+  }
+  struct utsname u;
+  ::uname(&u);
+  md << "- machine: " << CpuModel() << ", " << cv::getNumberOfCPUs() << " logical CPUs, "
+     << u.sysname << " " << u.release << "; OpenCV " << CV_VERSION << " with "
+     << cv::getNumThreads()
+     << " threads (tvl1, dis, farneback use them; fast is "
+        "single-threaded)\n";
+  md << "- pairs: " << collect(methods[0], "synthetic", false, &FlowPairScore::ms).size()
+     << " synthetic (" << flow::StandardMotions().size() << " motions x " << a.seeds
+     << " seeds, exact analytic truth)";
+  if (have_rollouts)
+    md << ", " << collect(methods[0], "", true, &FlowPairScore::ms).size()
+       << " rollout pairs (scripted experts, " << a.episodes << " episodes per task from seed "
+       << a.seed * 1000 + 1 << ", every " << a.stride << "th step, up to " << a.pairs_per_episode
+       << " per episode; renderer: " << device << ")";
+  md << "\n";
+  if (!rollout_note.empty()) md << "- " << rollout_note << "\n";
+  {
+    std::ifstream la("/proc/loadavg");
+    std::string l1;
+    la >> l1;
+    md << "- times: wall clock of one Compute per pair, the fastest of " << a.repeat
+       << " runs, after one warm-up call; the machine is shared with other jobs (load average "
+       << l1 << " when the report was written), so compare methods within this report.\n\n";
+  }
+
+  md << "## Summary\n\n| method | synthetic EPE valid | rollout EPE valid | rollout EPE all | "
+        "median wall ms / pair | median CPU ms / pair (all threads) | speed-up vs tvl1 (wall) "
+        "|\n|---|---|---|---|---|---|---|\n";
+  auto all_of = [&](const std::string& m, double FlowPairScore::*field) {
+    std::vector<double> v;
+    for (const auto& r : results[m]) v.push_back(r.*field);
+    return v;
+  };
+  const double tvl1_ms = has_tvl1 ? Median(all_of("tvl1", &FlowPairScore::ms)) : NAN;
+  for (const std::string& m : methods) {
+    const double med = Median(all_of(m, &FlowPairScore::ms));
+    md << "| " << m << " | " << F(Mean(collect(m, "synthetic", false, &FlowPairScore::epe_valid)))
+       << " | "
+       << (have_rollouts ? F(Mean(collect(m, "", true, &FlowPairScore::epe_valid))) : "n/a")
+       << " | " << (have_rollouts ? F(Mean(collect(m, "", true, &FlowPairScore::epe_all))) : "n/a")
+       << " | " << F(med, 2) << " | " << F(Median(all_of(m, &FlowPairScore::cpu_ms)), 2) << " | "
+       << (has_tvl1 ? F(tvl1_ms / med, 1) + "x" : "n/a") << " |\n";
+  }
+  if (has_tvl1 && results.count("fast")) {
+    const std::string basis = have_rollouts ? "rollout" : "synthetic";
+    const double ref = have_rollouts
+                           ? Mean(collect("tvl1", "", true, &FlowPairScore::epe_valid))
+                           : Mean(collect("tvl1", "synthetic", false, &FlowPairScore::epe_valid));
+    const double our = have_rollouts
+                           ? Mean(collect("fast", "", true, &FlowPairScore::epe_valid))
+                           : Mean(collect("fast", "synthetic", false, &FlowPairScore::epe_valid));
+    const double speedup = tvl1_ms / Median(all_of("fast", &FlowPairScore::ms));
+    const double cpu_speedup = Median(all_of("tvl1", &FlowPairScore::cpu_ms)) /
+                               Median(all_of("fast", &FlowPairScore::cpu_ms));
+    md << "\n**Target**: fast >= 20x faster than tvl1 at 128 px with EPE <= 1.1x "
+          "tvl1's on the rollout pairs. Measured here: "
+       << F(speedup, 1) << "x faster by wall clock (" << F(cpu_speedup, 1)
+       << "x less CPU time), EPE ratio " << F(our / ref, 3) << " on the " << basis
+       << " pairs (valid pixels) -> "
+       << ((speedup >= 20 && our <= 1.1 * ref) ? "**met**" : "**not met**") << ".\n";
+  }
+
+  for (const bool rollout_table : {false, true}) {
+    if (rollout_table && !have_rollouts) continue;
+    md << "\n## " << (rollout_table ? "Rollout pairs, per task" : "Synthetic motions")
+       << " (EPE on valid pixels / all pixels)\n\n| " << (rollout_table ? "task" : "motion")
+       << " | pairs |";
+    for (const auto& m : methods) md << " " << m << " |";
+    md << "\n|---|---|";
+    for (std::size_t i = 0; i < methods.size(); ++i) md << "---|";
+    md << "\n";
+    std::vector<std::string> rows;
+    if (rollout_table) {
+      for (const auto& g : groups)
+        if (g != "synthetic") rows.push_back(g);
+    } else {
+      for (const auto& m : flow::StandardMotions()) rows.push_back(m.name);
+    }
+    for (const std::string& row : rows) {
+      std::vector<std::size_t> idx;
+      for (std::size_t i = 0; i < pairs.size(); ++i) {
+        const bool match = rollout_table ? pairs[i].group == row
+                                         : (pairs[i].group == "synthetic" &&
+                                            pairs[i].name.rfind(row + " ", 0) == 0);
+        if (match) idx.push_back(i);
+      }
+      md << "| " << row << " | " << idx.size() << " |";
+      for (const auto& m : methods) {
+        std::vector<double> v, w;
+        for (std::size_t i : idx) {
+          v.push_back(results[m][i].epe_valid);
+          w.push_back(results[m][i].epe_all);
+        }
+        md << " " << F(Mean(v)) << " / " << F(Mean(w)) << " |";
+      }
+      md << "\n";
+    }
+  }
+  md << "\nReproduce: `" << command << "` (Release build).\n";
+
+  return md.str();
+}
+
+}  // namespace mtp::eval
