@@ -210,7 +210,7 @@ void AddEnvCommand(CLI::App& app) {
   cmd->add_option("--seed", opts->seed, "seed for the reset randomisation");
   cmd->add_option("--actions", opts->actions_file, "file with one comma-separated action per line");
   cmd->add_option("--steps", opts->steps, "control steps (default: all actions, or 20)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1000000));
   auto* mode =
       cmd->add_option("--control-mode", opts->control_mode,
                       "pd_ee_delta_pos, pd_ee_delta_pose, pd_joint_delta_pos, pd_joint_pos "

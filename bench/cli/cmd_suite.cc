@@ -33,7 +33,7 @@ void AddSuiteOptions(CLI::App* cmd, SuiteArgs* args) {
   cmd->add_option("--ranks", args->options.plan_ranks,
                   "with --plan: simulate the schedule on N MPI ranks (wall time, idle share)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000));
   cmd->add_flag("--force", args->options.force,
                 "redo cells whose record disagrees with its checkpoint or config");
   cmd->add_option("--threads", args->options.threads,

@@ -34,6 +34,10 @@ cmp -s "$TMP/a.jsonl" "$TMP/c.jsonl" && fail "different seeds gave the same stre
 [ "$(wc -l <"$TMP/d.jsonl")" -eq 3 ] || fail "--steps 2 should print 3 lines"
 
 # Bad input.
+# Command-line errors that CLI11 finds are bad input too: exit 2, one line; --help exits 0.
+expect_error 2 "no-such-option" "$BIN" env --no-such-option
+expect_error 2 "steps" "$BIN" env --steps notanumber
+"$BIN" env --help >/dev/null 2>&1 || fail "env --help exited non-zero"
 printf '0.5,0,0,1\nnan,0,0,1\n' >"$TMP/nan.csv"
 expect_error 2 "line 2 value 0 is nan" "$BIN" env --actions "$TMP/nan.csv" --json
 printf '0.5,0,inf,1\n' >"$TMP/inf.csv"
