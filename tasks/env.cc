@@ -120,7 +120,8 @@ void Env::PreparePerturbation(int episode) {
     perturbation_.condition = "clean";
     return;
   }
-  perturbation_ = sim::MakePerturbation(config_.condition, episode, seed_, world_->scene(),
+  world_->ScenePosesInto(&poses_);  // the episode's first frame: the robot at rest
+  perturbation_ = sim::MakePerturbation(config_.condition, episode, seed_, world_->scene(), poses_,
                                         DistractorKeepOut(*world_), task_->policy_camera());
   // The distractors are render-only bodies: the scene is re-uploaded when they change.
   if (!perturbation_.extra_bodies.empty() || scene_has_extras_) {

@@ -33,7 +33,9 @@ RenderSession::RenderSession(const RenderSessionOptions& o) : options_(o) {
     controller_->Reset(world_->robot());
     max_steps_ = kSceneSteps;
   }
-  perturbation_ = sim::MakePerturbation(o.condition, o.episode, o.seed, world().scene(),
+  sim::ScenePoses rest;  // the episode's first frame: the robot at rest
+  world().ScenePosesInto(&rest);
+  perturbation_ = sim::MakePerturbation(o.condition, o.episode, o.seed, world().scene(), rest,
                                         tasks::DistractorKeepOut(world()), policy_camera());
   scene_ = world().scene();
   perturbation_.AddBodiesTo(&scene_);

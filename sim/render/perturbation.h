@@ -22,11 +22,16 @@ namespace mtp::sim {
 struct PerturbationConfig {
   int num_distractors = 3;                  // K of "static_distractors"
   double keep_out = 0.12;                   // m, xy distance from every keep-out point
-  double min_size = 0.02, max_size = 0.06;  // m, extent of each distractor dimension
+  double min_size = 0.06, max_size = 0.12;  // m, extent of each distractor dimension
   // Table top (z = 0) area distractors stand on: the tasks' table, less 5 cm at each edge.
   Eigen::Vector2d table_lo{-0.7245, -1.209}, table_hi{0.4845, 1.209};
-  double image_margin =
-      4;  // px: a distractor's centre and top are at least this far inside the image
+  // Candidate positions are the table points seen in the policy image less this share of its
+  // width and height at each edge (the visible workspace).
+  double view_margin = 0.1;
+  double image_margin = 2;  // px: every vertex of a distractor projects this far inside
+  // Each distractor's projection (convex hull of its vertices) covers this share of the image.
+  double min_image_share = 0.008, max_image_share = 0.05;
+  int max_tries = 2000;  // rejection-sampling tries per distractor before InputError
   std::string distractor_mesh_dir =
       "distractors";              // under assets/: every *.obj there is a candidate
   int first_segmentation_id = 0;  // 0: one above the largest id in the scene
@@ -60,12 +65,14 @@ const std::vector<std::string>& KnownConditions();
 double SaturationFactor(int episode);
 
 // Builds the perturbation of `condition` for episode `episode` (>= 0). `seed` (the episode seed)
-// drives distractor placement; `keep_out` are world points (task objects, goal; add the robot
-// base if it may be in view) distractors keep cfg.keep_out (+ their own footprint radius) away
-// from in xy; `camera` is the policy camera the distractors must be visible
-// in; `base` are the unperturbed lights. Unknown condition -> InputError listing the known ones.
+// drives distractor placement. `scene` at `poses` (one per body: the episode's first frame, the
+// robot at rest) is what distractors must neither overlap nor be hidden behind; `keep_out` are
+// world points (task objects, goal, robot base) distractors keep cfg.keep_out (+ their own
+// footprint radius) away from in xy and never hide from the camera; `camera` is the policy
+// camera the distractors must be plainly visible in; `base` are the unperturbed lights.
+// Unknown condition -> InputError listing the known ones; no placement found -> InputError.
 VisualPerturbation MakePerturbation(const std::string& condition, int episode, uint64_t seed,
-                                    const SceneDescription& scene,
+                                    const SceneDescription& scene, const ScenePoses& poses,
                                     const std::vector<Eigen::Vector3d>& keep_out,
                                     const Camera& camera, const Lights& base = {},
                                     const PerturbationConfig& cfg = {});

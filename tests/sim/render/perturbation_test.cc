@@ -21,8 +21,14 @@ std::vector<Eigen::Vector3d> KeepOut() {
           Eigen::Vector3d(kGoal.x(), kGoal.y(), 0.001)};
 }
 
-RenderOutput RenderWith(const VisualPerturbation& p) {
-  const ExampleScene ex = MakeExampleScene(kCube, kGoal);
+// The Env's keep-out points: the task objects and the robot base.
+std::vector<Eigen::Vector3d> KeepOutWithBase() {
+  std::vector<Eigen::Vector3d> k = KeepOut();
+  k.push_back(Eigen::Vector3d(-0.615, 0, 0));
+  return k;
+}
+
+RenderOutput RenderScene(const ExampleScene& ex, const VisualPerturbation& p) {
   SceneDescription scene = ex.scene;
   ScenePoses poses = ex.poses;
   p.AddBodiesTo(&scene);
@@ -33,6 +39,10 @@ RenderOutput RenderWith(const VisualPerturbation& p) {
   r.Render(poses, Camera{}, p.lights, {true, true, true}, &out);
   p.PostProcess(&out.rgb);
   return out;
+}
+
+RenderOutput RenderWith(const VisualPerturbation& p) {
+  return RenderScene(MakeExampleScene(kCube, kGoal), p);
 }
 
 double MeanRatio(const cv::Mat& rgb) {
@@ -48,10 +58,10 @@ double MeanHsvSaturation(const cv::Mat& rgb) {
 
 TEST(Perturbation, LightConditionsTintOnlyTheDirectionalLights) {
   const ExampleScene ex = MakeExampleScene(kCube, kGoal);
-  const auto clean = MakePerturbation("clean", 0, 1, ex.scene, KeepOut(), Camera{});
-  const auto red = MakePerturbation("red_light", 0, 1, ex.scene, KeepOut(), Camera{});
-  const auto green = MakePerturbation("green_light", 3, 1, ex.scene, KeepOut(), Camera{});
-  const auto blue = MakePerturbation("blue_light", 3, 1, ex.scene, KeepOut(), Camera{});
+  const auto clean = MakePerturbation("clean", 0, 1, ex.scene, ex.poses, KeepOut(), Camera{});
+  const auto red = MakePerturbation("red_light", 0, 1, ex.scene, ex.poses, KeepOut(), Camera{});
+  const auto green = MakePerturbation("green_light", 3, 1, ex.scene, ex.poses, KeepOut(), Camera{});
+  const auto blue = MakePerturbation("blue_light", 3, 1, ex.scene, ex.poses, KeepOut(), Camera{});
   ASSERT_EQ(red.lights.directional.size(), 2u);
   for (const auto& d : red.lights.directional) EXPECT_EQ(d.color, Eigen::Vector3f(1, 0, 0));
   for (const auto& d : green.lights.directional) EXPECT_EQ(d.color, Eigen::Vector3f(0, 1, 0));
@@ -74,12 +84,13 @@ TEST(Perturbation, SaturationFactorsCycleOverEpisodes) {
   EXPECT_DOUBLE_EQ(SaturationFactor(14), 1.00);
   EXPECT_THROW(SaturationFactor(-1), InputError);
   const ExampleScene ex = MakeExampleScene(kCube, kGoal);
-  EXPECT_DOUBLE_EQ(MakePerturbation("saturation_jitter", 13, 0, ex.scene, {}, Camera{}).saturation,
-                   0.95);
+  EXPECT_DOUBLE_EQ(
+      MakePerturbation("saturation_jitter", 13, 0, ex.scene, ex.poses, {}, Camera{}).saturation,
+      0.95);
 }
 
 TEST(Perturbation, SaturationOneIsIdentityAndPointEightDesaturates) {
-  const RenderOutput c = RenderWith(MakePerturbation("clean", 0, 0, {}, {}, Camera{}));
+  const RenderOutput c = RenderWith(MakePerturbation("clean", 0, 0, {}, {}, {}, Camera{}));
   cv::Mat same = c.rgb.clone();
   ApplySaturation(1.0, &same);
   EXPECT_EQ(cv::norm(same, c.rgb, cv::NORM_INF), 0.0);
@@ -104,46 +115,91 @@ TEST(Perturbation, SaturationOneIsIdentityAndPointEightDesaturates) {
 }
 
 TEST(Perturbation, DistractorsAreVisibleKeepOutAndOnlyAddPixels) {
-  const ExampleScene ex = MakeExampleScene(kCube, kGoal);
-  const RenderOutput clean = RenderWith(MakePerturbation("clean", 0, 0, ex.scene, {}, Camera{}));
+  // The robot at rest is in the scene, as the Env passes it: distractors must not hide behind it.
+  const ExampleScene ex = MakeExampleScene(kCube, kGoal, /*with_robot=*/true);
+  const RenderOutput clean =
+      RenderScene(ex, MakePerturbation("clean", 0, 0, ex.scene, ex.poses, {}, Camera{}));
+  const int cube_px = cv::countNonZero(clean.segmentation == 4);
+  ASSERT_GT(cube_px, 0);
+  const double image_px = static_cast<double>(clean.segmentation.total());
+  const PerturbationConfig cfg;
   std::set<ShapeType> kinds;
-  for (uint64_t seed = 0; seed < 8; ++seed) {
-    const auto p = MakePerturbation("static_distractors", 0, seed, ex.scene, KeepOut(), Camera{});
+  for (uint64_t seed = 0; seed < 12; ++seed) {
+    const auto p = MakePerturbation("static_distractors", 0, seed, ex.scene, ex.poses,
+                                    KeepOutWithBase(), Camera{});
     ASSERT_EQ(p.extra_bodies.size(), 3u);
     ASSERT_EQ(p.extra_poses.size(), 3u);
     std::set<int> ids;
     for (size_t i = 0; i < p.extra_bodies.size(); ++i) {
       const SceneBody& b = p.extra_bodies[i];
-      EXPECT_GT(b.segmentation_id, 4);  // above every id of the task scene
+      for (const SceneBody& s : ex.scene.bodies) EXPECT_GT(b.segmentation_id, s.segmentation_id);
       ids.insert(b.segmentation_id);
       kinds.insert(b.geoms[0].shape.type);
       const Eigen::Vector3d& pos = p.extra_poses[i].p;
-      for (const Eigen::Vector3d& k : KeepOut())
+      for (const Eigen::Vector3d& k : KeepOutWithBase())
         EXPECT_GE((pos.head<2>() - k.head<2>()).norm(), 0.12) << "seed " << seed;
       EXPECT_GT(pos.z(), 0.0);
-      EXPECT_LE(pos.z(), 0.031);  // resting on the table: half of at most 6 cm
+      EXPECT_LE(pos.z(), 0.5 * cfg.max_size + 1e-9);  // resting on the table
     }
     EXPECT_EQ(ids.size(), 3u);
-    const RenderOutput out = RenderWith(p);
+    const RenderOutput out = RenderScene(ex, p);
+    // Plainly visible: each shows at least 0.3% of the image (not a speck, not behind the arm).
     for (int id : ids)
-      EXPECT_GT(cv::countNonZero(out.segmentation == id), 0) << "seed " << seed << " id " << id;
+      EXPECT_GE(cv::countNonZero(out.segmentation == id), 0.003 * image_px)
+          << "seed " << seed << " id " << id;
+    // Hiding no task object: the cube shows as many pixels as in the clean frame.
+    EXPECT_EQ(cv::countNonZero(out.segmentation == 4), cube_px) << "seed " << seed;
     // Distractors only add: every pixel not showing a distractor shows what the clean scene did.
     cv::Mat is_distractor = cv::Mat::zeros(out.segmentation.size(), CV_8U);
     for (int id : ids) is_distractor |= out.segmentation == id;
     cv::Mat changed = (out.segmentation != clean.segmentation) & ~is_distractor;
     EXPECT_EQ(cv::countNonZero(changed), 0) << "seed " << seed;
-    // The same seed gives the same distractors; another seed others.
-    const auto again =
-        MakePerturbation("static_distractors", 5, seed, ex.scene, KeepOut(), Camera{});
-    EXPECT_EQ(again.extra_poses[0].p, p.extra_poses[0].p);
+    // The same seed gives the same distractors, whatever the episode index.
+    const auto again = MakePerturbation("static_distractors", 5, seed, ex.scene, ex.poses,
+                                        KeepOutWithBase(), Camera{});
+    for (size_t i = 0; i < p.extra_poses.size(); ++i) {
+      EXPECT_EQ(again.extra_poses[i].p, p.extra_poses[i].p);
+      EXPECT_EQ(again.extra_bodies[i].geoms[0].shape.size, p.extra_bodies[i].geoms[0].shape.size);
+    }
   }
   EXPECT_GE(kinds.size(), 3u);  // boxes, cylinders, spheres and meshes all occur
+}
+
+TEST(Perturbation, DistractorsAreNeverPlacedBehindAnOccluder) {
+  // A wall standing on the table hides the left part of the image: a distractor there would
+  // be invisible, so none may be placed where the wall blocks its line of sight.
+  ExampleScene ex = MakeExampleScene(kCube, kGoal);
+  SceneBody wall;
+  wall.name = "wall";
+  wall.segmentation_id = 20;
+  VisualGeom g;
+  g.shape.type = ShapeType::kBox;
+  g.shape.size = Eigen::Vector3d(0.01, 0.38, 0.2);
+  g.color = Color{0.2f, 0.2f, 0.8f, 1.f};
+  wall.geoms.push_back(g);
+  ex.scene.bodies.push_back(wall);
+  Pose at;
+  at.p = Eigen::Vector3d(0.05, 0.5, 0.2);
+  ex.poses.push_back(at);
+  const double image_px = 128.0 * 128.0;
+  int wall_px = 0;
+  for (uint64_t seed = 0; seed < 12; ++seed) {
+    const auto p =
+        MakePerturbation("static_distractors", 0, seed, ex.scene, ex.poses, KeepOut(), Camera{});
+    const RenderOutput out = RenderScene(ex, p);
+    wall_px = cv::countNonZero(out.segmentation == 20);
+    for (const SceneBody& b : p.extra_bodies)
+      EXPECT_GE(cv::countNonZero(out.segmentation == b.segmentation_id), 0.003 * image_px)
+          << "seed " << seed << " " << b.name;
+  }
+  EXPECT_GT(wall_px, 0.08 * image_px);  // the wall does hide a large part of the view
 }
 
 TEST(Perturbation, DistractorsLeaveTheSceneUntouched) {
   const ExampleScene ex = MakeExampleScene(kCube, kGoal);
   const SceneDescription before = ex.scene;
-  const auto p = MakePerturbation("static_distractors", 0, 3, ex.scene, KeepOut(), Camera{});
+  const auto p =
+      MakePerturbation("static_distractors", 0, 3, ex.scene, ex.poses, KeepOut(), Camera{});
   ASSERT_EQ(ex.scene.bodies.size(), before.bodies.size());
   for (size_t i = 0; i < before.bodies.size(); ++i)
     EXPECT_EQ(ex.scene.bodies[i].name, before.bodies[i].name);
@@ -152,7 +208,7 @@ TEST(Perturbation, DistractorsLeaveTheSceneUntouched) {
 
 TEST(Perturbation, UnknownConditionListsTheKnownOnes) {
   try {
-    MakePerturbation("fog", 0, 0, {}, {}, Camera{});
+    MakePerturbation("fog", 0, 0, {}, {}, {}, Camera{});
     FAIL();
   } catch (const InputError& e) {
     const std::string msg = e.what();
@@ -161,7 +217,7 @@ TEST(Perturbation, UnknownConditionListsTheKnownOnes) {
   }
   PerturbationConfig cfg;
   cfg.keep_out = 5.0;  // nowhere left on the table
-  EXPECT_THROW(MakePerturbation("static_distractors", 0, 0, {}, KeepOut(), Camera{}, {}, cfg),
+  EXPECT_THROW(MakePerturbation("static_distractors", 0, 0, {}, {}, KeepOut(), Camera{}, {}, cfg),
                InputError);
 }
 
