@@ -70,8 +70,9 @@ struct EnvState {
   }
 };
 
-// The points distractors of a perturbed condition keep clear of (sim::MakePerturbation's
-// keep_out): every actor of `world` (task objects, goal) and the robot base.
+// The points distractors of a perturbed condition keep clear of and never hide
+// (sim::MakePerturbation's keep_out): every actor of `world` (task objects, goal) and the robot
+// base.
 std::vector<Eigen::Vector3d> DistractorKeepOut(const sim::World& world);
 
 class Env {

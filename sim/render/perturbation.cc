@@ -219,9 +219,9 @@ void AddDistractors(uint64_t seed, const SceneDescription& scene, const ScenePos
     Pose pose;
     Placed cand;
     for (int attempt = 0; attempt < cfg.max_tries && !ok; ++attempt) {
-      // A table point seen in the central part of the policy image: the visible workspace.
       s = DrawShape(rng, meshes, cfg);
       const double half_height = 0.5 * (s.hi.z() - s.lo.z());
+      // A table point seen in the central part of the policy image: the visible workspace.
       const double u = camera.width * Uniform(rng, cfg.view_margin, 1 - cfg.view_margin);
       const double v = camera.height * Uniform(rng, cfg.view_margin, 1 - cfg.view_margin);
       const double yaw = Uniform(rng, 0, 2 * M_PI);

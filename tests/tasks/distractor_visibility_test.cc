@@ -25,8 +25,7 @@ constexpr double kMinEachShown = 0.003;      // of the image, every distractor o
 // Two renderers for the whole binary (EGL contexts are slow to create): each Env uploads its
 // own scene, so the clean and the perturbed Env cannot share one.
 sim::Renderer& SharedRenderer(int i) {
-  static std::unique_ptr<sim::Renderer> r[2] = {sim::Renderer::Create(),
-                                                sim::Renderer::Create()};
+  static std::unique_ptr<sim::Renderer> r[2] = {sim::Renderer::Create(), sim::Renderer::Create()};
   return *r[i];
 }
 
@@ -90,8 +89,8 @@ class DistractorVisibilityTest : public ::testing::TestWithParam<std::string> {}
 // Every evaluation env seed (10000-10049); the printed row is docs/render.md's table.
 TEST_P(DistractorVisibilityTest, PlainlyVisibleOnThePolicyCamera) {
   const Visibility v = Measure(GetParam(), kFirstSeed, 50);
-  std::printf("| %s | %.2f%% | %.2f%% | %.2f%% | %d |\n", GetParam().c_str(),
-              100 * v.mean_changed, 100 * v.min_changed, 100 * v.min_shown, v.failures);
+  std::printf("| %s | %.2f%% | %.2f%% | %.2f%% | %d |\n", GetParam().c_str(), 100 * v.mean_changed,
+              100 * v.min_changed, 100 * v.min_shown, v.failures);
   EXPECT_EQ(v.failures, 0);
   EXPECT_EQ(v.seeds, 50);
   EXPECT_GE(v.mean_changed, kMinMeanChanged) << GetParam();
