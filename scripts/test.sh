@@ -5,8 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-werror=OFF
-if [[ ${CI:-} == true ]]; then werror=ON; fi
-cmake --preset release -DMTP_WERROR="$werror" >/dev/null
+# Only CI forces the option, so a developer's own -DMTP_WERROR choice in build/release stays.
+werror=()
+if [[ ${CI:-} == true ]]; then werror=(-DMTP_WERROR=ON); fi
+cmake --preset release "${werror[@]}" >/dev/null
 cmake --build --preset release -j"$(nproc)"
 ctest --preset release -j"$(nproc)" --timeout 900 "$@"

@@ -4,6 +4,7 @@
 #include "sim/default_scene.h"
 #include "sim/kinematics.h"
 #include "sim/robot_model.h"
+#include "sim/scene_description.h"
 
 namespace mtp::sim {
 namespace {
@@ -41,29 +42,37 @@ const std::vector<std::string>& PandaLinkNames() {
   return names;
 }
 
+int AddBody(ExampleScene* ex, const std::string& name, int segmentation_id,
+            std::vector<VisualGeom> geoms, const Pose& pose) {
+  SceneBody b;
+  b.name = name;
+  b.segmentation_id = segmentation_id;
+  b.geoms = std::move(geoms);
+  ex->scene.bodies.push_back(std::move(b));
+  ex->poses.push_back(pose);
+  return static_cast<int>(ex->scene.bodies.size()) - 1;
+}
+
+int AddBox(ExampleScene* ex, const std::string& name, int segmentation_id,
+           const Eigen::Vector3d& half_extents, const Pose& pose, const Color& color) {
+  return AddBody(ex, name, segmentation_id, {Geom(ShapeType::kBox, half_extents, color)}, pose);
+}
+
 ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vector2d& goal_xy,
                               bool with_robot, const std::array<double, 9>& qpos) {
   ExampleScene ex;
   auto add = [&](const std::string& name, int id, std::vector<VisualGeom> geoms, const Pose& pose) {
-    SceneBody b;
-    b.name = name;
-    b.segmentation_id = id;
-    b.geoms = std::move(geoms);
-    ex.scene.bodies.push_back(b);
-    ex.poses.push_back(pose);
-    return static_cast<int>(ex.scene.bodies.size()) - 1;
+    return AddBody(&ex, name, id, std::move(geoms), pose);
   };
-  const double table_thickness = 0.9196;
   Pose ground;
-  ground.p = Eigen::Vector3d(0, 0, -table_thickness);
+  ground.p = Eigen::Vector3d(0, 0, -internal::kTableThickness);
   // Colours as sim::World gives them (sim/scene_description.cc).
   add("ground", 1, {Geom(ShapeType::kPlane, Eigen::Vector3d::Ones(), {0.5, 0.5, 0.5, 1}, "ground")},
       ground);
   Pose table;
-  table.p = Eigen::Vector3d((-0.7245 + 0.4845) / 2, 0, -table_thickness / 2);
+  table.p = internal::TableCenter();
   add("table", 2,
-      {Geom(ShapeType::kBox, Eigen::Vector3d((0.4845 + 0.7245) / 2, 1.209, table_thickness / 2),
-            {0.82f, 0.66f, 0.47f, 1}, "wood")},
+      {Geom(ShapeType::kBox, internal::TableHalfExtents(), {0.82f, 0.66f, 0.47f, 1}, "wood")},
       table);
   Pose goal;
   goal.p = Eigen::Vector3d(goal_xy.x(), goal_xy.y(), 0.001);

@@ -30,6 +30,13 @@ ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vecto
                               bool with_robot = false,
                               const std::array<double, 9>& qpos = kPandaRestQpos);
 
+// Appends a body with `geoms` at `pose` to ex->scene and ex->poses; returns its index.
+int AddBody(ExampleScene* ex, const std::string& name, int segmentation_id,
+            std::vector<VisualGeom> geoms, const Pose& pose);
+// Appends a box of `half_extents` (m) at `pose`; returns its index.
+int AddBox(ExampleScene* ex, const std::string& name, int segmentation_id,
+           const Eigen::Vector3d& half_extents, const Pose& pose, const Color& color = {});
+
 // Names of the Panda's links that have visuals, in URDF order (the robot bodies of
 // MakeExampleScene, without the "panda/" prefix).
 const std::vector<std::string>& PandaLinkNames();

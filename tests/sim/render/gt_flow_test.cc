@@ -109,17 +109,9 @@ TEST(GtFlow, GeneralCameraFrameTranslationMatchesAnalyticProjection) {
 TEST(GtFlow, OccludedAndOutOfImagePointsAreInvalid) {
   ExampleScene ex = MakeExampleScene({0.0, 0.0}, {-0.3, 0.0});
   // An occluder between camera and cube, out of view at t, covering the image's left half at t+1.
-  SceneBody wall;
-  wall.name = "wall";
-  wall.segmentation_id = 9;
-  VisualGeom g;
-  g.shape.type = ShapeType::kBox;
-  g.shape.size = Eigen::Vector3d(0.005, 0.05, 0.1);
-  wall.geoms.push_back(g);
-  ex.scene.bodies.push_back(wall);
   Pose away;
   away.p = Eigen::Vector3d(0.15, 2.0, 0.0);
-  ex.poses.push_back(away);
+  AddBox(&ex, "wall", 9, Eigen::Vector3d(0.005, 0.05, 0.1), away);
   const Camera cam = FrontCamera();
   Renderer& r = SharedRenderer();
   r.SetScene(ex.scene);

@@ -169,18 +169,9 @@ TEST(Perturbation, DistractorsAreNeverPlacedBehindAnOccluder) {
   // A wall standing on the table hides the left part of the image: a distractor there would
   // be invisible, so none may be placed where the wall blocks its line of sight.
   ExampleScene ex = MakeExampleScene(kCube, kGoal);
-  SceneBody wall;
-  wall.name = "wall";
-  wall.segmentation_id = 20;
-  VisualGeom g;
-  g.shape.type = ShapeType::kBox;
-  g.shape.size = Eigen::Vector3d(0.01, 0.38, 0.2);
-  g.color = Color{0.2f, 0.2f, 0.8f, 1.f};
-  wall.geoms.push_back(g);
-  ex.scene.bodies.push_back(wall);
   Pose at;
   at.p = Eigen::Vector3d(0.05, 0.5, 0.2);
-  ex.poses.push_back(at);
+  AddBox(&ex, "wall", 20, Eigen::Vector3d(0.01, 0.38, 0.2), at, Color{0.2f, 0.2f, 0.8f, 1.f});
   const double image_px = 128.0 * 128.0;
   int wall_px = 0;
   for (uint64_t seed = 0; seed < 12; ++seed) {
