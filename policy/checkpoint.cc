@@ -173,18 +173,9 @@ std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& de
 
 void CheckConfigCompatible(const PolicyConfig& stored, const PolicyConfig& requested,
                            const std::string& path) {
-  // mtp.cache_flow_features, unet.cache_global_film and the OpenCV thread count change the
-  // speed, not the result.
-  static const std::set<std::string> kIgnored = {"task",
-                                                 "train.checkpoint_every",
-                                                 "train.log_every",
-                                                 "train.num_threads",
-                                                 "mtp.cache_flow_features",
-                                                 "unet.cache_global_film",
-                                                 "optical_flow.tvl1.threads"};
   const auto a = FlattenConfig(stored), b = FlattenConfig(requested);
   for (const auto& [key, value] : a) {
-    if (kIgnored.count(key)) continue;
+    if (key == "task" || SpeedOnlyKeys().count(key)) continue;
     const auto it = b.find(key);
     if (it != b.end() && it->second != value) {
       throw InputError(Msg("checkpoint '", path, "' was made with ", key, " = ", value,

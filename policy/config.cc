@@ -196,6 +196,21 @@ std::vector<std::string> PresetNames() {
   return names;
 }
 
+const std::set<std::string>& SpeedOnlyKeys() {
+  static const std::set<std::string> kKeys = {
+      "train.checkpoint_every",  "train.log_every",         "train.num_threads",
+      "mtp.cache_flow_features", "unet.cache_global_film", "optical_flow.tvl1.threads"};
+  return kKeys;
+}
+
+std::string IdentityText(const PolicyConfig& config) {
+  std::string text;
+  for (const auto& [key, value] : FlattenConfig(config)) {
+    if (!SpeedOnlyKeys().count(key)) text += key + ": " + value + "\n";
+  }
+  return text;
+}
+
 std::string PresetPath(const std::string& name) {
   const std::string path = ProjectRoot() + "/configs/presets/" + name + ".yaml";
   if (!std::filesystem::exists(path)) {

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -171,6 +172,16 @@ struct ConfigLayers {
 // The one layering of every command and benchmark: defaults < preset < the variant's values <
 // config file < overrides. Validated; InputError names the bad layer and key.
 PolicyConfig BuildConfig(const ConfigLayers& layers);
+
+// Fields that change how fast a run goes, never what it computes: thread counts, inference
+// caches, how often checkpoints and log lines are written ("section.key", as FlattenConfig).
+const std::set<std::string>& SpeedOnlyKeys();
+// What a config trains and samples: "section.key: value" lines of every field but
+// SpeedOnlyKeys(), sorted by key. Two configs with equal texts give the same weights
+// and the same actions; a suite's checkpoint names and the records' fingerprints hash it, so a
+// new speed-only field (or a new field at a default that keeps the old behaviour) leaves
+// existing checkpoints and records valid.
+std::string IdentityText(const PolicyConfig& config);
 
 // configs/presets/<name>.yaml under ProjectRoot(); InputError listing the presets if missing.
 std::string PresetPath(const std::string& name);

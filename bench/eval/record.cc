@@ -64,11 +64,26 @@ nlohmann::json SettingsJson(const EvalSettings& s, int episode_steps, int batch)
 }
 }  // namespace
 
-std::string RecordFingerprint(const std::string& policy_config_yaml,
+std::string RecordFingerprint(const policy::PolicyConfig& config,
                               const std::string& checkpoint_hash, const EvalSettings& settings,
                               int episode_steps, int batch) {
-  return HashText(policy_config_yaml + "\n" + checkpoint_hash + "\n" +
+  return HashText(policy::IdentityText(config) + "\n" + checkpoint_hash + "\n" +
                   SettingsJson(settings, episode_steps, batch).dump());
+}
+
+std::string RecordFingerprint(const nlohmann::json& record, const std::string& where) {
+  try {
+    const auto config = FromYamlText<policy::PolicyConfig>(
+        record.at("policy_config").get<std::string>(), Msg(where, ": policy_config"));
+    const auto& s = record.at("settings");
+    EvalSettings settings;
+    settings.episodes = s.at("episodes").get<int>();
+    settings.first_env_seed = s.at("first_env_seed").get<std::uint64_t>();
+    return RecordFingerprint(config, record.at("checkpoint").at("hash").get<std::string>(),
+                             settings, s.at("episode_steps").get<int>(), s.at("batch").get<int>());
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(Msg(where, ": not a complete record (", e.what(), ")"));
+  }
 }
 
 nlohmann::json CellIdentityJson(const CellIdentity& id) {
@@ -126,8 +141,9 @@ nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_conf
   nlohmann::json j;
   j["format"] = kRecordFormatVersion;
   j["cell"] = CellIdentityJson(id);
-  j["fingerprint"] = RecordFingerprint(policy_config_yaml, checkpoint_hash, settings,
-                                       result.episode_steps, result.batch);
+  j["fingerprint"] = RecordFingerprint(
+      FromYamlText<policy::PolicyConfig>(policy_config_yaml, "policy config"), checkpoint_hash,
+      settings, result.episode_steps, result.batch);
   j["policy_config"] = policy_config_yaml;
   j["checkpoint"] = {{"path", checkpoint_path}, {"hash", checkpoint_hash}};
   j["settings"] = SettingsJson(settings, result.episode_steps, result.batch);

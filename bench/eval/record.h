@@ -8,6 +8,7 @@
 #include <string>
 
 #include "bench/eval/rollout.h"
+#include "policy/config.h"
 
 namespace mtp::eval {
 
@@ -36,12 +37,17 @@ std::string HashFile(const std::string& path);
 // Current UTC time as "2026-12-16T08:00:00Z".
 std::string UtcNow();
 
-// The part of a record that decides whether an existing record stands for the same cell: the
-// policy config, the checkpoint's content hash and the evaluation settings (resolved episode
-// length and batch included). Threads, device and paths are not part of it.
-std::string RecordFingerprint(const std::string& policy_config_yaml,
+// The part of a record that decides whether an existing record stands for the same cell: what
+// the policy config computes (policy::IdentityText), the checkpoint's content hash and the
+// evaluation settings (resolved episode length and batch included). Threads, device, paths and
+// speed-only config fields are not part of it.
+std::string RecordFingerprint(const policy::PolicyConfig& config,
                               const std::string& checkpoint_hash, const EvalSettings& settings,
                               int episode_steps, int batch);
+// The same, recomputed from what an existing record stores (its policy config, checkpoint hash
+// and settings), so that records written before a speed-only field existed still match.
+// InputError naming `where` if the record lacks them.
+std::string RecordFingerprint(const nlohmann::json& record, const std::string& where);
 
 // The identity as the record's "cell" object, and back.
 nlohmann::json CellIdentityJson(const CellIdentity& id);

@@ -201,11 +201,37 @@ std::string DemosDir(const std::string& store_dir, const std::string& task, int 
 
 std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
                            const SuiteMethod& method, const std::string& task) {
-  const std::string hash = HashText(ToYamlText(MethodConfig(suite, method, task))).substr(0, 10);
-  return (fs::path(store_dir) / "checkpoints" / task /
-          Msg(method.policy, "_", method.preset, "_", hash, "_d", suite.demos, "_s",
-              suite.train_seed, ".ckpt"))
-      .string();
+  const policy::PolicyConfig config = MethodConfig(suite, method, task);
+  const std::string identity = policy::IdentityText(config);
+  const fs::path dir = fs::path(store_dir) / "checkpoints" / task;
+  const std::string prefix = Msg(method.policy, "_", method.preset, "_");
+  const std::string suffix = Msg("_d", suite.demos, "_s", suite.train_seed, ".ckpt");
+  const fs::path canonical = dir / (prefix + HashText(identity).substr(0, 10) + suffix);
+  if (fs::exists(canonical)) return canonical.string();
+  std::vector<std::string> same;  // checkpoints of this identity under another name
+  std::error_code ec;
+  for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator();
+       it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const std::string sidecar = it->path().string() + ".config.yaml";
+    if (!fs::exists(sidecar)) continue;
+    try {
+      policy::PolicyConfig stored;
+      ApplyYamlFile(sidecar, &stored);
+      // Training fills the dimensions in from the data; unset (0) here means "from the data".
+      if (config.action_dim == 0) stored.action_dim = 0;
+      if (config.state_dim == 0) stored.state_dim = 0;
+      if (policy::IdentityText(stored) == identity) same.push_back(it->path().string());
+    } catch (const InputError& e) {
+      spdlog::warn("ignoring checkpoint '{}': {}", it->path().string(), e.what());
+    }
+  }
+  if (same.empty()) return canonical.string();
+  std::sort(same.begin(), same.end());
+  return same.front();
 }
 
 namespace {
@@ -402,9 +428,9 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
               const int want_steps = EpisodeSteps(suite, task);
               const int want_batch =
                   suite.batch > 0 ? std::min(suite.batch, suite.episodes) : suite.episodes;
-              const std::string fp = RecordFingerprint(ToYamlText(meta.config), ckpt_hash[ckpt], s,
-                                                       want_steps, want_batch);
-              if (fp != rec["fingerprint"].get<std::string>()) {
+              const std::string fp =
+                  RecordFingerprint(meta.config, ckpt_hash[ckpt], s, want_steps, want_batch);
+              if (fp != RecordFingerprint(rec, Msg("record '", c.record_path, "'"))) {
                 why = rec["checkpoint"]["hash"] != ckpt_hash[ckpt]
                           ? Msg("it was made from another checkpoint (",
                                 rec["checkpoint"]["hash"].get<std::string>(), ", now ",

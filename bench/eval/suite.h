@@ -78,8 +78,11 @@ struct SuiteSummary {
 // Runs (or plans) the suite. All inputs and all existing records are checked before any work.
 SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options);
 
-// The checkpoint path of (task, method) in `store_dir`, keyed by task, policy, preset, the hash of
-// the fully built config, the number of demos and the training seed.
+// The checkpoint path of (task, method) in `store_dir`:
+// checkpoints/<task>/<policy>_<preset>_<hash>_d<demos>_s<train seed>.ckpt, the hash being that of
+// policy::IdentityText of the fully built config. If that file does not exist but a checkpoint
+// with the same prefix and suffix stores a config of the same identity (one named before a
+// speed-only field existed), that one is returned, so adding such a field retrains nothing.
 std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
                            const SuiteMethod& method, const std::string& task);
 // The demonstration folder of `task` with `demos` episodes in `store_dir`.

@@ -125,10 +125,30 @@ TEST_F(RolloutTest, RecordHoldsEverything) {
     EXPECT_TRUE(j["provenance"].contains(k)) << k;
   // The fingerprint changes with the checkpoint and with the settings.
   EXPECT_EQ(j["fingerprint"],
-            RecordFingerprint(ToYamlText(meta.config), HashFile(ckpt_), s, 12, 3));
-  EXPECT_NE(j["fingerprint"], RecordFingerprint(ToYamlText(meta.config), "fnv1a64:x", s, 12, 3));
+            RecordFingerprint(meta.config, HashFile(ckpt_), s, 12, 3));
+  EXPECT_NE(j["fingerprint"], RecordFingerprint(meta.config, "fnv1a64:x", s, 12, 3));
   EXPECT_NE(j["fingerprint"],
-            RecordFingerprint(ToYamlText(meta.config), HashFile(ckpt_), s, 12, 1));
+            RecordFingerprint(meta.config, HashFile(ckpt_), s, 12, 1));
+  // Recomputed from the record's own contents, it is the same; speed-only fields do not enter
+  // it (a record written before one existed still matches), fields that change results do.
+  EXPECT_EQ(RecordFingerprint(j, "record"), j["fingerprint"]);
+  auto faster = meta.config;
+  faster.train.num_threads = 7;
+  faster.unet.cache_global_film = !faster.unet.cache_global_film;
+  EXPECT_EQ(RecordFingerprint(faster, HashFile(ckpt_), s, 12, 3), j["fingerprint"]);
+  auto other = meta.config;
+  other.train.lr *= 2;
+  EXPECT_NE(RecordFingerprint(other, HashFile(ckpt_), s, 12, 3), j["fingerprint"]);
+  auto old_record = j;
+  std::string yaml = j["policy_config"].get<std::string>();
+  const auto line = yaml.find("  cache_global_film: ");
+  ASSERT_NE(line, std::string::npos);
+  yaml.erase(line, yaml.find('\n', line) + 1 - line);
+  old_record["policy_config"] = yaml;
+  old_record["fingerprint"] = "written under an earlier definition";
+  EXPECT_EQ(RecordFingerprint(old_record, "record"), j["fingerprint"]);
+  old_record.erase("settings");
+  EXPECT_THROW(RecordFingerprint(old_record, "record"), InputError);
   const std::string path = ckpt_ + ".record.json";
   WriteJsonAtomic(path, j);
   EXPECT_EQ(ReadRecord(path), j);

@@ -1,0 +1,105 @@
+// Where a suite finds its checkpoints: the name hashes what the config trains (not how fast),
+// and a checkpoint named under an earlier definition is found by the config it stores.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "bench/eval/suite.h"
+#include "common/config_fields.h"
+#include "policy/config.h"
+
+namespace mtp::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+class SuiteStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    store_ = (fs::temp_directory_path() / ("mtp_suite_store_" + std::to_string(getpid()))).string();
+    fs::remove_all(store_);
+    suite_.name = "store_test";
+    suite_.tasks = {"PushCube"};
+    method_.name = method_.policy = "fp";
+    method_.preset = "quick";
+    suite_.methods = {method_};
+  }
+  void TearDown() override { fs::remove_all(store_); }
+
+  // The config CheckpointPath builds for `method_` (the suite's layering and training seed).
+  policy::PolicyConfig Built(const std::string& overrides = "") const {
+    policy::ConfigLayers layers;
+    layers.policy = method_.policy;
+    layers.preset = method_.preset;
+    layers.overrides_yaml = overrides;
+    layers.task = "PushCube";
+    auto c = policy::BuildConfig(layers);
+    c.train.seed = static_cast<std::uint64_t>(suite_.train_seed);
+    return c;
+  }
+  // A finished-looking checkpoint file of that name with `config_yaml` as its stored config.
+  std::string Plant(const std::string& name, const std::string& config_yaml) const {
+    const fs::path dir = fs::path(store_) / "checkpoints" / "PushCube";
+    fs::create_directories(dir);
+    std::ofstream(dir / name) << "weights";
+    std::ofstream(dir / (name + ".config.yaml")) << config_yaml;
+    return (dir / name).string();
+  }
+  std::string Path(const SuiteMethod& m) const {
+    return CheckpointPath(store_, suite_, m, "PushCube");
+  }
+
+  std::string store_;
+  Suite suite_;
+  SuiteMethod method_;
+};
+
+TEST_F(SuiteStoreTest, NameChangesWithWhatIsTrainedNotWithHowFast) {
+  const std::string base = Path(method_);
+  EXPECT_EQ(fs::path(base).parent_path(), fs::path(store_) / "checkpoints" / "PushCube");
+  EXPECT_EQ(fs::path(base).filename().string().rfind("fp_quick_", 0), 0u) << base;
+  SuiteMethod faster = method_;
+  faster.overrides_yaml = "{train: {num_threads: 2, checkpoint_every: 7}, unet: {cache_global_film: false}}";
+  EXPECT_EQ(Path(faster), base);
+  SuiteMethod other = method_;
+  other.overrides_yaml = "{train: {lr: 0.002}}";
+  EXPECT_NE(Path(other), base);
+  Suite more_demos = suite_;
+  more_demos.demos = 20;
+  EXPECT_NE(CheckpointPath(store_, more_demos, method_, "PushCube"), base);
+}
+
+TEST_F(SuiteStoreTest, ACheckpointNamedBeforeASpeedOnlyFieldExistedIsFoundByItsConfig) {
+  const std::string canonical = Path(method_);
+  // Its stored config lacks a speed-only field (as one written before that field existed) and
+  // was trained with another thread count.
+  auto c = Built("{train: {num_threads: 2}}");
+  c.action_dim = 4;  // training resolves the dimensions from the data
+  c.state_dim = 28;
+  std::string yaml = ToYamlText(c);
+  const auto line = yaml.find("  cache_global_film: ");
+  ASSERT_NE(line, std::string::npos);
+  yaml.erase(line, yaml.find('\n', line) + 1 - line);
+  const std::string old = Plant("fp_quick_0123456789_d50_s42.ckpt", yaml);
+  // Same prefix and suffix, another identity: never taken.
+  Plant("fp_quick_00aaaaaaaa_d50_s42.ckpt", ToYamlText(Built("{train: {lr: 0.002}}")));
+  // Another demo count: not this suite's.
+  Plant("fp_quick_0000000000_d20_s42.ckpt", ToYamlText(c));
+  EXPECT_EQ(Path(method_), old);
+  // Once a checkpoint of the canonical name exists, it is the one.
+  Plant(fs::path(canonical).filename().string(), ToYamlText(Built()));
+  EXPECT_EQ(Path(method_), canonical);
+}
+
+TEST_F(SuiteStoreTest, WithoutAMatchingCheckpointTheNameIsTheCanonicalOne) {
+  const std::string canonical = Path(method_);
+  Plant("fp_quick_00aaaaaaaa_d50_s42.ckpt", ToYamlText(Built("{train: {lr: 0.002}}")));
+  Plant("fp_quick_00bbbbbbbb_d50_s42.ckpt", "not: [valid");  // unreadable: skipped, not fatal
+  EXPECT_EQ(Path(method_), canonical);
+  EXPECT_FALSE(fs::exists(canonical));
+}
+
+}  // namespace
+}  // namespace mtp::eval
