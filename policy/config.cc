@@ -198,7 +198,7 @@ std::vector<std::string> PresetNames() {
 
 const std::set<std::string>& SpeedOnlyKeys() {
   static const std::set<std::string> kKeys = {
-      "train.checkpoint_every",  "train.log_every",         "train.num_threads",
+      "train.checkpoint_every",  "train.log_every",        "train.num_threads",
       "mtp.cache_flow_features", "unet.cache_global_film", "optical_flow.tvl1.threads"};
   return kKeys;
 }

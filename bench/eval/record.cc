@@ -141,9 +141,9 @@ nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_conf
   nlohmann::json j;
   j["format"] = kRecordFormatVersion;
   j["cell"] = CellIdentityJson(id);
-  j["fingerprint"] = RecordFingerprint(
-      FromYamlText<policy::PolicyConfig>(policy_config_yaml, "policy config"), checkpoint_hash,
-      settings, result.episode_steps, result.batch);
+  j["fingerprint"] =
+      RecordFingerprint(FromYamlText<policy::PolicyConfig>(policy_config_yaml, "policy config"),
+                        checkpoint_hash, settings, result.episode_steps, result.batch);
   j["policy_config"] = policy_config_yaml;
   j["checkpoint"] = {{"path", checkpoint_path}, {"hash", checkpoint_hash}};
   j["settings"] = SettingsJson(settings, result.episode_steps, result.batch);

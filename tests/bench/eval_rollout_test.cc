@@ -124,11 +124,9 @@ TEST_F(RolloutTest, RecordHoldsEverything) {
   for (const char* k : {"commit", "host", "cpu", "cores", "blas", "date", "wall_seconds"})
     EXPECT_TRUE(j["provenance"].contains(k)) << k;
   // The fingerprint changes with the checkpoint and with the settings.
-  EXPECT_EQ(j["fingerprint"],
-            RecordFingerprint(meta.config, HashFile(ckpt_), s, 12, 3));
+  EXPECT_EQ(j["fingerprint"], RecordFingerprint(meta.config, HashFile(ckpt_), s, 12, 3));
   EXPECT_NE(j["fingerprint"], RecordFingerprint(meta.config, "fnv1a64:x", s, 12, 3));
-  EXPECT_NE(j["fingerprint"],
-            RecordFingerprint(meta.config, HashFile(ckpt_), s, 12, 1));
+  EXPECT_NE(j["fingerprint"], RecordFingerprint(meta.config, HashFile(ckpt_), s, 12, 1));
   // Recomputed from the record's own contents, it is the same; speed-only fields do not enter
   // it (a record written before one existed still matches), fields that change results do.
   EXPECT_EQ(RecordFingerprint(j, "record"), j["fingerprint"]);

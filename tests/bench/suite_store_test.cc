@@ -61,7 +61,8 @@ TEST_F(SuiteStoreTest, NameChangesWithWhatIsTrainedNotWithHowFast) {
   EXPECT_EQ(fs::path(base).parent_path(), fs::path(store_) / "checkpoints" / "PushCube");
   EXPECT_EQ(fs::path(base).filename().string().rfind("fp_quick_", 0), 0u) << base;
   SuiteMethod faster = method_;
-  faster.overrides_yaml = "{train: {num_threads: 2, checkpoint_every: 7}, unet: {cache_global_film: false}}";
+  faster.overrides_yaml =
+      "{train: {num_threads: 2, checkpoint_every: 7}, unet: {cache_global_film: false}}";
   EXPECT_EQ(Path(faster), base);
   SuiteMethod other = method_;
   other.overrides_yaml = "{train: {lr: 0.002}}";
