@@ -1,27 +1,39 @@
 #!/usr/bin/env bash
 # Builds the GoogleTest binaries under the sanitizers and runs them:
 #   asan: address + undefined behaviour (UB aborts the test), every test not labelled slow;
-#   tsan: thread sanitizer, the tests whose code runs worker threads (flow cache, batch loader).
-# Usage: bash scripts/test-sanitizers.sh [asan|tsan|all]   (default all)
+#   tsan: thread sanitizer, the tests whose code runs worker threads (flow cache, batch loader);
+#   asan-core: address + UB on the folders without libtorch (common, sim, render, tasks, flow),
+#     the physics, rendering, dataset and flow-kernel code; the run CI does (it fits CI's time,
+#     where the whole asan build beside the release build does not).
+# Usage: bash scripts/test-sanitizers.sh [asan|asan-core|tsan|all]   (default all)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 which="${1:-all}"
-case "$which" in asan | tsan | all) ;; *)
-  echo "test-sanitizers: unknown run '$which' (use asan, tsan or all)" >&2
+case "$which" in asan | asan-core | tsan | all) ;; *)
+  echo "test-sanitizers: unknown run '$which' (use asan, asan-core, tsan or all)" >&2
   exit 2
   ;;
 esac
 jobs="$(nproc)"
 supp="$PWD/tests/sanitizers"
 
-if [[ $which == asan || $which == all ]]; then
-  cmake --preset asan -DMTP_BUILD_BENCH=OFF >/dev/null
-  cmake --build --preset asan -j"$jobs" --target mtp_gtests
-  # Leaks are checked; the suppressions name only third-party libraries (Mesa, libtorch).
+# Leaks are checked; the suppressions name only third-party libraries (Mesa, libtorch).
+asan_ctest() {
   ASAN_OPTIONS="detect_leaks=1:abort_on_error=1" \
     LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0" \
     UBSAN_OPTIONS="print_stacktrace=1" \
-    ctest --preset asan -j"$jobs" --timeout 900 -LE slow
+    ctest --preset asan -j"$jobs" --timeout 900 -LE slow "$@"
+}
+
+if [[ $which == asan || $which == all ]]; then
+  cmake --preset asan -DMTP_BUILD_BENCH=OFF >/dev/null
+  cmake --build --preset asan -j"$jobs" --target mtp_gtests
+  asan_ctest
+elif [[ $which == asan-core ]]; then
+  cmake --preset asan -DMTP_BUILD_BENCH=OFF >/dev/null
+  cmake --build --preset asan -j"$jobs" --target mtp_gtests_common mtp_gtests_sim \
+    mtp_gtests_render mtp_gtests_tasks mtp_gtests_flow
+  asan_ctest -L '^(common|sim|render|tasks|flow)$'
 fi
 
 if [[ $which == tsan || $which == all ]]; then

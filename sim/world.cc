@@ -21,7 +21,6 @@ using internal::kGroupGround;
 using internal::kGroupRobot;
 using internal::kGroupRobotBase;
 using internal::kGroupStatic;
-using internal::kTableThickness;
 using internal::PandaRobot;
 using internal::ToBt;
 
@@ -138,11 +137,11 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   w.substep = 1.0 / (config.sim_freq * config.internal_substeps);
 
   // Table: static box with its top face at z = 0.
-  w.table_shape = std::make_unique<btBoxShape>(ToBt(internal::TableHalfExtents()));
+  w.table_shape = std::make_unique<btBoxShape>(ToBt(TableHalfExtents()));
   w.table_shape->setMargin(config.contact_margin);
   {
     btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, w.table_shape.get());
-    ci.m_startWorldTransform.setOrigin(ToBt(internal::TableCenter()));
+    ci.m_startWorldTransform.setOrigin(ToBt(TableCenter()));
     ci.m_friction = config.default_friction;
     ci.m_restitution = config.default_restitution;
     w.table = std::make_unique<btRigidBody>(ci);

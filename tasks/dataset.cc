@@ -1,5 +1,5 @@
 // HDF5 (C API) writer and reader of ManiSkill-layout trajectory files.
-#include "tasks/dataset.h"
+#include "tasks/dataset_reader.h"
 
 #include <hdf5.h>
 #include <unistd.h>

@@ -1,6 +1,8 @@
 // Demonstration datasets in ManiSkill's trajectory layout:
-// trajectory.rgb.<control_mode>.bullet.h5 plus its JSON. This header is the in-memory form the
-// training code reads (policy/ reads Dataset; tasks/ writes and reads the files).
+// trajectory.rgb.<control_mode>.bullet.h5 plus its JSON. This header is only the in-memory form
+// the training code reads: the header-only target mtp_dataset, which is all that policy/ links
+// of tasks/ (no Bullet, EGL or HDF5). The files are read by tasks/dataset_reader.h and written by
+// tasks/dataset_writer.h (mtp_tasks).
 #pragma once
 
 #include <cstdint>
@@ -59,18 +61,5 @@ struct Dataset {
   std::vector<EpisodeData> episodes;
   std::string path;  // the .h5 file it was read from ("" if built in memory)
 };
-
-struct ReadOptions {
-  std::string expect_task;          // "" = any; else InputError on another task's dataset
-  std::string expect_control_mode;  // "" = any
-  int max_episodes = -1;            // -1 = all
-  bool load_rgb = true;
-  bool load_env_states = false;
-};
-
-// Reads an .h5 dataset (and the JSON beside it). Throws InputError naming the file and the
-// problem for a missing, truncated or corrupt file, missing datasets, wrong shapes, or a
-// task/control-mode mismatch.
-Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options = {});
 
 }  // namespace mtp::tasks

@@ -7,7 +7,7 @@
 #include "common/build_info.h"
 #include "common/config_fields.h"
 #include "common/error.h"
-#include "tasks/dataset.h"
+#include "tasks/dataset_reader.h"
 #include "tasks/registry.h"
 
 namespace mtp::tasks {
@@ -27,7 +27,7 @@ void AppendState(const sim::WorldState& s, EpisodeRecord* r) {
   r->robot_states.insert(r->robot_states.end(), s.robot.begin(), s.robot.end());
 }
 
-void AppendObs(const Observation& o, EpisodeRecord* r) {
+void AppendObs(const EnvObservation& o, EpisodeRecord* r) {
   for (int i = 0; i < o.qpos.size(); ++i) r->qpos.push_back(static_cast<float>(o.qpos[i]));
   for (int i = 0; i < o.qvel.size(); ++i) r->qvel.push_back(static_cast<float>(o.qvel[i]));
   for (int i = 0; i < o.tcp_pose.size(); ++i)

@@ -41,7 +41,7 @@ class ExpertRunner {
   ExpertRunner(Env& env, std::uint64_t seed, std::mt19937_64 expert_rng, double action_noise = 0.0);
 
   // The observation of the reset.
-  const Observation& reset_observation() const { return reset_obs_; }
+  const EnvObservation& reset_observation() const { return reset_obs_; }
   // Whether the episode has reached the env's max_episode_steps.
   bool done() const { return steps_ >= env_.max_episode_steps(); }
   // One control step with the expert's next action (call only while !done()).
@@ -55,7 +55,7 @@ class ExpertRunner {
  private:
   Env& env_;
   std::unique_ptr<Expert> expert_;
-  Observation reset_obs_;
+  EnvObservation reset_obs_;
   Eigen::VectorXd action_, executed_;
   double action_noise_ = 0.0;
   std::mt19937_64 noise_rng_;

@@ -34,7 +34,7 @@ void EnvConfig::Validate() const {
   world.Validate();
 }
 
-Eigen::VectorXd Observation::AgentState() const {
+Eigen::VectorXd EnvObservation::AgentState() const {
   Eigen::VectorXd s(qpos.size() + qvel.size() + tcp_pose.size() + goal_pos.size());
   s << qpos, qvel, tcp_pose, goal_pos;
   return s;
@@ -58,7 +58,7 @@ Env::~Env() = default;
 
 int Env::action_dim() const { return controller_->action_dim(); }
 
-Observation Env::Reset(std::uint64_t seed, int episode) {
+EnvObservation Env::Reset(std::uint64_t seed, int episode) {
   seed_ = seed;
   std::mt19937_64 rng(seed);
   task_->Initialize(*world_, rng);
@@ -96,8 +96,8 @@ StepResult Env::Step(const Eigen::VectorXd& action, bool render) {
 
 Flags Env::Evaluate() const { return task_->Evaluate(*world_); }
 
-Observation Env::Observe(bool render) {
-  Observation o;
+EnvObservation Env::Observe(bool render) {
+  EnvObservation o;
   const sim::Robot& robot = world_->robot();
   o.qpos = robot.qpos();
   o.qvel = robot.qvel();

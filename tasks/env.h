@@ -38,8 +38,9 @@ struct EnvConfig {
   void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };
 
-// What a policy sees, plus nothing privileged.
-struct Observation {
+// What the env observes at a step: what a policy sees, nothing privileged (the policy side's
+// input is policy::Observation, built from a window of these).
+struct EnvObservation {
   cv::Mat rgb;               // 128 x 128 CV_8UC3 RGB from the policy camera; empty w/o renderer
   Eigen::VectorXd qpos;      // 9
   Eigen::VectorXd qvel;      // 9
@@ -50,7 +51,7 @@ struct Observation {
 };
 
 struct StepResult {
-  Observation obs;
+  EnvObservation obs;
   double reward = 0.0;             // dense reward
   double normalized_reward = 0.0;  // reward / task max reward
   Flags flags;
@@ -85,12 +86,12 @@ class Env {
   // Starts an episode from `seed` (the task's randomisation draws from mt19937_64(seed)).
   // `episode` is the episode's index within its evaluation cell: perturbations that vary per
   // episode (saturation_jitter's factor) use it; distractor placement uses the seed.
-  Observation Reset(std::uint64_t seed, int episode = 0);
+  EnvObservation Reset(std::uint64_t seed, int episode = 0);
   // One control step (1 / 20 s). Throws InputError for a wrong-length or non-finite action.
   // With `render` false the observation's rgb is left empty (RenderCamera() draws it later).
   StepResult Step(const Eigen::VectorXd& action, bool render = true);
-  // Observation of the current state (renders if a renderer is attached and `render`).
-  Observation Observe(bool render = true);
+  // EnvObservation of the current state (renders if a renderer is attached and `render`).
+  EnvObservation Observe(bool render = true);
   Flags Evaluate() const;
 
   EnvState GetState() const;

@@ -25,7 +25,8 @@ function(mtp_test_labels name folder out)
   set(${out} "${labels}" PARENT_SCOPE)
 endfunction()
 
-# `cmake --build --preset asan --target mtp_gtests` builds every GoogleTest binary and nothing else.
+# `cmake --build --preset asan --target mtp_gtests` builds every GoogleTest binary and nothing else;
+# mtp_gtests_<label> (common, sim, render, tasks, flow, policy, eval) those of one folder.
 add_custom_target(mtp_gtests)
 
 function(mtp_add_tests dir lib)
@@ -40,6 +41,10 @@ function(mtp_add_tests dir lib)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
     target_link_libraries(${name} PRIVATE ${lib} GTest::gtest GTest::gmock GTest::gtest_main)
     add_dependencies(mtp_gtests ${name})
+    if(NOT TARGET mtp_gtests_${folder})
+      add_custom_target(mtp_gtests_${folder})
+    endif()
+    add_dependencies(mtp_gtests_${folder} ${name})
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                          PROPERTIES ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR}"
                          WORKING_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -83,7 +83,7 @@ void RunProfile(const ProfileArgs& a) {
   ec.Validate();
   auto renderer = sim::Renderer::Create();
   tasks::Env env(ec, renderer.get());
-  tasks::Observation obs = env.Reset(a.seed);
+  tasks::EnvObservation obs = env.Reset(a.seed);
   auto policy = MakeProfiledPolicy(a, env.action_dim(), static_cast<int>(obs.AgentState().size()));
   if (policy->needs_gt_flow()) {
     throw InputError(Msg("policy '", policy->config().policy,

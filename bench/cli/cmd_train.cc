@@ -16,7 +16,7 @@
 #include "policy/config.h"
 #include "policy/registry.h"
 #include "policy/trainer.h"
-#include "tasks/dataset.h"
+#include "tasks/dataset_reader.h"
 
 namespace mtp::cli {
 namespace {

@@ -85,7 +85,7 @@ std::vector<Pair> RolloutPairs(const FlowAccuracyOptions& a, std::string* device
     for (int e = 0; e < a.episodes; ++e) {
       const std::uint64_t seed = a.seed * 1000 + 1 + e;
       tasks::ExpertRunner expert(env, seed);  // the dataset's episode of this seed
-      tasks::Observation obs = expert.reset_observation();
+      tasks::EnvObservation obs = expert.reset_observation();
       const sim::Camera camera = env.task().policy_camera();
       sim::ScenePoses poses0, poses1;
       int in_episode = 0;

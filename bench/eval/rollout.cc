@@ -111,7 +111,7 @@ CellResult RunCell(policy::Policy& policy, const CellSpec& cell, const EvalSetti
     policy::Generators gens;
     std::vector<policy::Observation> pobs(n);
     std::vector<GtFlowTracker> flow_trackers(n);
-    std::vector<tasks::Observation> obs(n);
+    std::vector<tasks::EnvObservation> obs(n);
     std::vector<std::unique_ptr<Mp4Writer>> writers(n);
     for (int b = 0; b < n; ++b) {
       const int i = start + b;

@@ -32,7 +32,7 @@
 #include "policy/registry.h"
 #include "policy/trainer.h"
 #include "sim/render/renderer.h"
-#include "tasks/dataset.h"
+#include "tasks/dataset_reader.h"
 #include "tasks/demos.h"
 #include "tasks/env.h"
 #include "tasks/registry.h"

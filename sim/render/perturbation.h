@@ -12,6 +12,7 @@
 
 #include "sim/render/renderer.h"
 #include "sim/scene.h"
+#include "sim/table.h"
 
 namespace mtp {
 class ConfigFields;
@@ -23,8 +24,9 @@ struct PerturbationConfig {
   int num_distractors = 3;                  // K of "static_distractors"
   double keep_out = 0.12;                   // m, xy distance from every keep-out point
   double min_size = 0.06, max_size = 0.12;  // m, extent of each distractor dimension
-  // Table top (z = 0) area distractors stand on: the tasks' table, less 5 cm at each edge.
-  Eigen::Vector2d table_lo{-0.7245, -1.209}, table_hi{0.4845, 1.209};
+  // Table top (z = 0) area distractors stand on (they keep 5 cm inside its edge): the tasks'
+  // table by default.
+  Eigen::Vector2d table_lo{kTableXMin, -kTableHalfY}, table_hi{kTableXMax, kTableHalfY};
   // Candidate positions are the table points seen in the policy image less this share of its
   // width and height at each edge (the visible workspace).
   double view_margin = 0.1;
@@ -32,8 +34,8 @@ struct PerturbationConfig {
   // Each distractor's projection (convex hull of its vertices) covers this share of the image.
   double min_image_share = 0.008, max_image_share = 0.05;
   int max_tries = 2000;  // rejection-sampling tries per distractor before InputError
-  std::string distractor_mesh_dir =
-      "distractors";              // under assets/: every *.obj there is a candidate
+  // Under assets/: every *.obj there is a candidate distractor mesh.
+  std::string distractor_mesh_dir = "distractors";
   int first_segmentation_id = 0;  // 0: one above the largest id in the scene
 
   // Throws InputError naming the bad field.

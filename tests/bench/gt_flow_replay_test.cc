@@ -14,6 +14,7 @@
 #include "policy/data.h"
 #include "policy/flow_input.h"
 #include "sim/render/renderer.h"
+#include "tasks/dataset_reader.h"
 #include "tasks/demos.h"
 
 namespace mtp::eval {

@@ -1,5 +1,5 @@
 // HDF5 dataset round trip, replay from stored states, and bad-input handling of the reader.
-#include "tasks/dataset.h"
+#include "tasks/dataset_reader.h"
 
 #include <gtest/gtest.h>
 

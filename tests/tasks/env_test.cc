@@ -82,7 +82,7 @@ TEST_P(EnvTest, ObservationLayout) {
   EnvConfig cfg;
   cfg.task = GetParam();
   Env env(cfg);
-  const Observation o = env.Reset(5);
+  const EnvObservation o = env.Reset(5);
   EXPECT_TRUE(o.rgb.empty());  // no renderer
   EXPECT_EQ(o.qpos.size(), 9);
   EXPECT_EQ(o.qvel.size(), 9);

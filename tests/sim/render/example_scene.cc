@@ -4,7 +4,7 @@
 #include "sim/default_scene.h"
 #include "sim/kinematics.h"
 #include "sim/robot_model.h"
-#include "sim/scene_description.h"
+#include "sim/table.h"
 
 namespace mtp::sim {
 namespace {
@@ -65,14 +65,13 @@ ExampleScene MakeExampleScene(const Eigen::Vector2d& cube_xy, const Eigen::Vecto
     return AddBody(&ex, name, id, std::move(geoms), pose);
   };
   Pose ground;
-  ground.p = Eigen::Vector3d(0, 0, -internal::kTableThickness);
+  ground.p = Eigen::Vector3d(0, 0, -kTableThickness);
   // Colours as sim::World gives them (sim/scene_description.cc).
   add("ground", 1, {Geom(ShapeType::kPlane, Eigen::Vector3d::Ones(), {0.5, 0.5, 0.5, 1}, "ground")},
       ground);
   Pose table;
-  table.p = internal::TableCenter();
-  add("table", 2,
-      {Geom(ShapeType::kBox, internal::TableHalfExtents(), {0.82f, 0.66f, 0.47f, 1}, "wood")},
+  table.p = TableCenter();
+  add("table", 2, {Geom(ShapeType::kBox, TableHalfExtents(), {0.82f, 0.66f, 0.47f, 1}, "wood")},
       table);
   Pose goal;
   goal.p = Eigen::Vector3d(goal_xy.x(), goal_xy.y(), 0.001);
