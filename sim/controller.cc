@@ -86,7 +86,8 @@ class JointPos : public ControllerBase {
 // pd_ee_delta_pos / pd_ee_delta_pose: the TCP target is the current TCP pose moved by 0.1 a (m)
 // in the robot-base frame and (pose mode) rotated by the XYZ Euler delta 0.1 a (rad) about
 // base-aligned axes at the TCP: R_target = Rx Ry Rz * R_current. Unlike ManiSkill we apply the
-// rotation with its stated sign. IK from the current joints; on failure the targets stay.
+// rotation with its stated sign. IK from the current joints; on failure the previous targets stay
+// (ManiSkill sets them to the current qpos; docs/physics.md).
 class EeDelta : public ControllerBase {
  public:
   explicit EeDelta(bool rotation)
