@@ -66,7 +66,13 @@ typedef float V8 __attribute__((vector_size(32)));
 
 #define MTP_INLINE inline __attribute__((always_inline))
 // Hot kernels get an AVX2/FMA clone picked at load time (portable binary, fast where possible).
+// Not under ThreadSanitizer: the clones' ifunc resolver is instrumented and runs during
+// relocation, before the tsan runtime exists, and crashes every binary at load.
+#ifdef __SANITIZE_THREAD__
+#define MTP_CLONES
+#else
 #define MTP_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
 
 MTP_INLINE V8 Load8(const float* p) {
   V8 v;
