@@ -36,11 +36,15 @@ Eigen::Vector3d PokeCube::PegHead(const sim::World& world) const {
   return peg.p + peg.q * Eigen::Vector3d(kPegHalfLength, 0, 0);
 }
 
+Eigen::Vector3d PokeCube::FlagHead(const sim::World& world) const {
+  return world.ActorPose(peg_).p + Eigen::Vector3d(kPegHalfLength, 0, 0);
+}
+
 Flags PokeCube::Evaluate(const sim::World& world) const {
   const sim::Pose cube = world.ActorPose(cube_);
   const sim::Pose peg = world.ActorPose(peg_);
   const Eigen::Vector3d goal = world.ActorPose(goal_).p;
-  const Eigen::Vector3d head = PegHead(world);
+  const Eigen::Vector3d head = FlagHead(world);
   const Eigen::Vector3d tcp = world.robot().tcp_pose().p;
   const double cube_to_goal = (cube.p.head<2>() - goal.head<2>()).norm();
   const double head_to_cube = (head.head<2>() - cube.p.head<2>()).norm();
@@ -63,6 +67,7 @@ Flags PokeCube::Evaluate(const sim::World& world) const {
   f.SetNumber("head_to_cube_dist", head_to_cube);
   f.SetNumber("angle_diff", angle_diff);
   f.SetNumber("cube_to_goal_dist", cube_to_goal);
+  f.SetNumber("cube_to_goal_dist_3d", (cube.p - goal).norm());
   f.SetNumber("arm_qvel_norm", world.robot().qvel().head(sim::Robot::kArmDof).norm());
   return f;
 }
@@ -70,12 +75,13 @@ Flags PokeCube::Evaluate(const sim::World& world) const {
 double PokeCube::DenseReward(const Flags& flags) const {
   if (flags.success()) return max_reward();
   double r = 2 * ShapedReward(5 * flags.Number("tcp_to_peg_dist"));
-  const bool grasped = flags.Bool("is_peg_grasped") && flags.Bool("reached");
-  if (!grasped) return r;
-  r = 4 + ShapedReward(5 * flags.Number("head_to_cube_dist")) +
-      ShapedReward(5 * flags.Number("angle_diff"));
-  if (!flags.Bool("is_peg_cube_fit")) return r;
-  r = 7 + ShapedReward(5 * flags.Number("cube_to_goal_dist"));
+  if (flags.Bool("is_peg_grasped") && flags.Bool("reached")) {
+    r = 4 + ShapedReward(5 * flags.Number("head_to_cube_dist")) +
+        ShapedReward(5 * flags.Number("angle_diff"));
+    if (flags.Bool("is_peg_cube_fit"))
+      r = 7 + ShapedReward(5 * flags.Number("cube_to_goal_dist_3d"));
+  }
+  // ManiSkill adds the stillness bonus whenever the cube is placed, whatever the stage.
   if (flags.Bool("is_cube_placed")) r += ShapedReward(5 * flags.Number("arm_qvel_norm"));
   return r;
 }

@@ -36,7 +36,8 @@ class PokeCube : public Task {
   void Initialize(sim::World& world, std::mt19937_64& rng) override;
   // Flags: success, is_cube_placed, is_robot_static, is_peg_grasped, is_peg_cube_close,
   // is_peg_cube_aligned, is_peg_cube_fit, reached, tcp_to_peg_dist, head_to_cube_dist,
-  // angle_diff, cube_to_goal_dist, arm_qvel_norm.
+  // angle_diff, cube_to_goal_dist (xy: placed), cube_to_goal_dist_3d (the reward's place term),
+  // arm_qvel_norm. As ManiSkill, the head of the close/fit flags is FlagHead(), not PegHead().
   Flags Evaluate(const sim::World& world) const override;
   double DenseReward(const Flags& flags) const override;
   double max_reward() const override { return 10.0; }
@@ -46,8 +47,13 @@ class PokeCube : public Task {
   sim::Camera human_camera() const override;
   std::unique_ptr<Expert> MakeExpert() const override;
 
-  // World position of the peg head.
+  // World position of the peg's head: the point (kPegHalfLength, 0, 0) of the peg's frame
+  // (ManiSkill's peg_head_pose; the expert and the peghead_to_cube state use it).
   Eigen::Vector3d PegHead(const sim::World& world) const;
+  // The head as ManiSkill's evaluate() computes it for the close/fit flags and the reward: the
+  // centre plus (kPegHalfLength, 0, 0) in world axes, the peg's rotation left out. Equal to
+  // PegHead() while the peg points along +x, as it does when grasped and aimed at the cube.
+  Eigen::Vector3d FlagHead(const sim::World& world) const;
   sim::ActorId cube() const { return cube_; }
   sim::ActorId peg() const { return peg_; }
   sim::ActorId goal() const { return goal_; }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <random>
 
 #include "sim/world.h"
@@ -151,6 +152,18 @@ TEST(PokeCube, FitThresholds) {
     EXPECT_NEAR(fl.Number("angle_diff"), std::abs(c.yaw), 1e-9);
     EXPECT_NEAR(fl.Number("head_to_cube_dist"), c.dist, 1e-9);
   }
+  // The flags' head is the centre + (0.12, 0, 0) in world axes (ManiSkill's evaluate()), not the
+  // rotated tip: with the peg yawed by 0.3 rad the tip moves, the flags' head does not.
+  f.world.SetActorPose(f.task.peg(), At(peg, yawed(0.3)));
+  EXPECT_NEAR((f.task.FlagHead(f.world) - Vector3d(0.12, 0, 0.025)).norm(), 0, 1e-12);
+  EXPECT_NEAR(
+      (f.task.PegHead(f.world) - Vector3d(0.12 * std::cos(0.3), 0.12 * std::sin(0.3), 0.025))
+          .norm(),
+      0, 1e-12);
+  f.world.SetActorPose(f.task.cube(), At(Vector3d(0.12 + 0.02, 0, 0.02), yawed(0.3)));
+  const Flags fl = f.task.Evaluate(f.world);
+  EXPECT_NEAR(fl.Number("head_to_cube_dist"), 0.02, 1e-9);
+  EXPECT_TRUE(fl.Bool("is_peg_cube_fit"));
 }
 
 TEST(PokeCube, RewardStages) {
@@ -167,16 +180,23 @@ TEST(PokeCube, RewardStages) {
   fl.SetBool("is_cube_placed", false);
   fl.SetNumber("head_to_cube_dist", 0.1);
   fl.SetNumber("angle_diff", 0.2);
-  fl.SetNumber("cube_to_goal_dist", 0.07);
+  fl.SetNumber("cube_to_goal_dist", 0.07);     // xy: decides "placed", not the reward
+  fl.SetNumber("cube_to_goal_dist_3d", 0.08);  // the place term's distance
   fl.SetNumber("arm_qvel_norm", 0.3);
   EXPECT_NEAR(f.task.DenseReward(fl), 4 + T(0.5) + T(1.0), 1e-9);
   fl.SetBool("reached", false);  // grasped but TCP not at the peg centre: reach stage only
   EXPECT_NEAR(f.task.DenseReward(fl), 2 * T(5 * fl.Number("tcp_to_peg_dist")), 1e-9);
   fl.SetBool("reached", true);
   fl.SetBool("is_peg_cube_fit", true);
-  EXPECT_NEAR(f.task.DenseReward(fl), 7 + T(0.35), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 7 + T(0.4), 1e-9);
   fl.SetBool("is_cube_placed", true);
-  EXPECT_NEAR(f.task.DenseReward(fl), 7 + T(0.35) + T(1.5), 1e-9);
+  EXPECT_NEAR(f.task.DenseReward(fl), 7 + T(0.4) + T(1.5), 1e-9);
+  // The stillness bonus comes whenever the cube is placed, at any stage.
+  fl.SetBool("reached", false);
+  EXPECT_NEAR(f.task.DenseReward(fl), 2 * T(5 * fl.Number("tcp_to_peg_dist")) + T(1.5), 1e-9);
+  fl.SetBool("reached", true);
+  fl.SetBool("is_peg_cube_fit", false);
+  EXPECT_NEAR(f.task.DenseReward(fl), 4 + T(0.5) + T(1.0) + T(1.5), 1e-9);
   fl.SetBool("success", true);
   EXPECT_EQ(f.task.DenseReward(fl), 10.0);
 }
