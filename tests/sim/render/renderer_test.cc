@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "common/error.h"
 #include "sim/render/camera.h"
@@ -24,6 +25,10 @@ void MaybeDump(const std::string& name, const cv::Mat& rgb) {
     cv::imwrite(std::string(dir) + "/" + name + ".png", bgr);
   }
 }
+
+// LP_NUM_THREADS as the user set it before any renderer existed (read at program start).
+const char* const kUserLlvmpipeThreads = std::getenv("LP_NUM_THREADS");
+const std::string kUserLlvmpipeThreadsValue = kUserLlvmpipeThreads ? kUserLlvmpipeThreads : "";
 
 RenderOutput RenderAll(const ExampleScene& ex, const Camera& cam, const Lights& lights = {}) {
   Renderer& r = SharedRenderer();
@@ -296,6 +301,15 @@ TEST(Camera, ProjectionRoundTrips) {
   EXPECT_NEAR(c.y(), 60, 1e-9);
   // Higher world z appears higher in the image (smaller row) for this tilted camera.
   EXPECT_LT(ProjectToImage(cam, cam.target + Eigen::Vector3d(0, 0, 0.05)).y(), 60);
+}
+
+// llvmpipe draws in the calling thread unless the user chose otherwise (small frames are
+// cheaper without the hand-off; bench_render measures it).
+TEST(RendererTest, SoftwareRasterizerRunsInTheCallingThreadUnlessTheUserChoseOtherwise) {
+  SharedRenderer();
+  ASSERT_NE(std::getenv("LP_NUM_THREADS"), nullptr);
+  EXPECT_EQ(std::string(std::getenv("LP_NUM_THREADS")),
+            kUserLlvmpipeThreads ? kUserLlvmpipeThreadsValue : "0");
 }
 
 }  // namespace
