@@ -82,10 +82,10 @@ std::vector<Device> QueryDevices() {
 EglContext::EglContext(const std::string& requested) {
   // Mesa llvmpipe rasterizes in the calling thread unless LP_NUM_THREADS says otherwise: at the
   // policy camera's 128 px, handing each small frame to a thread per core costs more than it
-  // saves (2-core machine, one bench_render run: 661 us in-thread against 944 us per 128 px
-  // frame; 512 px frames are slower in-thread, 5.2 against 3.4 ms). Mesa reads the variable once,
-  // when the process first initialises the software device; the output is the same for any
-  // thread count. An LP_NUM_THREADS set by the user is left as it is.
+  // saves (2-core machine: 0.65 against 0.86 ms per 128 px frame; 512 px frames are 1.9x slower
+  // in-thread; docs/render.md, "In-thread by default"). Mesa reads the variable once, when the
+  // process first initialises the software device; the output is the same for any thread count.
+  // An LP_NUM_THREADS set by the user is left as it is.
   setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
   std::string device = requested;
   if (const char* env = std::getenv("MTP_EGL_DEVICE"); env && *env) device = env;
