@@ -90,7 +90,7 @@ class Env {
   // One control step (1 / 20 s). Throws InputError for a wrong-length or non-finite action.
   // With `render` false the observation's rgb is left empty (RenderCamera() draws it later).
   StepResult Step(const Eigen::VectorXd& action, bool render = true);
-  // EnvObservation of the current state (renders if a renderer is attached and `render`).
+  // The observation of the current state (renders if a renderer is attached and `render`).
   EnvObservation Observe(bool render = true);
   Flags Evaluate() const;
 

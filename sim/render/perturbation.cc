@@ -200,6 +200,9 @@ void AddDistractors(uint64_t seed, const SceneDescription& scene, const ScenePos
   std::mt19937_64 rng(seed);
   const std::vector<std::string> meshes = DistractorMeshes(cfg);
   const std::vector<Obb> scene_boxes = SceneBoxes(scene, poses);
+  std::vector<Eigen::Vector3d> scene_lo(scene_boxes.size()), scene_hi(scene_boxes.size());
+  for (size_t i = 0; i < scene_boxes.size(); ++i)
+    WorldAabb(scene_boxes[i], &scene_lo[i], &scene_hi[i]);
   const Eigen::Vector2d lo = cfg.table_lo, hi = cfg.table_hi;
   constexpr double kEdge = 0.05;  // stay this far inside the table edge
   const double image_area = static_cast<double>(camera.width) * camera.height;
@@ -261,11 +264,8 @@ void AddDistractors(uint64_t seed, const SceneDescription& scene, const ScenePos
       Eigen::Vector3d clo, chi;
       WorldAabb(cand.box, &clo, &chi);
       clo.z() = std::max(clo.z(), 1e-3);  // resting on the table top is not overlapping it
-      for (const Obb& b : scene_boxes) {
-        Eigen::Vector3d blo, bhi;
-        WorldAabb(b, &blo, &bhi);
-        ok = ok && ((clo.array() > bhi.array()).any() || (chi.array() < blo.array()).any());
-      }
+      for (size_t i = 0; i < scene_boxes.size() && ok; ++i)
+        ok = (clo.array() > scene_hi[i].array()).any() || (chi.array() < scene_lo[i].array()).any();
       if (!ok) continue;
       // Seen: the lines of sight from its centre, top and four inner side points to the
       // camera pass no scene geom and no other distractor.
