@@ -135,6 +135,8 @@ PandaRobot::PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
     auto col = std::make_unique<btMultiBodyLinkCollider>(mb_.get(), b - 1);
     col->setCollisionShape(compound.get());
     col->setFriction(finger ? cfg.finger_friction : cfg.default_friction);
+    // The finger pads' torsional patch radius (see TorsionalFriction in world.cc).
+    col->setSpinningFriction(finger ? cfg.finger_patch_radius : 0.0);
     col->setRestitution(cfg.default_restitution);
     col->setActivationState(DISABLE_DEACTIVATION);
     int group = b == 0 ? kGroupRobotBase : kGroupRobot;

@@ -2,6 +2,7 @@
 
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/config.h"
@@ -31,6 +32,18 @@ btScalar AverageFriction(const btCollisionObject* a, const btCollisionObject* b)
   return 0.5 * (a->getFriction() + b->getFriction());
 }
 
+// Torsional ("spinning") friction of a contact point, as PhysX's torsional patch: a colliders'
+// spinning friction holds its patch radius r (m; only the finger pads have one), and the
+// combined coefficient is r times the combined friction, so Bullet's bound on the spinning
+// impulse of a point, coefficient * normal impulse, is mu N r; summed over the manifold's points
+// (Bullet adds a spinning row to each of its up to 4 points) mu r times the total normal force,
+// PhysX's torque bound for one patch. (Bullet's default, s_a mu_b + mu_a s_b, would weight the
+// radius by the other body's friction only.)
+btScalar TorsionalFriction(const btCollisionObject* a, const btCollisionObject* b) {
+  const btScalar r = std::max(a->getSpinningFriction(), b->getSpinningFriction());
+  return r * AverageFriction(a, b);
+}
+
 }  // namespace
 
 void WorldConfig::Describe(ConfigFields* f) {
@@ -47,6 +60,7 @@ void WorldConfig::Describe(ConfigFields* f) {
   f->Add("drive_damping", &drive_damping);
   f->Add("drive_force_limit", &drive_force_limit);
   f->Add("finger_friction", &finger_friction);
+  f->Add("finger_patch_radius", &finger_patch_radius);
   f->Add("robot_self_collision", &robot_self_collision);
 }
 
@@ -69,6 +83,8 @@ void WorldConfig::Validate() const {
           drive_damping);
   Require(drive_force_limit > 0, "world.drive_force_limit", "> 0", drive_force_limit);
   Require(finger_friction >= 0, "world.finger_friction", ">= 0", finger_friction);
+  Require(finger_patch_radius >= 0 && finger_patch_radius <= 1, "world.finger_patch_radius",
+          "in [0, 1] m", finger_patch_radius);
 }
 
 struct ActorRecord {
@@ -114,6 +130,7 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   Impl& w = *impl_;
   w.cfg = config;
   gCalculateCombinedFrictionCallback = &AverageFriction;
+  gCalculateCombinedSpinningFrictionCallback = &TorsionalFriction;
   w.dispatcher = std::make_unique<internal::CanonicalDispatcher>(&w.collision_config);
   w.dispatcher->registerCollisionCreateFunc(BOX_SHAPE_PROXYTYPE, BOX_SHAPE_PROXYTYPE,
                                             &w.box_box_cf);
@@ -159,7 +176,7 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
   const std::string urdf =
       config.robot_urdf.empty() ? AssetPath("robots/panda/panda.urdf") : config.robot_urdf;
   w.robot =
-      std::make_unique<PandaRobot>(config, w.world.get(), w.dispatcher.get(), LoadRobotModel(urdf));
+      std::make_unique<PandaRobot>(w.cfg, w.world.get(), w.dispatcher.get(), LoadRobotModel(urdf));
   w.robot->SetQpos(RestQpos());
   w.solver->SetConstraintOrder(w.world.get());
 }

@@ -32,10 +32,15 @@ struct WorldConfig {
   double default_restitution = 0.0;
   std::string robot_urdf;  // "" = assets/robots/panda/panda.urdf
   // Robot drive and contact details (docs/physics.md).
-  double drive_stiffness = 1000.0;    // N m/rad (N/m for the fingers), ManiSkill's Panda
-  double drive_damping = 100.0;       // N m s/rad
-  double drive_force_limit = 100.0;   // N m (N)
-  double finger_friction = 2.0;       // friction of the finger links (ManiSkill's finger pads)
+  double drive_stiffness = 1000.0;   // N m/rad (N/m for the fingers), ManiSkill's Panda
+  double drive_damping = 100.0;      // N m s/rad
+  double drive_force_limit = 100.0;  // N m (N)
+  double finger_friction = 2.0;      // friction of the finger links (ManiSkill's finger pads)
+  // Torsional friction of the finger pads (docs/physics.md): the radius (m) of the contact patch
+  // whose friction resists spinning about the contact normal, as PhysX's torsional patch radius
+  // (ManiSkill's Panda fingers: patch_radius = min_patch_radius = 0.1). 0 = none, the default:
+  // the experts, datasets and tables were made without it (configs/world/maniskill_grip.yaml).
+  double finger_patch_radius = 0.0;
   bool robot_self_collision = false;  // non-adjacent robot links collide (adjacent never do)
   void Validate() const;              // throws InputError naming the bad field
   void Describe(ConfigFields* f);     // its fields for YAML (common/config_fields.h)

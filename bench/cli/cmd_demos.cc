@@ -1,6 +1,7 @@
 // `mtpbench demos`: scripted-expert demonstration datasets.
 //   mtpbench demos --task PushCube --episodes 50 --out demos/PushCube [--seed-start 0] [--force]
 //   mtpbench demos --task RollBall --measure 200      # expert success rate, nothing written
+//   mtpbench demos --task LiftPegUpright --measure 200 --world configs/world/maniskill_grip.yaml
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -22,12 +23,14 @@ struct DemosArgs {
   int measure = 0;
   bool no_rgb = false;
   std::string device = "auto";
+  std::string world_file;  // WorldConfig YAML for --measure ("" = the default world)
 };
 
 // The 200-seed style measurement: success rate and mean episode length, no rendering.
 void Measure(const DemosArgs& a) {
   tasks::EnvConfig cfg;
   cfg.task = a.demo.task;
+  if (!a.world_file.empty()) ApplyYamlFile(a.world_file, &cfg.world);
   tasks::Env env(cfg, nullptr);
   ProgressBar bar("expert " + env.task().name(), a.measure);
   int ok = 0;
@@ -51,6 +54,7 @@ void Measure(const DemosArgs& a) {
                       {"seed_start", a.demo.seed_start},
                       {"episodes", a.measure},
                       {"action_noise", a.demo.action_noise},
+                      {"world", a.world_file.empty() ? "default" : a.world_file},
                       {"success_rate", static_cast<double>(ok) / a.measure},
                       {"mean_steps_to_success", ok ? steps / ok : 0.0},
                       {"max_episode_steps", env.max_episode_steps()},
@@ -108,7 +112,13 @@ void AddDemosCommand(CLI::App& app) {
   cmd->add_option("--device", args->device, "render device: auto, software or an EGL index");
   cmd->add_option("--measure", args->measure,
                   "run the expert on this many seeds and print its success rate; writes nothing");
+  cmd->add_option("--world", args->world_file,
+                  "with --measure: world settings (YAML of WorldConfig fields, e.g. "
+                  "configs/world/maniskill_grip.yaml); datasets are always made in the default "
+                  "world, which replay and training assume");
   cmd->callback([args] {
+    if (!args->world_file.empty() && args->measure <= 0)
+      throw InputError("demos: --world is only accepted with --measure N");
     if (args->measure <= 0 && args->demo.out_dir.empty())
       throw InputError("demos: --out is required (or --measure N)");
     Run(*args);

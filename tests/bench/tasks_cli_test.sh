@@ -27,6 +27,17 @@ expect_error 2 "known tasks: $tasks" \
   "$BIN" demos --task PushCubes --episodes 1 --out "$TMP/x" --no-rgb
 expect_error 2 "seed-start" "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --seed-start 10000 --no-rgb
 
+# --world: measurement only; a bad world field is named; the measurement reports its world.
+expect_error 2 "only accepted with --measure" \
+  "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --no-rgb --world "$TMP/w.yaml"
+echo "finger_patch_radius: -1" >"$TMP/w.yaml"
+expect_error 2 "finger_patch_radius" "$BIN" demos --task PushCube --measure 1 --world "$TMP/w.yaml"
+echo "finger_patch_radius: 0.1" >"$TMP/w.yaml"
+if ! "$BIN" demos --task PushCube --measure 2 --world "$TMP/w.yaml" >"$TMP/out" 2>"$TMP/err" ||
+   ! grep -q '"world":"'"$TMP/w.yaml"'"' "$TMP/out"; then
+  echo "FAIL: demos --measure --world"; cat "$TMP/out" "$TMP/err"; fail=1
+fi
+
 # A small dataset (no images, so no EGL needed), then replay it.
 if ! "$BIN" demos --task PushCube --episodes 2 --out "$TMP/d" --no-rgb >"$TMP/out" 2>"$TMP/err"; then
   echo "FAIL: demos"; cat "$TMP/err"; fail=1

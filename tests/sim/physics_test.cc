@@ -321,6 +321,15 @@ TEST(Physics, BadInputIsRejected) {
   WorldConfig cfg;
   cfg.sim_freq = 0;
   EXPECT_THROW(World w(cfg), InputError);
+  WorldConfig torsion;
+  torsion.finger_patch_radius = -0.1;
+  try {
+    World w(torsion);
+    FAIL() << "negative patch radius accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("world.finger_patch_radius"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Physics, MalformedUrdfNamesTheFile) {
