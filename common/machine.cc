@@ -1,6 +1,7 @@
 #include "common/machine.h"
 
 #include <dlfcn.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -46,6 +47,12 @@ MachineInfo CurrentMachine() {
   m.cores = static_cast<int>(std::thread::hardware_concurrency());
   m.blas = LoadedBlas();
   return m;
+}
+
+bool KeepLargeAllocationsInHeap() {
+  const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
+  const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+  return mmap_ok && trim_ok;
 }
 
 }  // namespace mtp

@@ -21,4 +21,14 @@ MachineInfo CurrentMachine();
 // first BLAS in /proc/self/maps), or "none loaded".
 std::string LoadedBlas();
 
+// Keeps large blocks in the process's heap: glibc serves every allocation above its mmap
+// threshold (at most 32 MB dynamically) with a fresh mmap and returns it with munmap, and trims
+// the heap's top once 2x that is free. libtorch's activations and gradients of a training step
+// are such blocks (MTP's batch of 32 x 8 flows: 30-70 MB), so every step faulted in and zeroed
+// them again. This sets glibc's mmap threshold to 256 MB and its trim threshold to 1 GB.
+// Measured: MTP's cpu training step 434 -> 108 ms, FP's unchanged (docs/policy.md). Allocation
+// placement never changes a result. Returns false if glibc refused a setting (the process
+// then runs with glibc's defaults).
+bool KeepLargeAllocationsInHeap();
+
 }  // namespace mtp

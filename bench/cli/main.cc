@@ -9,8 +9,11 @@
 
 #include "bench/cli/commands.h"
 #include "common/error.h"
+#include "common/machine.h"
 
 int main(int argc, char** argv) {
+  // Before any allocation of note (see common/machine.h: 4x faster MTP training steps).
+  const bool heap_tuned = mtp::KeepLargeAllocationsInHeap();
   CLI::App app{"mtpbench: simulation benchmark harness for visuomotor robot policies"};
   app.require_subcommand(1);
   std::string log_level = "info";
@@ -35,6 +38,8 @@ int main(int argc, char** argv) {
 
   spdlog::set_pattern("[%H:%M:%S] [%^%l%$] %v");
   spdlog::set_default_logger(spdlog::stderr_color_mt("mtpbench"));
+  // (Refused under the address sanitizer's allocator, for one.)
+  if (!heap_tuned) spdlog::debug("malloc settings refused; training steps may be slower");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

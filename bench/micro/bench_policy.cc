@@ -432,6 +432,11 @@ void Register() {
 }  // namespace mtp::policy
 
 int main(int argc, char** argv) {
+  // As mtpbench does (common/machine.h); MTP_BENCH_GLIBC_HEAP=1 keeps glibc's defaults, to
+  // measure what the setting buys.
+  const char* glibc_heap = std::getenv("MTP_BENCH_GLIBC_HEAP");
+  const bool keep_default = glibc_heap != nullptr && std::string(glibc_heap) == "1";
+  const bool tuned = !keep_default && mtp::KeepLargeAllocationsInHeap();
   try {
     mtp::policy::Register();
   } catch (const std::exception& e) {
@@ -441,6 +446,7 @@ int main(int argc, char** argv) {
   // Which BLAS libtorch calls (the reference BLAS is ~5x slower than OpenBLAS for the U-Net).
   benchmark::AddCustomContext("blas", mtp::LoadedBlas());
   benchmark::AddCustomContext("torch_threads", std::to_string(at::get_num_threads()));
+  benchmark::AddCustomContext("heap", tuned ? "large blocks kept in the heap" : "glibc defaults");
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

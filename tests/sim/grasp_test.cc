@@ -20,7 +20,7 @@ constexpr double kHalfLength = 0.12;
 constexpr double kHalfWidth = 0.025;
 
 struct GraspRun {
-  double max_slip_deg = 0;  // largest change of the peg's angle relative to the hand
+  double max_slip_deg = 0;   // largest change of the peg's angle relative to the hand
   double hand_turn_deg = 0;  // how far the hand turned
   double peg_lift_m = 0;     // peg height gained (it stayed in the grip)
 };
@@ -44,10 +44,12 @@ GraspRun GraspLiftTurn(double patch_radius, double offset, const std::string& ur
   const ActorId peg = world.AddActor(spec);
   auto ctrl = MakeController("pd_ee_delta_pose");
   const Pose base = robot.base_pose();
-  // Moves the TCP toward `goal` (world) with the hand's rotation command `rot` (rad per step / 0.1).
+  // Moves the TCP toward `goal` (world) with the hand's rotation command `rot` (rad per step /
+  // 0.1).
   auto step = [&](const Eigen::Vector3d& goal, const Eigen::Vector3d& rot, double gripper) {
     Eigen::VectorXd a(7);
-    a.head<3>() = (base.Inverse().ToIsometry() * goal - (base.Inverse() * robot.tcp_pose()).p) / 0.1;
+    a.head<3>() =
+        (base.Inverse().ToIsometry() * goal - (base.Inverse() * robot.tcp_pose()).p) / 0.1;
     a.segment<3>(3) = rot;
     a[6] = gripper;
     ctrl->SetAction(a.cwiseMax(-1).cwiseMin(1), robot);
@@ -118,8 +120,8 @@ TEST(GraspTest, FrankaFingerPadsHaveThePublishedGeometry) {
     for (const auto& g : cols) {
       const Eigen::Matrix3d r = g.local.q.toRotationMatrix();
       const double extent_y = r.row(1).cwiseAbs().dot(g.shape.size);  // half extent along y
-      const double reach = link == model.left_finger_link ? g.local.p.y() - extent_y
-                                                          : -(g.local.p.y() + extent_y);
+      const double reach =
+          link == model.left_finger_link ? g.local.p.y() - extent_y : -(g.local.p.y() + extent_y);
       EXPECT_GE(reach, -1e-4) << model.links[link].name;
     }
   }
