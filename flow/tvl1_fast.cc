@@ -131,15 +131,6 @@ MTP_CLONES void MedianPlane3(const float* src, int w, int h, int stride, float* 
   MedianPlane<3>(src, w, h, stride, dst);
 }
 
-// Keys cubic convolution weights (a = -0.5, Catmull-Rom, as in the IPOL TV-L1) for offset t.
-MTP_INLINE void CubicWeights(float t, float* w) {
-  const float t2 = t * t, t3 = t2 * t;
-  w[0] = -0.5f * t3 + t2 - 0.5f * t;
-  w[1] = 1.5f * t3 - 2.5f * t2 + 1.0f;
-  w[2] = -1.5f * t3 + 2.0f * t2 + 0.5f * t;
-  w[3] = 0.5f * t3 - 0.5f * t2;
-}
-
 // Everything one dual/primal iteration reads and writes (planes share one stride).
 struct IterateArgs {
   int w, h, stride;
@@ -241,25 +232,54 @@ MTP_CLONES void IterateNoError(const IterateArgs& a) { IterateImpl<false>(a); }
 // Everything the warping step reads and writes. `packed` holds (I1, I1x, I1y, 0) per pixel,
 // row stride 4 * stride, with a replicated 1-px border (columns -1 and w, rows -1 and h): one
 // 16-byte load fetches a tap of all three images, and the taps of a point inside the image
-// need no clamping.
+// need no clamping. `rows` is scratch for one image row (WarpScratchFloats(stride) floats).
 struct WarpArgs {
   int w, h, stride;
   const float *i0, *packed, *u1, *u2;
   float *ix, *iy, *inv_grad, *rho_c;
+  float* rows;
 };
 
+// Scratch of the row passes: 8 weight rows, the tap offsets, the inside mask and the warped
+// I1 of one row.
+constexpr int kWarpScratchRows = 11;
+
 typedef float V4 __attribute__((vector_size(16)));
+typedef std::int32_t I8 __attribute__((vector_size(32)));
 MTP_INLINE V4 Load4(const float* p) {
   V4 v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+MTP_INLINE I8 Splat8(std::int32_t v) { return I8{v, v, v, v, v, v, v, v}; }
+MTP_INLINE V8 Splat8(float v) { return V8{v, v, v, v, v, v, v, v}; }
 
+// Each row is warped in three passes so that the per-pixel arithmetic runs on 8 pixels at once
+// and only the tap gathering stays per pixel: (1) positions, weights, tap offsets and the
+// inside mask; (2) per pixel, the 16 (or 4) packed taps weighted into (I1, I1x, I1y); (3) the
+// linearisation of the data term. A point outside the image is gathered at (0, 0) (valid
+// memory) and masked to "no data term" in pass 3; the comparisons are written so that a NaN
+// position counts as outside. Passes 1 and 3 run up to the row's padding (multiple of 8
+// columns; columns >= w come out as "outside", so the work planes stay zero there).
 template <bool kCubic>
 MTP_INLINE void WarpImpl(const WarpArgs& a) {
   const int w = a.w, h = a.h, s = a.stride, s4 = 4 * a.stride;
-  const float xmax = w - 1.0f, ymax = h - 1.0f;
+  const int wv = RoundUp(w, 8);
   const float* __restrict P = a.packed;
+  float* __restrict wx0 = a.rows;
+  float* __restrict wx1 = wx0 + s;
+  float* __restrict wx2 = wx1 + s;
+  float* __restrict wx3 = wx2 + s;
+  float* __restrict wy0 = wx3 + s;
+  float* __restrict wy1 = wy0 + s;
+  float* __restrict wy2 = wy1 + s;
+  float* __restrict wy3 = wy2 + s;
+  std::int32_t* __restrict off = reinterpret_cast<std::int32_t*>(wy3 + s);
+  float* __restrict inside = wy3 + 2 * s;
+  float* __restrict warped = wy3 + 3 * s;
+  const V8 zero = Splat8(0.0f), one = Splat8(1.0f), xmax = Splat8(w - 1.0f);
+  const V8 ymax = Splat8(h - 1.0f), min_grad = Splat8(kMinGrad);
+  const I8 lane{0, 1, 2, 3, 4, 5, 6, 7}, last_x0 = Splat8(w - 2), last_y0 = Splat8(h - 2);
   for (int y = 0; y < h; ++y) {
     const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * s;
     const float* __restrict u1 = a.u1 + o;
@@ -269,37 +289,73 @@ MTP_INLINE void WarpImpl(const WarpArgs& a) {
     float* __restrict iy = a.iy + o;
     float* __restrict ig = a.inv_grad + o;
     float* __restrict rc = a.rho_c + o;
-    for (int x = 0; x < w; ++x) {
-      const float xw = x + u1[x], yw = y + u2[x];
-      if (!(xw >= 0 && xw <= xmax && yw >= 0 && yw <= ymax)) {
-        ix[x] = iy[x] = ig[x] = rc[x] = 0.0f;  // leaves the image: no data term
-        continue;
-      }
-      const int x0 = std::min(static_cast<int>(xw), w - 2);
-      const int y0 = std::min(static_cast<int>(yw), h - 2);
-      const float fx = xw - x0, fy = yw - y0;
-      V4 acc;
+    for (int x = 0; x < wv; x += 8) {
+      const I8 xi = lane + x;
+      const V8 xw = __builtin_convertvector(xi, V8) + Load8(u1 + x);
+      const V8 yw = static_cast<float>(y) + Load8(u2 + x);
+      const I8 in = (xw >= zero) & (xw <= xmax) & (yw >= zero) & (yw <= ymax) & (xi < w);
+      const V8 xc = in ? xw : zero, yc = in ? yw : zero;
+      I8 x0 = __builtin_convertvector(xc, I8), y0 = __builtin_convertvector(yc, I8);
+      x0 = x0 < last_x0 ? x0 : last_x0;
+      y0 = y0 < last_y0 ? y0 : last_y0;
+      const V8 fx = xc - __builtin_convertvector(x0, V8);
+      const V8 fy = yc - __builtin_convertvector(y0, V8);
+      Store8(inside + x, in ? one : zero);
+      I8 tap;
       if constexpr (kCubic) {
-        float wx[4], wy[4];
-        CubicWeights(fx, wx);
-        CubicWeights(fy, wy);
-        const float* r = P + static_cast<std::ptrdiff_t>(y0 - 1) * s4 + 4 * (x0 - 1);
-        acc = V4{0, 0, 0, 0};
-        for (int j = 0; j < 4; ++j, r += s4)
-          acc += wy[j] * (wx[0] * Load4(r) + wx[1] * Load4(r + 4) + wx[2] * Load4(r + 8) +
-                          wx[3] * Load4(r + 12));
+        // Keys cubic convolution weights (a = -0.5, Catmull-Rom, as in the IPOL TV-L1).
+        const V8 x2 = fx * fx, x3 = x2 * fx, y2 = fy * fy, y3 = y2 * fy;
+        Store8(wx0 + x, -0.5f * x3 + x2 - 0.5f * fx);
+        Store8(wx1 + x, 1.5f * x3 - 2.5f * x2 + 1.0f);
+        Store8(wx2 + x, -1.5f * x3 + 2.0f * x2 + 0.5f * fx);
+        Store8(wx3 + x, 0.5f * x3 - 0.5f * x2);
+        Store8(wy0 + x, -0.5f * y3 + y2 - 0.5f * fy);
+        Store8(wy1 + x, 1.5f * y3 - 2.5f * y2 + 1.0f);
+        Store8(wy2 + x, -1.5f * y3 + 2.0f * y2 + 0.5f * fy);
+        Store8(wy3 + x, 0.5f * y3 - 0.5f * y2);
+        tap = (y0 - 1) * s4 + 4 * (x0 - 1);
       } else {
-        const float* r = P + static_cast<std::ptrdiff_t>(y0) * s4 + 4 * x0;
-        const V4 top = Load4(r) + fx * (Load4(r + 4) - Load4(r));
-        const V4 bot = Load4(r + s4) + fx * (Load4(r + s4 + 4) - Load4(r + s4));
-        acc = top + fy * (bot - top);
+        Store8(wx0 + x, 1.0f - fx);
+        Store8(wx1 + x, fx);
+        Store8(wy0 + x, 1.0f - fy);
+        Store8(wy1 + x, fy);
+        tap = y0 * s4 + 4 * x0;
       }
-      const float v = acc[0], gx = acc[1], gy = acc[2];
-      const float g = gx * gx + gy * gy;
-      ix[x] = gx;
-      iy[x] = gy;
-      ig[x] = g > kMinGrad ? 1.0f / g : 0.0f;
-      rc[x] = v - gx * u1[x] - gy * u2[x] - i0[x];
+      std::memcpy(off + x, &tap, sizeof tap);
+    }
+    for (int x = 0; x < wv; ++x) {
+      const float* r0 = P + off[x];
+      const float* r1 = r0 + s4;
+      V4 t;
+      if constexpr (kCubic) {
+        const float* r2 = r1 + s4;
+        const float* r3 = r2 + s4;
+        const float a0 = wx0[x], a1 = wx1[x], a2 = wx2[x], a3 = wx3[x];
+        t = wy0[x] *
+                (a0 * Load4(r0) + a1 * Load4(r0 + 4) + a2 * Load4(r0 + 8) + a3 * Load4(r0 + 12)) +
+            wy1[x] *
+                (a0 * Load4(r1) + a1 * Load4(r1 + 4) + a2 * Load4(r1 + 8) + a3 * Load4(r1 + 12)) +
+            wy2[x] *
+                (a0 * Load4(r2) + a1 * Load4(r2 + 4) + a2 * Load4(r2 + 8) + a3 * Load4(r2 + 12)) +
+            wy3[x] *
+                (a0 * Load4(r3) + a1 * Load4(r3 + 4) + a2 * Load4(r3 + 8) + a3 * Load4(r3 + 12));
+      } else {
+        t = wy0[x] * (wx0[x] * Load4(r0) + wx1[x] * Load4(r0 + 4)) +
+            wy1[x] * (wx0[x] * Load4(r1) + wx1[x] * Load4(r1 + 4));
+      }
+      warped[x] = t[0];
+      ix[x] = t[1];
+      iy[x] = t[2];
+    }
+    for (int x = 0; x < wv; x += 8) {
+      const I8 in = Load8(inside + x) != zero;
+      const V8 gx = in ? Load8(ix + x) : zero, gy = in ? Load8(iy + x) : zero;
+      const V8 g = gx * gx + gy * gy;
+      Store8(ix + x, gx);
+      Store8(iy + x, gy);
+      Store8(ig + x, g > min_grad ? 1.0f / g : zero);
+      const V8 r = Load8(warped + x) - gx * Load8(u1 + x) - gy * Load8(u2 + x) - Load8(i0 + x);
+      Store8(rc + x, in ? r : zero);
     }
   }
 }
@@ -340,6 +396,40 @@ void FastConfig::Validate(const std::string& where) const {
   Require(f.check_every >= 1, w + "check_every", ">= 1", f.check_every);
   Require(f.median_filtering == 1 || f.median_filtering == 3 || f.median_filtering == 5,
           w + "median_filtering", "1, 3 or 5", f.median_filtering);
+}
+
+FastTvl1::Axis FastTvl1::MakeAxis(int n, int m) {
+  Axis a;
+  const float ratio = static_cast<float>(n) / m;
+  for (int k = 0; k < m; ++k) {
+    const float src = std::clamp((k + 0.5f) * ratio - 0.5f, 0.0f, n - 1.0f);
+    const int i0 = std::min(static_cast<int>(src), n - 2);
+    a.i0.push_back(i0);
+    a.f.push_back(src - i0);
+  }
+  return a;
+}
+
+// Bilinear resampling of a plane by the precomputed axes, times `scale`: per target row, the
+// vertical interpolation of the two source rows (a contiguous loop), then the horizontal one
+// by table. The row buffer is the warping scratch (free outside Warp).
+void FastTvl1::Resample(const float* src, int src_w, const Axis& ax, const Axis& ay, float scale,
+                        float* dst) {
+  const int s = stride_, dw = static_cast<int>(ax.i0.size()), dh = static_cast<int>(ay.i0.size());
+  float* __restrict row = warp_rows_.data();
+  const int* __restrict xi = ax.i0.data();
+  const float* __restrict xf = ax.f.data();
+  for (int y = 0; y < dh; ++y) {
+    const float* __restrict r0 = src + static_cast<std::ptrdiff_t>(ay.i0[y]) * s;
+    const float* __restrict r1 = r0 + s;
+    const float fy = ay.f[y];
+    for (int x = 0; x < src_w; ++x) row[x] = r0[x] + fy * (r1[x] - r0[x]);
+    float* __restrict out = dst + static_cast<std::ptrdiff_t>(y) * s;
+    for (int x = 0; x < dw; ++x) {
+      const float a = row[xi[x]], b = row[xi[x] + 1];
+      out[x] = scale * (a + xf[x] * (b - a));
+    }
+  }
 }
 
 FastTvl1::FastTvl1(const FastConfig& config) : config_(config) { config.Validate("flow.fast"); }
@@ -389,13 +479,22 @@ void FastTvl1::Allocate(int width, int height) {
     next += 4;
     L.packed = slot + 4 * (kGuardRows * stride_ + kPad);
   }
+  for (std::size_t l = 1; l < sizes.size(); ++l) {
+    Level& fine = levels_[l - 1];
+    Level& coarse = levels_[l];
+    coarse.down_x = MakeAxis(fine.w, coarse.w);
+    coarse.down_y = MakeAxis(fine.h, coarse.h);
+    fine.up_x = MakeAxis(coarse.w, fine.w);
+    fine.up_y = MakeAxis(coarse.h, fine.h);
+  }
   for (Plane* p : {&ix_, &iy_, &inv_grad_, &rho_c_, &p11_, &p12_, &p21_, &p22_, &m1_, &m2_, &tmp_})
     *p = plane(width, height);
+  warp_rows_.assign(static_cast<std::size_t>(kWarpScratchRows) * stride_, 0.0f);
 }
 
 // Separable Gaussian blur (sigma from the IPOL paper: 0.6 sqrt(1/step^2 - 1)) followed by
 // bilinear resampling at pixel centres.
-void FastTvl1::Downsample(const Plane& src, Plane* dst) {
+void FastTvl1::Downsample(const Plane& src, const Level& dst_level, Plane* dst) {
   const float ratio_x = static_cast<float>(src.w) / dst->w;
   const float ratio_y = static_cast<float>(src.h) / dst->h;
   const float step = 1.0f / std::max(ratio_x, ratio_y);
@@ -431,22 +530,7 @@ void FastTvl1::Downsample(const Plane& src, Plane* dst) {
       for (int x = 0; x < src.w; ++x) out[x] += kv * in[x];
     }
   }
-  for (int y = 0; y < dst->h; ++y) {
-    const float sy = std::clamp((y + 0.5f) * ratio_y - 0.5f, 0.0f, src.h - 1.0f);
-    const int y0 = std::min(static_cast<int>(sy), src.h - 2);
-    const float fy = sy - y0;
-    const float* r0 = tmp_.data + y0 * s;
-    const float* r1 = r0 + s;
-    float* out = dst->data + y * s;
-    for (int x = 0; x < dst->w; ++x) {
-      const float sx = std::clamp((x + 0.5f) * ratio_x - 0.5f, 0.0f, src.w - 1.0f);
-      const int x0 = std::min(static_cast<int>(sx), src.w - 2);
-      const float fx = sx - x0;
-      const float a = r0[x0] + fx * (r0[x0 + 1] - r0[x0]);
-      const float b = r1[x0] + fx * (r1[x0 + 1] - r1[x0]);
-      out[x] = a + fy * (b - a);
-    }
-  }
+  Resample(tmp_.data, src.w, dst_level.down_x, dst_level.down_y, 1.0f, dst->data);
 }
 
 // Centred differences, one-sided halves at the border (OpenCV's centeredGradient).
@@ -467,8 +551,8 @@ void FastTvl1::Gradient(const Plane& src, Plane* dx, Plane* dy) {
 
 void FastTvl1::BuildPyramid() {
   for (std::size_t l = 1; l < levels_.size(); ++l) {
-    Downsample(levels_[l - 1].i0, &levels_[l].i0);
-    Downsample(levels_[l - 1].i1, &levels_[l].i1);
+    Downsample(levels_[l - 1].i0, levels_[l], &levels_[l].i0);
+    Downsample(levels_[l - 1].i1, levels_[l], &levels_[l].i1);
   }
   for (Level& L : levels_) {
     Gradient(L.i1, &L.i1x, &L.i1y);
@@ -478,39 +562,18 @@ void FastTvl1::BuildPyramid() {
 
 // Bilinear zoom of the coarse flow to the fine level, scaled by the size ratio.
 void FastTvl1::Upsample(const Level& coarse, Level* fine) {
-  const int s = stride_;
-  const float rx = static_cast<float>(coarse.w) / fine->w;
-  const float ry = static_cast<float>(coarse.h) / fine->h;
-  const float gx = 1.0f / rx, gy = 1.0f / ry;
-  for (int y = 0; y < fine->h; ++y) {
-    const float sy = std::clamp((y + 0.5f) * ry - 0.5f, 0.0f, coarse.h - 1.0f);
-    const int y0 = std::min(static_cast<int>(sy), coarse.h - 2);
-    const float fy = sy - y0;
-    const float* a1 = coarse.u1.data + y0 * s;
-    const float* a2 = coarse.u2.data + y0 * s;
-    float* o1 = fine->u1.data + y * s;
-    float* o2 = fine->u2.data + y * s;
-    for (int x = 0; x < fine->w; ++x) {
-      const float sx = std::clamp((x + 0.5f) * rx - 0.5f, 0.0f, coarse.w - 1.0f);
-      const int x0 = std::min(static_cast<int>(sx), coarse.w - 2);
-      const float fx = sx - x0;
-      auto bil = [&](const float* r) {
-        const float t = r[x0] + fx * (r[x0 + 1] - r[x0]);
-        const float b = r[x0 + s] + fx * (r[x0 + s + 1] - r[x0 + s]);
-        return t + fy * (b - t);
-      };
-      o1[x] = gx * bil(a1);
-      o2[x] = gy * bil(a2);
-    }
-  }
+  Resample(coarse.u1.data, coarse.w, fine->up_x, fine->up_y, static_cast<float>(fine->w) / coarse.w,
+           fine->u1.data);
+  Resample(coarse.u2.data, coarse.w, fine->up_x, fine->up_y, static_cast<float>(fine->h) / coarse.h,
+           fine->u2.data);
 }
 
 // Warps I1 and its gradient by the current flow and linearises the data term around it:
 // rho(u) = rho_c + I1x u1 + I1y u2, with inv_grad = 1 / |grad I1|^2 (0 where there is no
 // gradient or the warped point leaves the image).
 void FastTvl1::Warp(const Level& L) {
-  const WarpArgs a{L.w,       L.h,      stride_,  L.i0.data,      L.packed,   L.u1.data,
-                   L.u2.data, ix_.data, iy_.data, inv_grad_.data, rho_c_.data};
+  const WarpArgs a{L.w,       L.h,      stride_,  L.i0.data,      L.packed,    L.u1.data,
+                   L.u2.data, ix_.data, iy_.data, inv_grad_.data, rho_c_.data, warp_rows_.data()};
   if (config_.bicubic) {
     WarpCubic(a);
   } else {
@@ -551,28 +614,12 @@ void FastTvl1::UpsampleDual(const Level& coarse, const Level& fine) {
   const int s = stride_;
   Plane* dual[4] = {&p11_, &p12_, &p21_, &p22_};
   Plane* temp[4] = {&ix_, &iy_, &inv_grad_, &rho_c_};  // free between levels
-  const float rx = static_cast<float>(coarse.w) / fine.w;
-  const float ry = static_cast<float>(coarse.h) / fine.h;
   for (int k = 0; k < 4; ++k)
     for (int y = 0; y < coarse.h; ++y)
       std::memcpy(temp[k]->data + y * s, dual[k]->data + y * s, sizeof(float) * coarse.w);
   ResetDual(fine);  // zero, guards included; the interior is rewritten below
   for (int k = 0; k < 4; ++k) {
-    for (int y = 0; y < fine.h; ++y) {
-      const float sy = std::clamp((y + 0.5f) * ry - 0.5f, 0.0f, coarse.h - 1.0f);
-      const int y0 = std::min(static_cast<int>(sy), coarse.h - 2);
-      const float fy = sy - y0;
-      const float* r = temp[k]->data + y0 * s;
-      float* out = dual[k]->data + y * s;
-      for (int x = 0; x < fine.w; ++x) {
-        const float sx = std::clamp((x + 0.5f) * rx - 0.5f, 0.0f, coarse.w - 1.0f);
-        const int x0 = std::min(static_cast<int>(sx), coarse.w - 2);
-        const float fx = sx - x0;
-        const float t = r[x0] + fx * (r[x0 + 1] - r[x0]);
-        const float b = r[x0 + s] + fx * (r[x0 + s + 1] - r[x0 + s]);
-        out[x] = t + fy * (b - t);
-      }
-    }
+    Resample(temp[k]->data, coarse.w, fine.up_x, fine.up_y, 1.0f, dual[k]->data);
     const bool first_component = (k % 2) == 0;  // p11, p21: x components
     if (first_component) {
       for (int y = 0; y < fine.h; ++y) dual[k]->data[y * s + fine.w - 1] = 0.0f;

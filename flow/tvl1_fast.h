@@ -44,15 +44,26 @@ class FastTvl1 {
     float* data = nullptr;  // pixel (0, 0); rows at data + y * stride, guard row/col around
     int w = 0, h = 0;
   };
+  // Bilinear sampling positions along one axis from an n-pixel source to an m-pixel target
+  // (pixel centres aligned): source pixel i0[k] and i0[k] + 1, weight f[k] on the second.
+  struct Axis {
+    std::vector<int> i0;
+    std::vector<float> f;
+  };
   struct Level {
     int w = 0, h = 0;
     Plane i0, i1, i1x, i1y, u1, u2;
     float* packed = nullptr;  // (I1, I1x, I1y, 0) per pixel, row stride 4 * stride
+    Axis down_x, down_y;      // from the finer level (l - 1) to this one; empty at level 0
+    Axis up_x, up_y;          // from the coarser level (l + 1) to this one; empty at the top
   };
 
+  static Axis MakeAxis(int n, int m);
   void Allocate(int width, int height);
   void BuildPyramid();
-  void Downsample(const Plane& src, Plane* dst);
+  void Downsample(const Plane& src, const Level& dst_level, Plane* dst);
+  void Resample(const float* src, int src_w, const Axis& ax, const Axis& ay, float scale,
+                float* dst);
   void Gradient(const Plane& src, Plane* dx, Plane* dy);
   void Upsample(const Level& coarse, Level* fine);
   void Warp(const Level& level);
@@ -66,7 +77,8 @@ class FastTvl1 {
   std::vector<Level> levels_;
   // Full-resolution work planes reused by every level.
   Plane ix_, iy_, inv_grad_, rho_c_, p11_, p12_, p21_, p22_, m1_, m2_, tmp_;
-  cv::Mat gray_;  // float grey conversion buffer
+  std::vector<float> warp_rows_;  // per-row scratch of the warping passes
+  cv::Mat gray_;                  // float grey conversion buffer
   int last_iterations_ = 0;
   double last_full_res_iterations_ = 0;
 };
