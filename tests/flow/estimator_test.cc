@@ -50,6 +50,26 @@ TEST(FlowEstimatorTest, SubPixelTranslationRecoveredByTvl1AndFast) {
   }
 }
 
+// The warping works on 8 pixels at a time up to the row's padding; sides that are not a
+// multiple of 8 (here every pyramid level) and both interpolations must still give the exact
+// translation, and points pushed out of the image must not disturb the interior.
+TEST(FlowEstimatorTest, FastRecoversTranslationAtSidesThatAreNotMultiplesOf8) {
+  for (const int size : {77, 101}) {
+    for (const bool bicubic : {true, false}) {
+      FastConfig c;
+      c.bicubic = bicubic;
+      FastTvl1 fast(c);
+      const FlowPair p = MakeSyntheticPair(Translation(1.3, -0.6), size, 9);
+      cv::Mat f;
+      fast.Compute(p.prev, p.next, &f);
+      ASSERT_EQ(f.size(), p.prev.size());
+      EXPECT_LT(MeanEndPointError(f, p.truth, {}, 8), bicubic ? 0.1 : 0.15)
+          << size << " px, bicubic " << bicubic;
+      EXPECT_TRUE(cv::checkRange(f)) << size << " px, bicubic " << bicubic;
+    }
+  }
+}
+
 // Fixed pairs: the synthetic standard motions at 128 px and the rendered expert-rollout pairs
 // of tests/data/flow (renderer ground truth): fast's mean EPE is at most 1.1x tvl1's.
 TEST(FlowEstimatorTest, FastWithinTenPercentOfTvl1) {
@@ -171,9 +191,9 @@ TEST(FlowConfigTest, CanonicalTextAndHashOfTheDefaultsArePinned) {
   c.method = "fast";
   EXPECT_EQ(CanonicalFlowParams(c),
             "fast:tau=0.25;lambda=0.14999999999999999;theta=0.29999999999999999;scales=5;"
-            "scale_step=0.59999999999999998;min_size=32;warps=4;iterations=30;epsilon=0.01;"
-            "check_every=10;median_filtering=3;bicubic=1;upsample_dual=1;");
-  EXPECT_EQ(FlowParamsHash(c), 0x4eebb62bc5a0bc5eull);
+            "scale_step=0.75;min_size=32;warps=3;iterations=30;epsilon=0.0094999999999999998;"
+            "check_every=5;median_filtering=1;bicubic=1;upsample_dual=1;");
+  EXPECT_EQ(FlowParamsHash(c), 0xccdfbd86919ed42dull);
   // The field table round-trips every block (YAML text -> the same canonical text).
   FlowConfig d =
       ReadFlowConfig(YAML::Load("{method: tvl1, tvl1: {warps: 3}, dis: {patch_size: 8}}"));
