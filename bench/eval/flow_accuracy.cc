@@ -294,12 +294,15 @@ std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAcc
     const double speedup = tvl1_ms / Median(all_of("fast", &FlowPairScore::ms));
     const double cpu_speedup = Median(all_of("tvl1", &FlowPairScore::cpu_ms)) /
                                Median(all_of("fast", &FlowPairScore::cpu_ms));
-    md << "\n**Target**: fast >= 20x faster than tvl1 at 128 px with EPE <= 1.1x "
-          "tvl1's on the rollout pairs. Measured here: "
+    // What this report measures: wall clock per pair with tvl1 on OpenCV's threads (all
+    // cores) and fast on one, so the bound is by wall clock, not thread for thread.
+    md << "\n**Target**: fast >= 40x faster than tvl1 by wall clock at 128 px (tvl1 on "
+          "OpenCV's threads, fast on one) with an EPE no worse than tvl1's on the rollout "
+          "pairs. Measured here: "
        << F(speedup, 1) << "x faster by wall clock (" << F(cpu_speedup, 1)
        << "x less CPU time), EPE ratio " << F(our / ref, 3) << " on the " << basis
-       << " pairs (valid pixels) -> "
-       << ((speedup >= 20 && our <= 1.1 * ref) ? "**met**" : "**not met**") << ".\n";
+       << " pairs (valid pixels) -> " << ((speedup >= 40 && our <= ref) ? "**met**" : "**not met**")
+       << ".\n";
   }
 
   for (const bool rollout_table : {false, true}) {
