@@ -3,17 +3,19 @@
 // The energy and scheme are those of OpenCV's DualTVL1OpticalFlow (Zach, Pock and Bischof 2007,
 // as written up by Sanchez, Meinhardt-Llopis and Facciolo, IPOL 2013): a coarse-to-fine image
 // pyramid; at each level a few warpings of the second image (bicubic or bilinear), each followed
-// by a median filter of the flow and the thresholding step + dual/primal iterations.
+// by an optional median filter of the flow and the thresholding step + dual/primal iterations.
 // What differs is the engineering, not the mathematics:
 //   - every buffer (pyramid, flow, dual variables, warped gradients) lives in one arena that is
 //     allocated when the image size changes and reused afterwards: no allocation per call;
 //   - one iteration (thresholding, divergence, primal update, forward gradient, dual update) is
 //     ONE sweep over the image, the dual update lagging one row behind the primal one, so the
 //     13 arrays it touches stay in L1/L2 and no intermediate (v, div p, grad u) is stored;
-//   - the loops are contiguous, branch-free float loops the compiler vectorises;
-//   - a tuned schedule for 64-256 px (FastConfig): pyramid step 0.6 down to 32 px, 4
-//     warpings of at most 30 iterations with an early stop on the RMS update, a 3x3
-//     sorting-network median, and the dual variables warm-started from the coarser level;
+//   - the loops are contiguous, branch-free float loops the compiler vectorises (the warping
+//     and resampling too: per-row passes over 8 pixels at a time, precomputed tables);
+//   - a tuned schedule for 64-256 px (FastConfig): pyramid step 0.75 down to 32 px, 3
+//     warpings of at most 30 iterations with an early stop on the RMS update tested every 5,
+//     no median filter (a 3x3 / 5x5 sorting-network median on request), and the dual
+//     variables warm-started from the coarser level;
 //   - no threads (a 128 px flow is too small to amortise a thread pool's wake-up).
 // Pixels whose warped position leaves the image contribute no data term (as OpenCV's zero
 // border does); the TV term fills them in.
