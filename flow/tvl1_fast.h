@@ -3,17 +3,19 @@
 // The energy and scheme are those of OpenCV's DualTVL1OpticalFlow (Zach, Pock and Bischof 2007,
 // as written up by Sanchez, Meinhardt-Llopis and Facciolo, IPOL 2013): a coarse-to-fine image
 // pyramid; at each level a few warpings of the second image (bicubic or bilinear), each followed
-// by a median filter of the flow and the thresholding step + dual/primal iterations.
+// by an optional median filter of the flow and the thresholding step + dual/primal iterations.
 // What differs is the engineering, not the mathematics:
 //   - every buffer (pyramid, flow, dual variables, warped gradients) lives in one arena that is
 //     allocated when the image size changes and reused afterwards: no allocation per call;
 //   - one iteration (thresholding, divergence, primal update, forward gradient, dual update) is
 //     ONE sweep over the image, the dual update lagging one row behind the primal one, so the
 //     13 arrays it touches stay in L1/L2 and no intermediate (v, div p, grad u) is stored;
-//   - the loops are contiguous, branch-free float loops the compiler vectorises;
-//   - a tuned schedule for 64-256 px (FastConfig): pyramid step 0.6 down to 32 px, 4
-//     warpings of at most 30 iterations with an early stop on the RMS update, a 3x3
-//     sorting-network median, and the dual variables warm-started from the coarser level;
+//   - the loops are contiguous, branch-free float loops the compiler vectorises (the warping
+//     and resampling too: per-row passes over 8 pixels at a time, precomputed tables);
+//   - a tuned schedule for 64-256 px (FastConfig): pyramid step 0.75 down to 32 px, 3
+//     warpings of at most 30 iterations with an early stop on the RMS update tested every 5,
+//     no median filter (a 3x3 / 5x5 sorting-network median on request), and the dual
+//     variables warm-started from the coarser level;
 //   - no threads (a 128 px flow is too small to amortise a thread pool's wake-up).
 // Pixels whose warped position leaves the image contribute no data term (as OpenCV's zero
 // border does); the TV term fills them in.
@@ -44,15 +46,26 @@ class FastTvl1 {
     float* data = nullptr;  // pixel (0, 0); rows at data + y * stride, guard row/col around
     int w = 0, h = 0;
   };
+  // Bilinear sampling positions along one axis from an n-pixel source to an m-pixel target
+  // (pixel centres aligned): source pixel i0[k] and i0[k] + 1, weight f[k] on the second.
+  struct Axis {
+    std::vector<int> i0;
+    std::vector<float> f;
+  };
   struct Level {
     int w = 0, h = 0;
     Plane i0, i1, i1x, i1y, u1, u2;
     float* packed = nullptr;  // (I1, I1x, I1y, 0) per pixel, row stride 4 * stride
+    Axis down_x, down_y;      // from the finer level (l - 1) to this one; empty at level 0
+    Axis up_x, up_y;          // from the coarser level (l + 1) to this one; empty at the top
   };
 
+  static Axis MakeAxis(int n, int m);
   void Allocate(int width, int height);
   void BuildPyramid();
-  void Downsample(const Plane& src, Plane* dst);
+  void Downsample(const Plane& src, const Level& dst_level, Plane* dst);
+  void Resample(const float* src, int src_w, const Axis& ax, const Axis& ay, float scale,
+                float* dst);
   void Gradient(const Plane& src, Plane* dx, Plane* dy);
   void Upsample(const Level& coarse, Level* fine);
   void Warp(const Level& level);
@@ -66,7 +79,8 @@ class FastTvl1 {
   std::vector<Level> levels_;
   // Full-resolution work planes reused by every level.
   Plane ix_, iy_, inv_grad_, rho_c_, p11_, p12_, p21_, p22_, m1_, m2_, tmp_;
-  cv::Mat gray_;  // float grey conversion buffer
+  std::vector<float> warp_rows_;  // per-row scratch of the warping passes
+  cv::Mat gray_;                  // float grey conversion buffer
   int last_iterations_ = 0;
   double last_full_res_iterations_ = 0;
 };
