@@ -203,10 +203,24 @@ const std::set<std::string>& SpeedOnlyKeys() {
   return kKeys;
 }
 
+namespace {
+// Whether a flattened key is part of IdentityText (see there).
+bool InIdentity(const PolicyConfig& config, const std::string& key) {
+  if (SpeedOnlyKeys().count(key)) return false;
+  static const std::string kFlow = "optical_flow.";
+  if (key.compare(0, kFlow.size(), kFlow) != 0) return true;
+  if (!config.HasTemporalStream()) return false;  // no flow input: its settings compute nothing
+  const std::string rest = key.substr(kFlow.size());
+  const size_t dot = rest.find('.');
+  // optical_flow.method, .steps, .clip_px; of the estimator blocks only the chosen method's.
+  return dot == std::string::npos || rest.substr(0, dot) == config.optical_flow.method;
+}
+}  // namespace
+
 std::string IdentityText(const PolicyConfig& config) {
   std::string text;
   for (const auto& [key, value] : FlattenConfig(config)) {
-    if (!SpeedOnlyKeys().count(key)) text += key + ": " + value + "\n";
+    if (InIdentity(config, key)) text += key + ": " + value + "\n";
   }
   return text;
 }

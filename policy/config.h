@@ -177,10 +177,12 @@ PolicyConfig BuildConfig(const ConfigLayers& layers);
 // caches, how often checkpoints and log lines are written ("section.key", as FlattenConfig).
 const std::set<std::string>& SpeedOnlyKeys();
 // What a config trains and samples: "section.key: value" lines of every field but
-// SpeedOnlyKeys(), sorted by key. Two configs with equal texts give the same weights
-// and the same actions; a suite's checkpoint names and the records' fingerprints hash it, so a
-// new speed-only field (or a new field at a default that keeps the old behaviour) leaves
-// existing checkpoints and records valid.
+// SpeedOnlyKeys() and the optical-flow settings the policy does not use (all of them without a
+// temporal stream; the blocks of the estimators other than optical_flow.method with one),
+// sorted by key. Two configs with equal texts give the same weights and the same actions; a
+// suite's checkpoint names and the records' fingerprints hash it, so a new speed-only field, a
+// new field at a default that keeps the old behaviour, or new defaults of an estimator a policy
+// does not run leave existing checkpoints and records valid.
 std::string IdentityText(const PolicyConfig& config);
 
 // configs/presets/<name>.yaml under ProjectRoot(); InputError listing the presets if missing.

@@ -72,6 +72,27 @@ TEST_F(SuiteStoreTest, NameChangesWithWhatIsTrainedNotWithHowFast) {
   EXPECT_NE(CheckpointPath(store_, more_demos, method_, "PushCube"), base);
 }
 
+// The optical-flow settings name a checkpoint only where the policy computes flow, and then
+// only the chosen estimator's: new defaults of `fast` rename MTP's checkpoints, not FP's, and
+// no policy's for a change to an estimator it does not run.
+TEST_F(SuiteStoreTest, OnlyTheFlowSettingsAPolicyUsesNameItsCheckpoint) {
+  const std::string fast_warps = "{optical_flow: {fast: {warps: 2}}}";
+  const std::string tvl1_warps = "{optical_flow: {tvl1: {warps: 2}}}";
+  SuiteMethod fp = method_;
+  const std::string fp_base = Path(fp);
+  fp.overrides_yaml = fast_warps;
+  EXPECT_EQ(Path(fp), fp_base);
+  SuiteMethod mtp = method_;
+  mtp.name = mtp.policy = "mtp";
+  const std::string mtp_base = Path(mtp);
+  mtp.overrides_yaml = tvl1_warps;
+  EXPECT_EQ(Path(mtp), mtp_base);
+  mtp.overrides_yaml = fast_warps;
+  EXPECT_NE(Path(mtp), mtp_base);
+  mtp.overrides_yaml = "{optical_flow: {clip_px: 10}}";
+  EXPECT_NE(Path(mtp), mtp_base);
+}
+
 TEST_F(SuiteStoreTest, ACheckpointNamedBeforeASpeedOnlyFieldExistedIsFoundByItsConfig) {
   const std::string canonical = Path(method_);
   // Its stored config lacks a speed-only field (as one written before that field existed) and
