@@ -26,9 +26,9 @@ std::string LoadedBlas();
 // the heap's top once 2x that is free. libtorch's activations and gradients of a training step
 // are such blocks (MTP's batch of 32 x 8 flows: 30-70 MB), so every step faulted in and zeroed
 // them again. This sets glibc's mmap threshold to 256 MB and its trim threshold to 1 GB.
-// Measured: MTP's cpu training step 434 -> 108 ms, FP's unchanged (docs/policy.md). Allocation
-// placement never changes a result. Returns false if glibc refused a setting (the process
-// then runs with glibc's defaults).
+// Measured (cpu preset, batch 32, two runs each way): MTP's training step 236-442 -> 104-111 ms,
+// FP's 102-172 -> 53 ms; the same losses and checkpoint tensors (docs/policy.md). Returns false
+// if glibc refused a setting (the process then runs with glibc's defaults).
 bool KeepLargeAllocationsInHeap();
 
 }  // namespace mtp

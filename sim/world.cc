@@ -32,7 +32,7 @@ btScalar AverageFriction(const btCollisionObject* a, const btCollisionObject* b)
   return 0.5 * (a->getFriction() + b->getFriction());
 }
 
-// Torsional ("spinning") friction of a contact point, as PhysX's torsional patch: a colliders'
+// Torsional ("spinning") friction of a contact point, as PhysX's torsional patch: a collider's
 // spinning friction holds its patch radius r (m; only the finger pads have one), and the
 // combined coefficient is r times the combined friction, so Bullet's bound on the spinning
 // impulse of a point, coefficient * normal impulse, is mu N r; summed over the manifold's points

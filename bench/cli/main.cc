@@ -12,7 +12,7 @@
 #include "common/machine.h"
 
 int main(int argc, char** argv) {
-  // Before any allocation of note (see common/machine.h: 4x faster MTP training steps).
+  // Before any allocation of note (common/machine.h: MTP's training steps 2-4x faster).
   const bool heap_tuned = mtp::KeepLargeAllocationsInHeap();
   CLI::App app{"mtpbench: simulation benchmark harness for visuomotor robot policies"};
   app.require_subcommand(1);

@@ -52,7 +52,7 @@ TEST(FlowEstimatorTest, SubPixelTranslationRecoveredByTvl1AndFast) {
 
 // The warping works on 8 pixels at a time up to the row's padding; sides that are not a
 // multiple of 8 (here every pyramid level) and both interpolations must still give the exact
-// translation, and points pushed out of the image must not disturb the interior.
+// translation away from the 8 px border (points pushed out of the image are masked there).
 TEST(FlowEstimatorTest, FastRecoversTranslationAtSidesThatAreNotMultiplesOf8) {
   for (const int size : {77, 101}) {
     for (const bool bicubic : {true, false}) {
