@@ -10,7 +10,7 @@ set(MTP_SLOW_TESTS mtp_test act_test policy_overfit_test policy_training_test
     policy_samplers_test cli.env_cli_test cli.eval_cli_test cli.render_cli_test
     cli.suite_mpi_test cli.tasks_cli_test cli.train_cli_test)
 set(MTP_EGL_TESTS distractor_visibility_test eval_rollout_test gt_flow_replay_test gt_flow_test
-    perturbation_test renderer_test world_render_test cli.eval_cli_test cli.render_cli_test
+    perturbation_test render_golden_test renderer_test world_render_test cli.eval_cli_test cli.render_cli_test
     cli.suite_mpi_test smoke.bench_render)
 
 # mtp_test_labels(NAME FOLDER_LABEL OUT): the label list of test binary or script NAME.
@@ -64,6 +64,8 @@ mtp_add_tests(sim mtp_sim)
 add_library(mtp_example_scene STATIC sim/render/example_scene.cc)
 target_link_libraries(mtp_example_scene PUBLIC mtp_sim)
 mtp_add_tests(sim/render "mtp_render;mtp_example_scene")
+# The golden-bytes test renders whole task episodes (the tasks' scenes, experts and conditions).
+target_link_libraries(render_golden_test PRIVATE mtp_tasks)
 mtp_add_tests(tasks mtp_tasks)
 mtp_add_tests(flow mtp_flow)
 mtp_add_tests(policy mtp_policy)
