@@ -13,7 +13,12 @@ namespace {
 constexpr double kMaxPivotX = 0.0;
 }  // namespace
 
-void LiftPegUprightExpert::Reset(const sim::World& /*world*/, std::mt19937_64& rng) {
+void LiftPegUprightExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
+  rigid_ = world.config().finger_patch_radius > 0;
+  if (rigid_) {
+    turn_.Reset(rng);
+    return;
+  }
   phase_ = Phase::kAbove;
   phase_steps_ = 0;
   approach_height_ = Uniform(rng, 0.045, 0.06);
@@ -24,6 +29,7 @@ void LiftPegUprightExpert::Reset(const sim::World& /*world*/, std::mt19937_64& r
 }
 
 Eigen::VectorXd LiftPegUprightExpert::Act(const sim::World& world) {
+  if (rigid_) return turn_.Act(world);
   const sim::Pose peg = world.ActorPose(task_.peg());
   const sim::Pose tcp = world.robot().tcp_pose();
   // The peg's -x end is grasped and lifted; its +x end is the pivot. (Lifting the +x end about

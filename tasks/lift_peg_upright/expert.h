@@ -13,18 +13,21 @@
 #pragma once
 
 #include "tasks/lift_peg_upright/lift_peg_upright.h"
+#include "tasks/lift_peg_upright/turn_expert.h"
 
 namespace mtp::tasks {
 
 class LiftPegUprightExpert : public Expert {
  public:
-  explicit LiftPegUprightExpert(const LiftPegUpright& task) : task_(task) {}
+  explicit LiftPegUprightExpert(const LiftPegUpright& task) : task_(task), turn_(task) {}
   void Reset(const sim::World& world, std::mt19937_64& rng) override;
   Eigen::VectorXd Act(const sim::World& world) override;
 
  private:
   enum class Phase { kAbove, kDescend, kClose, kDrag, kTilt, kRelease };
   const LiftPegUpright& task_;
+  LiftPegTurnExpert turn_;  // used when the grip holds torque
+  bool rigid_ = false;
   Phase phase_ = Phase::kAbove;
   int phase_steps_ = 0;
   double approach_height_ = 0.07;

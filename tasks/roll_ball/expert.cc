@@ -16,6 +16,13 @@ constexpr double kMinEdgeAngle = 0.02;
 // ~0.025 rad). The expert inverts it.
 constexpr double kEdgeBias = 0.017;
 constexpr double kEdgeSlope = 1.04;
+// The same maps under a grip with finger torsional friction (configs/world/maniskill_grip.yaml),
+// fitted over seeds 0..199 there: edge bias -0.0125, slope 1.045 (residual sd 0.044 rad, twice
+// the default grip's), push slope 0.64 (sd 0.029; the push map is not linear there: it
+// saturates beyond |theta| ~ 0.2).
+constexpr double kTorsionEdgeBias = -0.0125;
+constexpr double kTorsionEdgeSlope = 1.045;
+constexpr double kTorsionPushSlope = 0.64;
 // A finger that is still accelerating when it meets the ball scatters its direction most
 // (measured residual sd by run-up: 0.02 rad for >= 7.5 cm, 0.015 for pushes that start within
 // 2 cm, 0.047 rad for 4-6 cm). Run-ups the base shortens below kMinRunUp become pushes from
@@ -47,8 +54,12 @@ constexpr double kMinBaseDistance = 0.3;
 constexpr double kDetourBaseDistance = 0.34;
 }  // namespace
 
-void RollBallExpert::Reset(const sim::World& /*world*/, std::mt19937_64& rng) {
+void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   phase_ = Phase::kAbove;
+  const bool torsion = world.config().finger_patch_radius > 0;
+  edge_bias_ = torsion ? kTorsionEdgeBias : kEdgeBias;
+  edge_slope_ = torsion ? kTorsionEdgeSlope : kEdgeSlope;
+  push_slope_ = torsion ? kTorsionPushSlope : kPushSlope;
   phase_steps_ = 0;
   detour_ = false;
   around_done_ = false;
@@ -77,9 +88,9 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   // drags it sideways by friction): aim through the inverse of the measured map.
   const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
   const double theta =
-      push_
-          ? theta_goal / kPushSlope
-          : std::copysign(std::max(std::abs(theta_goal) - kEdgeBias, 0.0) / kEdgeSlope, theta_goal);
+      push_ ? theta_goal / push_slope_
+            : std::copysign(std::max(std::abs(theta_goal) - edge_bias_, 0.0) / edge_slope_,
+                            theta_goal);
   const Eigen::Vector2d d = std::cos(theta) * n + std::sin(theta) * t;
   const double r = RollBall::kRadius;
   if (std::abs(theta) < kMinEdgeAngle) {

@@ -37,6 +37,8 @@ class RollBallExpert : public Expert {
   double approach_height_ = 0.09;
   double strike_z_ = 0.04;     // TCP height during the strike
   double strike_speed_ = 0.1;  // m per control step commanded during the strike
+  // Outgoing-angle maps of the grip in use (expert.cc).
+  double edge_bias_ = 0.0, edge_slope_ = 1.0, push_slope_ = 1.0;
   Eigen::Vector2d strike_dir_ = Eigen::Vector2d::UnitX();
   Eigen::Vector2d contact_tcp_ = Eigen::Vector2d::Zero();
   bool detour_ = false;  // run-up start too near the base: come round at strike height

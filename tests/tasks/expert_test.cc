@@ -2,6 +2,8 @@
 // of the 200-seed measurement in docs/tasks.md; no rendering), and the grasp test on a real grasp.
 #include <gtest/gtest.h>
 
+#include "common/config.h"
+#include "common/config_fields.h"
 #include "tasks/demos.h"
 #include "tasks/lift_peg_upright/lift_peg_upright.h"
 #include "tasks/registry.h"
@@ -59,6 +61,36 @@ TEST_P(ExpertTest, ExpertVariesWithItsSeedAndIsDeterministic) {
 
 INSTANTIATE_TEST_SUITE_P(AllTasks, ExpertTest, ::testing::ValuesIn(TaskNames()),
                          [](const auto& info) { return info.param; });
+
+// Under ManiSkill's grip (configs/world/maniskill_grip.yaml: the finger pads' torsional
+// friction, the Franka fingers) the peg cannot pivot in the fingers; LiftPegUpright's expert
+// then turns the hand with the peg (turn_expert.h) and still succeeds within the 50 steps. At
+// success (ManiSkill's Euler-angle test) the peg's long axis is within 0.12 rad of vertical
+// (at most 0.104 on these seeds; the Euler test alone admits more in some directions) and the hand
+// has turned with it.
+TEST(ExpertInManiSkillGrip, LiftPegUprightTurnsThePegWithTheHand) {
+  EnvConfig cfg;
+  cfg.task = "LiftPegUpright";
+  ApplyYamlFile(ProjectRoot() + "/configs/world/maniskill_grip.yaml", &cfg.world);
+  ASSERT_GT(cfg.world.finger_patch_radius, 0.0);
+  Env env(cfg);
+  const auto& task = dynamic_cast<const LiftPegUpright&>(env.task());
+  int ok = 0;
+  for (std::uint64_t seed = 5000; seed < 5020; ++seed) {
+    ExpertRunner runner(env, seed, ExpertRng(seed));
+    const Eigen::Vector3d hand_z0 = env.world().robot().tcp_pose().q * Eigen::Vector3d::UnitZ();
+    bool success = false;
+    while (!runner.done() && !success) success = runner.Step().success;
+    if (!success) continue;
+    ++ok;
+    const Eigen::Vector3d peg_axis = env.world().ActorPose(task.peg()).q * Eigen::Vector3d::UnitX();
+    EXPECT_GT(std::abs(peg_axis.z()), std::cos(0.12)) << "seed " << seed;
+    // The hand pointed down at the start and points forward-ish now: it turned >= 60 degrees.
+    const Eigen::Vector3d hand_z = env.world().robot().tcp_pose().q * Eigen::Vector3d::UnitZ();
+    EXPECT_LT(hand_z.dot(hand_z0), std::cos(60.0 * M_PI / 180)) << "seed " << seed;
+  }
+  EXPECT_GE(ok, kRequiredOf20) << ok << "/20";
+}
 
 TEST(GraspTest, ClosedFingersOnThePegGraspOpenFingersDoNot) {
   EnvConfig cfg;
