@@ -1,5 +1,7 @@
 #include "policy/checkpoint.h"
 
+#include <c10/util/string_utils.h>
+#include <torch/optim/adamw.h>
 #include <torch/optim/optimizer.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
@@ -33,6 +35,56 @@ MinMaxNormalizer ReadNormalizer(InputArchive& archive) {
   archive.read("action_min", n.action_min);
   archive.read("action_max", n.action_max);
   return n;
+}
+
+// The optimiser's per-parameter state (AdamW: step, moments), keyed by the parameter's index in
+// the optimiser's groups. torch::optim's own serialisation keys it by the parameters' memory
+// addresses, so two identical trainings wrote different bytes (and records that name a
+// checkpoint by its hash never matched a retrained one).
+void WriteOptimizerState(OutputArchive& archive, torch::optim::Optimizer& optimizer) {
+  auto& state = optimizer.state();
+  int64_t index = 0;
+  for (auto& group : optimizer.param_groups()) {
+    for (auto& p : group.params()) {
+      const std::string key = std::to_string(index++);
+      const auto it = state.find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+      if (it == state.end()) continue;
+      const auto* s = dynamic_cast<const torch::optim::AdamWParamState*>(it->second.get());
+      MTP_CHECK(s != nullptr, "checkpoints save AdamW optimiser state only");
+      OutputArchive sub(archive.compilation_unit());
+      sub.write("step", c10::IValue(s->step()));
+      sub.write("exp_avg", s->exp_avg().to(at::kCPU));
+      sub.write("exp_avg_sq", s->exp_avg_sq().to(at::kCPU));
+      if (s->max_exp_avg_sq().defined())
+        sub.write("max_exp_avg_sq", s->max_exp_avg_sq().to(at::kCPU));
+      archive.write(key, sub);
+    }
+  }
+}
+
+void ReadOptimizerState(InputArchive& archive, torch::optim::Optimizer& optimizer) {
+  auto& state = optimizer.state();
+  state.clear();
+  int64_t index = 0;
+  for (auto& group : optimizer.param_groups()) {
+    for (auto& p : group.params()) {
+      InputArchive sub;
+      if (!archive.try_read(std::to_string(index++), sub)) continue;
+      auto s = std::make_unique<torch::optim::AdamWParamState>();
+      c10::IValue step;
+      sub.read("step", step);
+      s->step(step.toInt());
+      // A fresh tensor per read: InputArchive::read into a defined tensor rebinds that tensor.
+      at::Tensor exp_avg, exp_avg_sq, max_exp_avg_sq;
+      sub.read("exp_avg", exp_avg);
+      sub.read("exp_avg_sq", exp_avg_sq);
+      s->exp_avg(exp_avg.to(p.device()));
+      s->exp_avg_sq(exp_avg_sq.to(p.device()));
+      if (sub.try_read("max_exp_avg_sq", max_exp_avg_sq))
+        s->max_exp_avg_sq(max_exp_avg_sq.to(p.device()));
+      state[c10::guts::to_string(p.unsafeGetTensorImpl())] = std::move(s);
+    }
+  }
 }
 
 // Opens the archive and parses its metadata, turning every library error into one InputError.
@@ -99,8 +151,8 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, Policy&
   }
   if (optimizer) {
     OutputArchive opt(archive.compilation_unit());
-    optimizer->save(opt);
-    archive.write("optimizer", opt);
+    WriteOptimizerState(opt, *optimizer);
+    archive.write("optimizer_state", opt);
   }
   OutputArchive norm(archive.compilation_unit());
   WriteNormalizer(norm, policy.normalizer());
@@ -137,8 +189,12 @@ CheckpointMeta RestoreCheckpoint(const std::string& path, Policy& policy, Policy
     if (ema) ema->set_normalizer(n);
     if (optimizer) {
       InputArchive opt;
-      archive.read("optimizer", opt);
-      optimizer->load(opt);
+      if (archive.try_read("optimizer_state", opt)) {
+        ReadOptimizerState(opt, *optimizer);
+      } else {  // written before the state was saved in parameter order
+        archive.read("optimizer", opt);
+        optimizer->load(opt);
+      }
     }
     if (generator) {
       at::Tensor state;

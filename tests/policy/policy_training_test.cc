@@ -269,6 +269,27 @@ TEST_F(PolicyTrainingTest, ResumeEqualsAnUninterruptedRun) {
   }
 }
 
+// Same config, data and seeds: the same checkpoint file, byte for byte (the optimiser state is
+// saved in parameter order, not keyed by memory addresses), so a retrained checkpoint keeps
+// its hash and the records that name it. (The archive's root folder is the file's name, so the
+// two runs write the same name into two folders.)
+TEST_F(PolicyTrainingTest, TwoTrainingsOfOneConfigWriteTheSameBytes) {
+  auto ds = MakeDataset(2, 12);
+  std::filesystem::create_directories(Path("1"));
+  std::filesystem::create_directories(Path("2"));
+  for (const std::string name : {"dp", "act"}) {
+    SCOPED_TRACE(name);
+    auto c = TinyConfig(name);
+    c.train.iterations = 3;
+    Train(c, ds, Options("1/" + name + ".ckpt"));
+    Train(c, ds, Options("2/" + name + ".ckpt"));
+    const std::string a = ReadAll(Path("1/" + name + ".ckpt"));
+    const std::string b = ReadAll(Path("2/" + name + ".ckpt"));
+    EXPECT_GT(a.size(), 1000u);
+    EXPECT_TRUE(a == b) << "checkpoint bytes differ (" << a.size() << " vs " << b.size() << ")";
+  }
+}
+
 TEST_F(PolicyTrainingTest, ResumeIntoAMismatchedConfigNamesTheKey) {
   auto ds = MakeDataset(1, 12);
   auto c = TinyConfig("dp");
