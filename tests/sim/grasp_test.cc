@@ -23,6 +23,7 @@ struct GraspRun {
   double max_slip_deg = 0;   // largest change of the peg's angle relative to the hand
   double hand_turn_deg = 0;  // how far the hand turned
   double peg_lift_m = 0;     // peg height gained (it stayed in the grip)
+  double grip_force_n = 0;   // sum of the finger-peg normal forces after the lift
 };
 
 // Grasps the peg `offset` m from its centre along its axis, lifts it 12 cm, then turns the hand
@@ -62,6 +63,10 @@ GraspRun GraspLiftTurn(double patch_radius, double offset, const std::string& ur
   const double z0 = world.ActorPose(peg).p.z();
   for (int i = 0; i < 25; ++i) step(grasp + Eigen::Vector3d(0, 0, 0.12), {0, 0, 0}, -1);
   GraspRun run;
+  for (int link : {robot.left_finger_link(), robot.right_finger_link()}) {
+    for (const ContactPoint& c : world.ContactsActorLink(peg, link))
+      run.grip_force_n += c.normal_force;
+  }
   const Eigen::Quaterniond rel0 = robot.tcp_pose().q.inverse() * world.ActorPose(peg).q;
   const Eigen::Quaterniond hand0 = robot.tcp_pose().q;
   for (int i = 0; i < kTurnSteps + 10; ++i) {
@@ -88,6 +93,28 @@ TEST(GraspTest, GraspedPegTurnsWithTheHand) {
     EXPECT_GT(run.hand_turn_deg, 25.0) << at;
     EXPECT_LT(run.max_slip_deg, 5.0) << at;
   }
+}
+
+// The torque bound itself (the combine rule in sim/world.cc): the patch's spin is bounded by
+// r * mu * N, mu the average of the pads' 2.0 and the peg's 0.3 and N the grip's total normal
+// force, PhysX's bound. Grasped 10 cm off its centre, the lifted peg's weight pulls with
+// m g 0.1 = 0.59 N m, so it should hold from r* = m g 0.1 / (mu N) on (N measured here, ~45 N:
+// r* ~ 0.011 m) and swing down below. Checked at 0.4 r* (swings) and 2 r* (holds). Bullet's
+// default rule (s_a mu_b + mu_a s_b = 0.3 r, the pad's r weighted by the peg's friction only)
+// would bound it at a quarter of that and let it swing at 2 r*.
+// Measured: r 0.005 -> 34 degrees of slip, 0.01 -> 4, 0.02 -> 0.3, 0.03 -> 0.03.
+TEST(GraspTest, TorqueBoundIsPatchRadiusTimesAverageFrictionTimesGripForce) {
+  const GraspRun probe = GraspLiftTurn(0.02, 0.10);
+  ASSERT_GT(probe.grip_force_n, 5.0);
+  const double weight_torque = 0.6 * 9.81 * 0.10;  // peg mass 0.24 x 0.05 x 0.05 x 1000 kg/m^3
+  const double mu = 0.5 * (2.0 + 0.3);
+  const double r_star = weight_torque / (mu * probe.grip_force_n);
+  RecordProperty("grip_force_n", std::to_string(probe.grip_force_n));
+  RecordProperty("r_star_m", std::to_string(r_star));
+  const GraspRun weak = GraspLiftTurn(0.4 * r_star, 0.10);
+  const GraspRun strong = GraspLiftTurn(2.0 * r_star, 0.10);
+  EXPECT_GT(weak.max_slip_deg, 15.0) << "r = " << 0.4 * r_star;
+  EXPECT_LT(strong.max_slip_deg, 2.0) << "r = " << 2.0 * r_star;
 }
 
 // The same with the Franka Hand's finger colliders (configs/world/maniskill_grip.yaml).
