@@ -10,6 +10,8 @@
 // third achieved per control step (PD lag), so a 90 degree turn alone needs more than the
 // episode's 50 steps, and the forward-pointing end pose runs into joint 6's limit. The pivot is
 // also how a person would do it with a two-finger grip that cannot hold the peg's torque.
+// Under a grip that does hold it (WorldConfig::finger_patch_radius > 0, ManiSkill's) the peg
+// cannot pivot; Reset then hands the episode to LiftPegTurnExpert (turn_expert.h).
 #pragma once
 
 #include "tasks/lift_peg_upright/lift_peg_upright.h"
