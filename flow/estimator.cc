@@ -185,6 +185,7 @@ void FastConfig::Describe(ConfigFields* f) {
   f->Add("check_every", &check_every);
   f->Add("median_filtering", &median_filtering);
   f->Add("bicubic", &bicubic);
+  f->Add("warp_gradient", &warp_gradient);
   f->Add("upsample_dual", &upsample_dual);
 }
 
@@ -307,6 +308,7 @@ std::string CanonicalFlowParams(const FlowConfig& c) {
     Put(&s, "check_every", f.check_every);
     Put(&s, "median_filtering", f.median_filtering);
     Put(&s, "bicubic", f.bicubic);
+    Put(&s, "warp_gradient", f.warp_gradient);
     Put(&s, "upsample_dual", f.upsample_dual);
   }
   return s;

@@ -65,20 +65,25 @@ struct FarnebackConfig {
 // at 128 px, 5 levels (128, 96, 72, 54, 41 px) x 3 warpings. Many cheap coarse levels with few
 // warpings each and a frequent stopping test give a lower rollout EPE per full-resolution
 // iteration than 3 levels x 4 warpings; the median filter did not change the rollout EPE
-// (+-0.2 %) and costs ~8 % of the time, so it is off.
+// (+-0.2 %) and costs ~8 % of the time, so it is off. The warping samples I1 alone (bicubic) and
+// takes the gradient of the warped image (2026-12-17: lower rollout EPE on the suite and the
+// held-out seeds, 128 px flow 0.68x the time of warping I1, I1x and I1y; docs/flow.md "Measured").
 struct FastConfig {
   double tau = 0.25;
   double lambda = 0.15;
   double theta = 0.3;
-  int scales = 5;             // pyramid levels at most (fewer if a side would drop below min_size)
-  double scale_step = 0.75;   // pyramid down-scaling factor (< 1)
-  int min_size = 32;          // smallest pyramid side, px (coarser levels alias on thin stripes)
-  int warps = 3;              // warpings per level
-  int iterations = 30;        // maximum dual/primal iterations per warping
-  double epsilon = 0.0095;    // early stop: RMS change of u per iteration below this (px)
-  int check_every = 5;        // how often (iterations) the stopping test runs
-  int median_filtering = 1;   // median kernel after each warping (1 = off, 3 or 5)
-  bool bicubic = true;        // bicubic (else bilinear) warping of the second image
+  int scales = 5;            // pyramid levels at most (fewer if a side would drop below min_size)
+  double scale_step = 0.75;  // pyramid down-scaling factor (< 1)
+  int min_size = 32;         // smallest pyramid side, px (coarser levels alias on thin stripes)
+  int warps = 3;             // warpings per level
+  int iterations = 30;       // maximum dual/primal iterations per warping
+  double epsilon = 0.0095;   // early stop: RMS change of u per iteration below this (px)
+  int check_every = 5;       // how often (iterations) the stopping test runs
+  int median_filtering = 1;  // median kernel after each warping (1 = off, 3 or 5)
+  bool bicubic = true;       // bicubic (else bilinear) warping of the second image
+  // Bicubic only: also warp I1's gradient (the former method; else the gradient is the centred
+  // differences of the warped I1: 4 instead of 16 taps per pixel, lower rollout EPE).
+  bool warp_gradient = false;
   bool upsample_dual = true;  // warm-start the dual variables from the coarser level (else 0)
   void Describe(ConfigFields* f);
   // Throws InputError naming `where`.key for an out-of-range value.

@@ -238,6 +238,10 @@ struct WarpArgs {
   const float *i0, *packed, *u1, *u2;
   float *ix, *iy, *inv_grad, *rho_c;
   float* rows;
+  // WarpCubicImage only: I1 with a replicated 1-px border, and planes for the warped I1 (with
+  // columns -1 and w written) and the inside mask.
+  const float* i1 = nullptr;
+  float *warped = nullptr, *inside = nullptr;
 };
 
 // Scratch of the row passes: 8 weight rows, the tap offsets, the inside mask and the warped
@@ -245,9 +249,15 @@ struct WarpArgs {
 constexpr int kWarpScratchRows = 11;
 
 typedef float V4 __attribute__((vector_size(16)));
+typedef float V16 __attribute__((vector_size(64)));
 typedef std::int32_t I8 __attribute__((vector_size(32)));
 MTP_INLINE V4 Load4(const float* p) {
   V4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+MTP_INLINE V16 Load16(const float* p) {
+  V16 v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
@@ -328,17 +338,18 @@ MTP_INLINE void WarpImpl(const WarpArgs& a) {
       const float* r1 = r0 + s4;
       V4 t;
       if constexpr (kCubic) {
+        // The 4 taps of a row are 16 consecutive floats: one 64-byte load per row, the 4 rows
+        // weighted by wy, then by wx per tap, and the 4 taps summed (16 loads -> 4).
         const float* r2 = r1 + s4;
         const float* r3 = r2 + s4;
+        const float b0 = wy0[x], b1 = wy1[x], b2 = wy2[x], b3 = wy3[x];
+        const V8 lo = b0 * Load8(r0) + b1 * Load8(r1) + b2 * Load8(r2) + b3 * Load8(r3);
+        const V8 hi =
+            b0 * Load8(r0 + 8) + b1 * Load8(r1 + 8) + b2 * Load8(r2 + 8) + b3 * Load8(r3 + 8);
         const float a0 = wx0[x], a1 = wx1[x], a2 = wx2[x], a3 = wx3[x];
-        t = wy0[x] *
-                (a0 * Load4(r0) + a1 * Load4(r0 + 4) + a2 * Load4(r0 + 8) + a3 * Load4(r0 + 12)) +
-            wy1[x] *
-                (a0 * Load4(r1) + a1 * Load4(r1 + 4) + a2 * Load4(r1 + 8) + a3 * Load4(r1 + 12)) +
-            wy2[x] *
-                (a0 * Load4(r2) + a1 * Load4(r2 + 4) + a2 * Load4(r2 + 8) + a3 * Load4(r2 + 12)) +
-            wy3[x] *
-                (a0 * Load4(r3) + a1 * Load4(r3 + 4) + a2 * Load4(r3 + 8) + a3 * Load4(r3 + 12));
+        const V8 h =
+            lo * V8{a0, a0, a0, a0, a1, a1, a1, a1} + hi * V8{a2, a2, a2, a2, a3, a3, a3, a3};
+        t = __builtin_shufflevector(h, h, 0, 1, 2, 3) + __builtin_shufflevector(h, h, 4, 5, 6, 7);
       } else {
         t = wy0[x] * (wx0[x] * Load4(r0) + wx1[x] * Load4(r0 + 4)) +
             wy1[x] * (wx0[x] * Load4(r1) + wx1[x] * Load4(r1 + 4));
@@ -362,6 +373,154 @@ MTP_INLINE void WarpImpl(const WarpArgs& a) {
 
 MTP_CLONES void WarpCubic(const WarpArgs& a) { WarpImpl<true>(a); }
 MTP_CLONES void WarpLinear(const WarpArgs& a) { WarpImpl<false>(a); }
+
+// Bicubic warping of I1 alone (one channel; `i1` has a replicated 1-px border), then the
+// gradient of the warped image by centred differences (one-sided halves at the border, as
+// Gradient) instead of warping I1x and I1y: 4 taps of 16 bytes per pixel instead of 16. Pass 1
+// per row: positions (clamped into the image, so an outside point's warped value is a border
+// value and does not corrupt its neighbours' differences; NaN counts as outside), Keys weights,
+// tap offsets, inside mask; pass 2 per pixel: the 16-tap sum; after all rows, pass 3 per row:
+// the differences and the linearisation, 8 pixels at a time.
+MTP_CLONES void WarpCubicImage(const WarpArgs& a) {
+  const int w = a.w, h = a.h, s = a.stride;
+  const int wv = RoundUp(w, 8);
+  const float* __restrict I1 = a.i1;
+  float* __restrict wx = a.rows;  // 4 weights per pixel, interleaved
+  float* __restrict wy0 = wx + 4 * s;
+  float* __restrict wy1 = wy0 + s;
+  float* __restrict wy2 = wy1 + s;
+  float* __restrict wy3 = wy2 + s;
+  std::int32_t* __restrict off = reinterpret_cast<std::int32_t*>(wy3 + s);
+  const V8 zero = Splat8(0.0f), one = Splat8(1.0f), xmax = Splat8(w - 1.0f);
+  const V8 ymax = Splat8(h - 1.0f), min_grad = Splat8(kMinGrad);
+  const I8 lane{0, 1, 2, 3, 4, 5, 6, 7}, last_x0 = Splat8(w - 2), last_y0 = Splat8(h - 2);
+  for (int y = 0; y < h; ++y) {
+    const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * s;
+    const float* __restrict u1 = a.u1 + o;
+    const float* __restrict u2 = a.u2 + o;
+    float* __restrict warped = a.warped + o;
+    float* __restrict inside = a.inside + o;
+    for (int x = 0; x < wv; x += 8) {
+      const I8 xi = lane + x;
+      const V8 xw = __builtin_convertvector(xi, V8) + Load8(u1 + x);
+      const V8 yw = static_cast<float>(y) + Load8(u2 + x);
+      const I8 in = (xw >= zero) & (xw <= xmax) & (yw >= zero) & (yw <= ymax) & (xi < w);
+      V8 xc = xw > zero ? xw : zero, yc = yw > zero ? yw : zero;
+      xc = xc < xmax ? xc : xmax;
+      yc = yc < ymax ? yc : ymax;
+      I8 x0 = __builtin_convertvector(xc, I8), y0 = __builtin_convertvector(yc, I8);
+      x0 = x0 < last_x0 ? x0 : last_x0;
+      y0 = y0 < last_y0 ? y0 : last_y0;
+      const V8 fx = xc - __builtin_convertvector(x0, V8);
+      const V8 fy = yc - __builtin_convertvector(y0, V8);
+      Store8(inside + x, in ? one : zero);
+      const V8 x2 = fx * fx, x3 = x2 * fx, y2 = fy * fy, y3 = y2 * fy;
+      const V8 k0 = -0.5f * x3 + x2 - 0.5f * fx, k1 = 1.5f * x3 - 2.5f * x2 + 1.0f;
+      const V8 k2 = -1.5f * x3 + 2.0f * x2 + 0.5f * fx, k3 = 0.5f * x3 - 0.5f * x2;
+      {
+        // 4 x 8 transpose: weights of pixel x + j at wx[4 (x + j) .. 4 (x + j) + 3].
+        const V8 t0 = __builtin_shufflevector(k0, k1, 0, 8, 1, 9, 4, 12, 5, 13);
+        const V8 t1 = __builtin_shufflevector(k0, k1, 2, 10, 3, 11, 6, 14, 7, 15);
+        const V8 t2 = __builtin_shufflevector(k2, k3, 0, 8, 1, 9, 4, 12, 5, 13);
+        const V8 t3 = __builtin_shufflevector(k2, k3, 2, 10, 3, 11, 6, 14, 7, 15);
+        // t0 = (k0_0 k1_0 k0_1 k1_1 | k0_4 k1_4 k0_5 k1_5), t2 likewise for k2, k3.
+        const V8 q0 = __builtin_shufflevector(t0, t2, 0, 1, 8, 9, 2, 3, 10, 11);    // px 0, 1
+        const V8 q1 = __builtin_shufflevector(t1, t3, 0, 1, 8, 9, 2, 3, 10, 11);    // px 2, 3
+        const V8 q2 = __builtin_shufflevector(t0, t2, 4, 5, 12, 13, 6, 7, 14, 15);  // px 4, 5
+        const V8 q3 = __builtin_shufflevector(t1, t3, 4, 5, 12, 13, 6, 7, 14, 15);  // px 6, 7
+        Store8(wx + 4 * x, q0);
+        Store8(wx + 4 * x + 8, q1);
+        Store8(wx + 4 * x + 16, q2);
+        Store8(wx + 4 * x + 24, q3);
+      }
+      Store8(wy0 + x, -0.5f * y3 + y2 - 0.5f * fy);
+      Store8(wy1 + x, 1.5f * y3 - 2.5f * y2 + 1.0f);
+      Store8(wy2 + x, -1.5f * y3 + 2.0f * y2 + 0.5f * fy);
+      Store8(wy3 + x, 0.5f * y3 - 0.5f * y2);
+      const I8 tap = (y0 - 1) * s + (x0 - 1);
+      std::memcpy(off + x, &tap, sizeof tap);
+    }
+    for (int x = 0; x < wv; ++x) {
+      const float* r0 = I1 + off[x];
+      const V4 acc = wy0[x] * Load4(r0) + wy1[x] * Load4(r0 + s) + wy2[x] * Load4(r0 + 2 * s) +
+                     wy3[x] * Load4(r0 + 3 * s);
+      const V4 p = acc * Load4(wx + 4 * x);
+      warped[x] = (p[0] + p[1]) + (p[2] + p[3]);
+    }
+    warped[-1] = warped[0];
+    warped[w] = warped[w - 1];
+  }
+  for (int y = 0; y < h; ++y) {
+    const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * s;
+    const float* __restrict c = a.warped + o;
+    const float* __restrict up = a.warped + static_cast<std::ptrdiff_t>(std::max(y - 1, 0)) * s;
+    const float* __restrict dn = a.warped + static_cast<std::ptrdiff_t>(std::min(y + 1, h - 1)) * s;
+    const float* __restrict inside = a.inside + o;
+    const float* __restrict u1 = a.u1 + o;
+    const float* __restrict u2 = a.u2 + o;
+    const float* __restrict i0 = a.i0 + o;
+    float* __restrict ix = a.ix + o;
+    float* __restrict iy = a.iy + o;
+    float* __restrict ig = a.inv_grad + o;
+    float* __restrict rc = a.rho_c + o;
+    for (int x = 0; x < wv; x += 8) {
+      const I8 in = Load8(inside + x) != zero;
+      const V8 gx = in ? 0.5f * (Load8(c + x + 1) - Load8(c + x - 1)) : zero;
+      const V8 gy = in ? 0.5f * (Load8(dn + x) - Load8(up + x)) : zero;
+      const V8 g = gx * gx + gy * gy;
+      Store8(ix + x, gx);
+      Store8(iy + x, gy);
+      Store8(ig + x, g > min_grad ? 1.0f / g : zero);
+      const V8 r = Load8(c + x) - gx * Load8(u1 + x) - gy * Load8(u2 + x) - Load8(i0 + x);
+      Store8(rc + x, in ? r : zero);
+    }
+  }
+}
+
+// The resampler's and the pyramid blur's loops (FastTvl1::Resample, FastTvl1::Downsample), as
+// free functions so that they get the AVX2 / AVX-512 clones too.
+MTP_CLONES void ResampleKernel(const float* src, int src_w, int s, const int* __restrict xi,
+                               const float* __restrict xf, int dw, const int* yi, const float* yf,
+                               int dh, float scale, float* __restrict row, float* dst) {
+  for (int y = 0; y < dh; ++y) {
+    const float* __restrict r0 = src + static_cast<std::ptrdiff_t>(yi[y]) * s;
+    const float* __restrict r1 = r0 + s;
+    const float fy = yf[y];
+    for (int x = 0; x < src_w; ++x) row[x] = r0[x] + fy * (r1[x] - r0[x]);
+    float* __restrict out = dst + static_cast<std::ptrdiff_t>(y) * s;
+    for (int x = 0; x < dw; ++x) {
+      const float a = row[xi[x]], b = row[xi[x] + 1];
+      out[x] = scale * (a + xf[x] * (b - a));
+    }
+  }
+}
+
+// Separable blur with kernel k[0 .. 2 radius], replicated borders: src -> mid (horizontal, via
+// the `padded` row) -> dst (vertical). Planes share stride s.
+MTP_CLONES void BlurKernel(const float* src, int w, int h, int s, const float* k, int radius,
+                           float* padded, float* mid, float* dst) {
+  for (int y = 0; y < h; ++y) {
+    const float* in = src + static_cast<std::ptrdiff_t>(y) * s;
+    float* __restrict out = mid + static_cast<std::ptrdiff_t>(y) * s;
+    for (int x = -radius; x < w + radius; ++x) padded[x + radius] = in[std::clamp(x, 0, w - 1)];
+    for (int x = 0; x < w; ++x) out[x] = 0;
+    for (int i = 0; i <= 2 * radius; ++i) {
+      const float kv = k[i];
+      const float* __restrict p = padded + i;
+      for (int x = 0; x < w; ++x) out[x] += kv * p[x];
+    }
+  }
+  for (int y = 0; y < h; ++y) {
+    float* __restrict out = dst + static_cast<std::ptrdiff_t>(y) * s;
+    for (int x = 0; x < w; ++x) out[x] = 0;
+    for (int i = -radius; i <= radius; ++i) {
+      const float* __restrict in =
+          mid + static_cast<std::ptrdiff_t>(std::clamp(y + i, 0, h - 1)) * s;
+      const float kv = k[i + radius];
+      for (int x = 0; x < w; ++x) out[x] += kv * in[x];
+    }
+  }
+}
 
 // Interleaves (I1, I1x, I1y, 0) into `packed` (row stride 4 * s) with a replicated 1-px border.
 void Pack(const float* i1, const float* i1x, const float* i1y, int w, int h, int s, float* packed) {
@@ -415,21 +574,9 @@ FastTvl1::Axis FastTvl1::MakeAxis(int n, int m) {
 // by table. The row buffer is the warping scratch (free outside Warp).
 void FastTvl1::Resample(const float* src, int src_w, const Axis& ax, const Axis& ay, float scale,
                         float* dst) {
-  const int s = stride_, dw = static_cast<int>(ax.i0.size()), dh = static_cast<int>(ay.i0.size());
-  float* __restrict row = warp_rows_.data();
-  const int* __restrict xi = ax.i0.data();
-  const float* __restrict xf = ax.f.data();
-  for (int y = 0; y < dh; ++y) {
-    const float* __restrict r0 = src + static_cast<std::ptrdiff_t>(ay.i0[y]) * s;
-    const float* __restrict r1 = r0 + s;
-    const float fy = ay.f[y];
-    for (int x = 0; x < src_w; ++x) row[x] = r0[x] + fy * (r1[x] - r0[x]);
-    float* __restrict out = dst + static_cast<std::ptrdiff_t>(y) * s;
-    for (int x = 0; x < dw; ++x) {
-      const float a = row[xi[x]], b = row[xi[x] + 1];
-      out[x] = scale * (a + xf[x] * (b - a));
-    }
-  }
+  ResampleKernel(src, src_w, stride_, ax.i0.data(), ax.f.data(), static_cast<int>(ax.i0.size()),
+                 ay.i0.data(), ay.f.data(), static_cast<int>(ay.i0.size()), scale,
+                 warp_rows_.data(), dst);
 }
 
 FastTvl1::FastTvl1(const FastConfig& config) : config_(config) { config.Validate("flow.fast"); }
@@ -505,31 +652,9 @@ void FastTvl1::Downsample(const Plane& src, const Level& dst_level, Plane* dst) 
   for (int i = -radius; i <= radius; ++i)
     sum += k[i + radius] = std::exp(-0.5f * i * i / (sigma * sigma));
   for (int i = 0; i <= 2 * radius; ++i) k[i] /= sum;
-  const int s = stride_;
-  // Horizontal pass src -> m1_ (through a row copy with replicated ends, so the tap loop has
-  // no clamping and vectorises), vertical pass m1_ -> tmp_.
-  float* padded = tmp_.data;  // tmp_ row 0 is free until the vertical pass
-  for (int y = 0; y < src.h; ++y) {
-    const float* in = src.data + y * s;
-    float* out = m1_.data + y * s;
-    for (int x = -radius; x < src.w + radius; ++x)
-      padded[x + radius] = in[std::clamp(x, 0, src.w - 1)];
-    for (int x = 0; x < src.w; ++x) out[x] = 0;
-    for (int i = 0; i <= 2 * radius; ++i) {
-      const float kv = k[i];
-      const float* p = padded + i;
-      for (int x = 0; x < src.w; ++x) out[x] += kv * p[x];
-    }
-  }
-  for (int y = 0; y < src.h; ++y) {
-    float* out = tmp_.data + y * s;
-    for (int x = 0; x < src.w; ++x) out[x] = 0;
-    for (int i = -radius; i <= radius; ++i) {
-      const float* in = m1_.data + std::clamp(y + i, 0, src.h - 1) * s;
-      const float kv = k[i + radius];
-      for (int x = 0; x < src.w; ++x) out[x] += kv * in[x];
-    }
-  }
+  // Horizontal pass src -> m1_ (through a row copy with replicated ends in tmp_'s row 0, free
+  // until the vertical pass, so the tap loop has no clamping), vertical pass m1_ -> tmp_.
+  BlurKernel(src.data, src.w, src.h, stride_, k, radius, tmp_.data, m1_.data, tmp_.data);
   Resample(tmp_.data, src.w, dst_level.down_x, dst_level.down_y, 1.0f, dst->data);
 }
 
@@ -555,8 +680,21 @@ void FastTvl1::BuildPyramid() {
     Downsample(levels_[l - 1].i1, levels_[l], &levels_[l].i1);
   }
   for (Level& L : levels_) {
-    Gradient(L.i1, &L.i1x, &L.i1y);
-    Pack(L.i1.data, L.i1x.data, L.i1y.data, L.w, L.h, stride_, L.packed);
+    if (config_.bicubic && !config_.warp_gradient) {
+      // WarpCubicImage reads I1 alone, with a replicated 1-px border.
+      const int s = stride_;
+      for (int y = 0; y < L.h; ++y) {
+        float* r = L.i1.data + y * s;
+        r[-1] = r[0];
+        r[L.w] = r[L.w - 1];
+      }
+      std::memcpy(L.i1.data - s - 1, L.i1.data - 1, sizeof(float) * (L.w + 2));
+      std::memcpy(L.i1.data + L.h * s - 1, L.i1.data + (L.h - 1) * s - 1,
+                  sizeof(float) * (L.w + 2));
+    } else {
+      Gradient(L.i1, &L.i1x, &L.i1y);
+      Pack(L.i1.data, L.i1x.data, L.i1y.data, L.w, L.h, stride_, L.packed);
+    }
   }
 }
 
@@ -574,7 +712,13 @@ void FastTvl1::Upsample(const Level& coarse, Level* fine) {
 void FastTvl1::Warp(const Level& L) {
   const WarpArgs a{L.w,       L.h,      stride_,  L.i0.data,      L.packed,    L.u1.data,
                    L.u2.data, ix_.data, iy_.data, inv_grad_.data, rho_c_.data, warp_rows_.data()};
-  if (config_.bicubic) {
+  if (config_.bicubic && !config_.warp_gradient) {
+    WarpArgs b = a;
+    b.i1 = L.i1.data;
+    b.warped = m1_.data;
+    b.inside = m2_.data;
+    WarpCubicImage(b);
+  } else if (config_.bicubic) {
     WarpCubic(a);
   } else {
     WarpLinear(a);

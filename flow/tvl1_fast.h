@@ -2,7 +2,8 @@
 //
 // The energy and scheme are those of OpenCV's DualTVL1OpticalFlow (Zach, Pock and Bischof 2007,
 // as written up by Sanchez, Meinhardt-Llopis and Facciolo, IPOL 2013): a coarse-to-fine image
-// pyramid; at each level a few warpings of the second image (bicubic or bilinear), each followed
+// pyramid; at each level a few warpings of the second image (bicubic or bilinear; by default
+// I1 alone, its gradient then taken from the warped image), each followed
 // by an optional median filter of the flow and the thresholding step + dual/primal iterations.
 // What differs is the engineering, not the mathematics:
 //   - every buffer (pyramid, flow, dual variables, warped gradients) lives in one arena that is

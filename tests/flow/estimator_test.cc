@@ -51,21 +51,24 @@ TEST(FlowEstimatorTest, SubPixelTranslationRecoveredByTvl1AndFast) {
 }
 
 // The warping works on 8 pixels at a time up to the row's padding; sides that are not a
-// multiple of 8 (here every pyramid level) and both interpolations must still give the exact
-// translation away from the 8 px border (points pushed out of the image are masked there).
+// multiple of 8 (here every pyramid level) and every warping (bicubic with the gradient taken
+// from the warped I1 or warped itself, bilinear) must still give the exact translation away from
+// the 8 px border (points pushed out of the image are masked there).
 TEST(FlowEstimatorTest, FastRecoversTranslationAtSidesThatAreNotMultiplesOf8) {
   for (const int size : {77, 101}) {
-    for (const bool bicubic : {true, false}) {
+    for (const int mode : {0, 1, 2}) {  // bicubic, bicubic with warped gradient, bilinear
+      const bool bicubic = mode != 2;
       FastConfig c;
       c.bicubic = bicubic;
+      c.warp_gradient = mode == 1;
       FastTvl1 fast(c);
       const FlowPair p = MakeSyntheticPair(Translation(1.3, -0.6), size, 9);
       cv::Mat f;
       fast.Compute(p.prev, p.next, &f);
       ASSERT_EQ(f.size(), p.prev.size());
       EXPECT_LT(MeanEndPointError(f, p.truth, {}, 8), bicubic ? 0.1 : 0.15)
-          << size << " px, bicubic " << bicubic;
-      EXPECT_TRUE(cv::checkRange(f)) << size << " px, bicubic " << bicubic;
+          << size << " px, mode " << mode;
+      EXPECT_TRUE(cv::checkRange(f)) << size << " px, mode " << mode;
     }
   }
 }
@@ -192,8 +195,8 @@ TEST(FlowConfigTest, CanonicalTextAndHashOfTheDefaultsArePinned) {
   EXPECT_EQ(CanonicalFlowParams(c),
             "fast:tau=0.25;lambda=0.14999999999999999;theta=0.29999999999999999;scales=5;"
             "scale_step=0.75;min_size=32;warps=3;iterations=30;epsilon=0.0094999999999999998;"
-            "check_every=5;median_filtering=1;bicubic=1;upsample_dual=1;");
-  EXPECT_EQ(FlowParamsHash(c), 0xccdfbd86919ed42dull);
+            "check_every=5;median_filtering=1;bicubic=1;warp_gradient=0;upsample_dual=1;");
+  EXPECT_EQ(FlowParamsHash(c), 0x71820b41c9ab0b62ull);
   // The field table round-trips every block (YAML text -> the same canonical text).
   FlowConfig d =
       ReadFlowConfig(YAML::Load("{method: tvl1, tvl1: {warps: 3}, dis: {patch_size: 8}}"));
@@ -221,6 +224,9 @@ TEST(FlowConfigTest, ParamsHashChangesWithMethodAndParameters) {
   FlowConfig e = a;
   e.fast.lambda = 0.15000001;
   EXPECT_NE(FlowParamsHash(a), FlowParamsHash(e));
+  FlowConfig g = a;
+  g.fast.warp_gradient = !g.fast.warp_gradient;
+  EXPECT_NE(FlowParamsHash(a), FlowParamsHash(g));
 }
 
 // The compile-time sorting-network median equals the exact median (std::nth_element) with
