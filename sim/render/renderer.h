@@ -71,6 +71,10 @@ struct RendererConfig {
   std::array<float, 3> background{0, 0, 0};  // colour where nothing is drawn
   int shadow_map_size = 1024;                // texels per side, per directional light
   double shadow_extent = 1.5;  // m: shadows are computed within this radius of the origin
+  // true: skip what cannot change a pixel (geometry outside the view or provably hidden) and
+  // reuse the textured geoms' layer while its inputs repeat (docs/render.md, "Exact speed-ups");
+  // false: draw every geom in scene order every frame. The output is the same byte for byte.
+  bool optimize = true;
 };
 
 class Renderer {
