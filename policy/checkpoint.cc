@@ -115,7 +115,7 @@ CheckpointMeta OpenArchive(const std::string& path, InputArchive* archive) {
     what = what.substr(0, what.find('\n'));
     throw InputError(Msg("checkpoint '", path, "' is corrupt or truncated (", what, ")"));
   }
-  meta.config = FromYamlText<PolicyConfig>(config_text, Msg("checkpoint '", path, "'"));
+  meta.config = ReadStoredConfig(config_text, Msg("checkpoint '", path, "'"));
   return meta;
 }
 

@@ -225,6 +225,15 @@ std::string IdentityText(const PolicyConfig& config) {
   return text;
 }
 
+PolicyConfig ReadStoredConfig(const std::string& yaml_text, const std::string& where) {
+  PolicyConfig config;
+  // Fields added with a behaviour-changing default, at the value their absence implies:
+  // `fast` warped I1x and I1y (bicubic) before it warped I1 alone and differentiated.
+  config.optical_flow.estimator.fast.warp_gradient = true;
+  ApplyYaml(ParseYamlText(yaml_text, where), &config, where);
+  return config;
+}
+
 std::string PresetPath(const std::string& name) {
   const std::string path = ProjectRoot() + "/configs/presets/" + name + ".yaml";
   if (!std::filesystem::exists(path)) {

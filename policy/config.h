@@ -185,6 +185,14 @@ const std::set<std::string>& SpeedOnlyKeys();
 // does not run leave existing checkpoints and records valid.
 std::string IdentityText(const PolicyConfig& config);
 
+// A config read back from a file a run wrote (a checkpoint, its sidecar YAML, a record). A key
+// the file lacks (written before the field existed) takes the value that reproduces what that
+// build computed: the default, except for fields whose default changed the behaviour when they
+// were added (listed in config.cc). Without this an old MTP checkpoint would be evaluated, and
+// matched by the suite store, as if it had been trained on today's flow. Unknown keys and bad
+// values are an InputError naming `where`.
+PolicyConfig ReadStoredConfig(const std::string& yaml_text, const std::string& where);
+
 // configs/presets/<name>.yaml under ProjectRoot(); InputError listing the presets if missing.
 std::string PresetPath(const std::string& name);
 // "[1, 2, 3]" for error messages.

@@ -17,7 +17,7 @@ class ConfigFields;
 namespace mtp::policy {
 
 struct OpticalFlowConfig {
-  // fast (our TV-L1: OpenCV's algorithm, EPE within 1% of it at 20-25x its speed) | tvl1
+  // fast (our TV-L1: OpenCV's algorithm, EPE no worse than it at ~40-56x its speed) | tvl1
   // (OpenCV's DualTVL1OpticalFlow, the paper's call) | dis | farneback | gt (the renderer's exact
   // flow, an oracle: evaluation only, the caller supplies Observation::flow).
   std::string method = "fast";

@@ -73,8 +73,8 @@ std::string RecordFingerprint(const policy::PolicyConfig& config,
 
 std::string RecordFingerprint(const nlohmann::json& record, const std::string& where) {
   try {
-    const auto config = FromYamlText<policy::PolicyConfig>(
-        record.at("policy_config").get<std::string>(), Msg(where, ": policy_config"));
+    const auto config = policy::ReadStoredConfig(record.at("policy_config").get<std::string>(),
+                                                 Msg(where, ": policy_config"));
     const auto& s = record.at("settings");
     EvalSettings settings;
     settings.episodes = s.at("episodes").get<int>();
@@ -142,7 +142,7 @@ nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_conf
   j["format"] = kRecordFormatVersion;
   j["cell"] = CellIdentityJson(id);
   j["fingerprint"] =
-      RecordFingerprint(FromYamlText<policy::PolicyConfig>(policy_config_yaml, "policy config"),
+      RecordFingerprint(policy::ReadStoredConfig(policy_config_yaml, "policy config"),
                         checkpoint_hash, settings, result.episode_steps, result.batch);
   j["policy_config"] = policy_config_yaml;
   j["checkpoint"] = {{"path", checkpoint_path}, {"hash", checkpoint_hash}};

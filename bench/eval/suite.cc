@@ -219,8 +219,10 @@ std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
     const std::string sidecar = it->path().string() + ".config.yaml";
     if (!fs::exists(sidecar)) continue;
     try {
-      policy::PolicyConfig stored;
-      ApplyYamlFile(sidecar, &stored);
+      std::ifstream in(sidecar);
+      std::stringstream text;
+      text << in.rdbuf();
+      policy::PolicyConfig stored = policy::ReadStoredConfig(text.str(), sidecar);
       // Training fills the dimensions in from the data; unset (0) here means "from the data".
       if (config.action_dim == 0) stored.action_dim = 0;
       if (config.state_dim == 0) stored.state_dim = 0;

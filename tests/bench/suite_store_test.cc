@@ -115,6 +115,39 @@ TEST_F(SuiteStoreTest, ACheckpointNamedBeforeASpeedOnlyFieldExistedIsFoundByItsC
   EXPECT_EQ(Path(method_), canonical);
 }
 
+// A stored config without a key whose default changed the behaviour when it was added reads
+// as that build's behaviour: an MTP checkpoint trained before `fast` warped I1 alone (no
+// optical_flow.fast.warp_gradient in its sidecar) is not taken for today's MTP, one that spells
+// the key out at today's value is; FP, which computes no flow, keeps its checkpoint.
+TEST_F(SuiteStoreTest, ACheckpointTrainedOnTheOldWarpingIsNotTakenForTodaysMtp) {
+  auto erase_key = [](std::string yaml) {
+    const auto line = yaml.find("    warp_gradient: ");
+    EXPECT_NE(line, std::string::npos);
+    if (line != std::string::npos) yaml.erase(line, yaml.find('\n', line) + 1 - line);
+    return yaml;
+  };
+  SuiteMethod mtp = method_;
+  mtp.name = mtp.policy = "mtp";
+  const std::string canonical = Path(mtp);
+  method_ = mtp;  // Built() layers `method_`
+  const auto c = Built();
+  Plant("mtp_quick_0123456789_d50_s42.ckpt", erase_key(ToYamlText(c)));
+  EXPECT_EQ(Path(mtp), canonical);
+  const std::string spelled = Plant("mtp_quick_0aaaaaaaaa_d50_s42.ckpt", ToYamlText(c));
+  EXPECT_EQ(Path(mtp), spelled);
+  EXPECT_TRUE(policy::ReadStoredConfig(erase_key(ToYamlText(c)), "old")
+                  .optical_flow.estimator.fast.warp_gradient);
+  EXPECT_FALSE(
+      policy::ReadStoredConfig(ToYamlText(c), "new").optical_flow.estimator.fast.warp_gradient);
+  SuiteMethod fp;
+  fp.name = fp.policy = "fp";
+  fp.preset = "quick";
+  method_ = fp;
+  const std::string fp_old =
+      Plant("fp_quick_0123456789_d50_s42.ckpt", erase_key(ToYamlText(Built())));
+  EXPECT_EQ(Path(fp), fp_old);
+}
+
 TEST_F(SuiteStoreTest, WithoutAMatchingCheckpointTheNameIsTheCanonicalOne) {
   const std::string canonical = Path(method_);
   Plant("fp_quick_00aaaaaaaa_d50_s42.ckpt", ToYamlText(Built("{train: {lr: 0.002}}")));
