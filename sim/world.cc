@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "common/config.h"
 #include "common/config_fields.h"
@@ -173,8 +174,15 @@ World::World(const WorldConfig& config) : impl_(std::make_unique<Impl>()) {
     w.ground = std::make_unique<btRigidBody>(ci);
     w.world->addRigidBody(w.ground.get(), kGroupGround, kGroupActor);
   }
-  const std::string urdf =
-      config.robot_urdf.empty() ? AssetPath("robots/panda/panda.urdf") : config.robot_urdf;
+  // A relative path is taken from the working folder if it is there, else from the repository
+  // root (ProjectRoot(); the shipped world YAMLs name assets/... that way).
+  std::string urdf = config.robot_urdf;
+  if (urdf.empty()) {
+    urdf = AssetPath("robots/panda/panda.urdf");
+  } else if (std::filesystem::path(urdf).is_relative() && !std::filesystem::exists(urdf) &&
+             std::filesystem::exists(ProjectRoot() + "/" + urdf)) {
+    urdf = ProjectRoot() + "/" + urdf;
+  }
   w.robot =
       std::make_unique<PandaRobot>(w.cfg, w.world.get(), w.dispatcher.get(), LoadRobotModel(urdf));
   w.robot->SetQpos(RestQpos());

@@ -30,7 +30,8 @@ struct WorldConfig {
   double gravity = -9.81;
   double default_friction = 0.3;
   double default_restitution = 0.0;
-  std::string robot_urdf;  // "" = assets/robots/panda/panda.urdf
+  std::string robot_urdf;  // "" = assets/robots/panda/panda.urdf; relative: from the working
+                           // folder if it exists there, else from the repository root
   // Robot drive and contact details (docs/physics.md).
   double drive_stiffness = 1000.0;   // N m/rad (N/m for the fingers), ManiSkill's Panda
   double drive_damping = 100.0;      // N m s/rad
