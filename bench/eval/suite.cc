@@ -222,6 +222,8 @@ std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
       std::ifstream in(sidecar);
       std::stringstream text;
       text << in.rdbuf();
+      // Empty (cut short while written): it would read as all defaults, not as its training.
+      if (text.str().empty()) continue;
       policy::PolicyConfig stored = policy::ReadStoredConfig(text.str(), sidecar);
       // Training fills the dimensions in from the data; unset (0) here means "from the data".
       if (config.action_dim == 0) stored.action_dim = 0;
