@@ -18,8 +18,15 @@ jobs="$(nproc)"
 supp="$PWD/tests/sanitizers"
 
 # Leaks are checked; the suppressions name only third-party libraries (Mesa, libtorch).
+# intercept_tls_get_addr=0: GCC 12's sanitizer runtime guesses that a dynamic TLS block (Mesa's
+# driver threads have them) starts with a pre-glibc-2.25 header whenever its address is 16 bytes
+# past a 4 KiB boundary, and reads the two words before it as the block's range; when a block
+# lands there by chance (about 1 in 256), LeakSanitizer's tracer segfaults scanning that range at
+# exit ("Tracer caught signal 11") after the test has passed. Not intercepting __tls_get_addr
+# skips the guess; the cost is that dynamic TLS is not scanned for leak roots. GCC 14 replaced
+# the guess with an allocator lookup.
 asan_ctest() {
-  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1" \
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:intercept_tls_get_addr=0" \
     LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0" \
     UBSAN_OPTIONS="print_stacktrace=1" \
     ctest --preset asan -j"$jobs" --timeout 900 -LE slow "$@"

@@ -2,8 +2,8 @@
 # 0.1 m on ManiSkill's Panda fingers) and the Franka Hand's finger colliders (four boxes; the
 # rubber tip spans z 0.036-0.0545 m, 17.5 mm wide). WorldConfig fields (sim/world.h); paths are
 # relative to the repository root. The experts adapt (LiftPegUpright turns the hand with the
-# peg); not the default: datasets and tables were made without it, and RollBall's expert
-# reaches 87.5% here (docs/physics.md).
+# peg, RollBall plans its strike; all >= 95% here, docs/physics.md); not the default: the
+# datasets, checkpoints and tables were made without it.
 #   mtpbench demos --task LiftPegUpright --measure 200 --world configs/world/maniskill_grip.yaml
 finger_patch_radius: 0.1
 robot_urdf: assets/robots/panda/panda_franka_fingers.urdf

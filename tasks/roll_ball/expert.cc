@@ -1,5 +1,10 @@
 #include "tasks/roll_ball/expert.h"
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "tasks/expert_plan.h"
 #include "tasks/expert_util.h"
 
 namespace mtp::tasks {
@@ -52,6 +57,41 @@ constexpr double kStartLatTol = 0.004;
 constexpr double kMinBaseDistance = 0.3;
 // Run-up starts closer than this to the base (m) are reached by the detour at strike height.
 constexpr double kDetourBaseDistance = 0.34;
+// Strikes PlanAim tries in its copy of the world before it keeps the one that came nearest.
+constexpr int kPlanAttempts = 8;
+// The fastest strike (m per control step): pd_ee_delta_pos's bound on a step.
+constexpr double kMaxStrikeSpeed = 0.1;
+
+// A strike PlanAim tried that moved the ball: its aim offset and the miss it gave (rad,
+// counter-clockwise from the goal direction, seen from the ball's start).
+struct AimTry {
+  double offset, miss;
+};
+
+// The next aim offset from the tries so far (miss = outgoing angle - goal angle, rad): where
+// the misses change sign, the linear interpolation between the nearest try on either side (the
+// map is monotonic but not linear, and not smooth near the edge/face switch); otherwise a
+// secant step through the last two tries (slope kept within [0.3, 3]), or the first miss
+// taken 1:1.
+double NextAimOffset(const std::vector<AimTry>& tries) {
+  const AimTry* below = nullptr;  // the try with the smallest negative miss
+  const AimTry* above = nullptr;  // ... positive miss
+  for (const AimTry& t : tries) {
+    if (t.miss < 0 && (below == nullptr || t.miss > below->miss)) below = &t;
+    if (t.miss >= 0 && (above == nullptr || t.miss < above->miss)) above = &t;
+  }
+  if (below != nullptr && above != nullptr)
+    return below->offset +
+           (above->offset - below->offset) * (-below->miss) / (above->miss - below->miss);
+  const AimTry& last = tries.back();
+  double slope = 1.0;
+  if (tries.size() >= 2) {
+    const AimTry& prev = tries[tries.size() - 2];
+    if (std::abs(last.offset - prev.offset) > 1e-6)
+      slope = std::clamp((last.miss - prev.miss) / (last.offset - prev.offset), 0.3, 3.0);
+  }
+  return last.offset - last.miss / slope;
+}
 }  // namespace
 
 void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
@@ -72,6 +112,55 @@ void RollBallExpert::Reset(const sim::World& world, std::mt19937_64& rng) {
   approach_height_ = Uniform(rng, 0.08, 0.085);
   strike_z_ = Uniform(rng, 0.038, 0.045);
   strike_speed_ = Uniform(rng, 0.09, 0.1);
+  aim_offset_ = 0.0;
+  if (torsion) PlanAim(world);
+}
+
+void RollBallExpert::PlanAim(const sim::World& world) {
+  PlanningEnv plan(task_, world);
+  const Eigen::Vector2d ball0 = world.ActorPose(task_.ball()).p.head<2>();
+  const Eigen::Vector2d goal = world.ActorPose(task_.goal()).p.head<2>();
+  const Eigen::Vector2d to_goal = goal - ball0;
+  std::vector<AimTry> tries;
+  double offset = 0.0;
+  double best_d = INFINITY;  // without a success, the try that came nearest is kept
+  for (int attempt = 0; attempt < kPlanAttempts; ++attempt) {
+    RollBallExpert trial = *this;
+    trial.aim_offset_ = offset;
+    plan.SyncFrom(task_, world);
+    Eigen::Vector2d nearest = ball0;  // the ball where it came nearest the goal
+    double nearest_d = to_goal.norm();
+    bool success = false;
+    for (int step = 0; step < plan.max_episode_steps() && !success; ++step) {
+      success = plan.Step(trial.Act(plan.world())).success;
+      const Eigen::Vector2d b = plan.world().ActorPose(task_.ball()).p.head<2>();
+      if ((b - goal).norm() < nearest_d) {
+        nearest_d = (b - goal).norm();
+        nearest = b;
+      }
+    }
+    if (success || nearest_d < best_d) {
+      best_d = nearest_d;
+      aim_offset_ = offset;
+      plan_speed_ = strike_speed_;
+    }
+    if (success) break;
+    const Eigen::Vector2d went = nearest - ball0;
+    if (went.norm() < 0.05) {
+      // This aim never moved the ball (the strike path stalled): halfway back to the last aim
+      // that did, or give up if none did.
+      if (tries.empty()) break;
+      offset = 0.5 * (offset + tries.back().offset);
+      continue;
+    }
+    // A ball that stops short of the goal needs the fastest strike the action allows.
+    if (went.dot(to_goal.normalized()) < to_goal.norm() - 0.5 * RollBall::kGoalRadius)
+      strike_speed_ = kMaxStrikeSpeed;
+    tries.push_back(
+        {offset, std::atan2(to_goal.x() * went.y() - to_goal.y() * went.x(), to_goal.dot(went))});
+    offset = NextAimOffset(tries);
+  }
+  strike_speed_ = plan_speed_;
 }
 
 void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* contact_tcp,
@@ -86,7 +175,8 @@ void RollBallExpert::StrikeGeometry(const sim::World& world, Eigen::Vector2d* co
   const Eigen::Vector2d t(-n.y(), n.x());
   // The ball leaves an edge hit deflected a little further than the contact normal (the finger
   // drags it sideways by friction): aim through the inverse of the measured map.
-  const double theta_goal = std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal));
+  const double theta_goal =
+      std::atan2(n.x() * to_goal.y() - n.y() * to_goal.x(), n.dot(to_goal)) + aim_offset_;
   const double theta =
       push_ ? theta_goal / push_slope_
             : std::copysign(std::max(std::abs(theta_goal) - edge_bias_, 0.0) / edge_slope_,

@@ -13,6 +13,12 @@
 // aim inverts measured outgoing-angle maps; where the base leaves too short a run-up the
 // expert pushes from just behind the ball instead (a finger still accelerating at contact
 // scatters the direction most).
+//
+// Under a grip with finger torsional friction (configs/world/maniskill_grip.yaml) the strike's
+// outgoing angle scatters twice as much and is sensitive to small changes of the strike, so
+// there the expert plans before it acts: at Reset it tries its strike in a private copy of the
+// world (PlanningEnv), corrects the aim by the miss it sees (and strikes at full speed where
+// the ball stops short), and keeps the first try that succeeds (or the nearest of 8).
 #pragma once
 
 #include "tasks/roll_ball/roll_ball.h"
@@ -30,6 +36,8 @@ class RollBallExpert : public Expert {
   // TCP xy at the moment of contact and the strike direction (unit, world xy).
   void StrikeGeometry(const sim::World& world, Eigen::Vector2d* contact_tcp,
                       Eigen::Vector2d* dir) const;
+  // Chooses aim_offset_ and strike_speed_ by trying strikes in a private copy of the world.
+  void PlanAim(const sim::World& world);
   const RollBall& task_;
   Phase phase_ = Phase::kAbove;
   int phase_steps_ = 0;
@@ -39,6 +47,9 @@ class RollBallExpert : public Expert {
   double strike_speed_ = 0.1;  // m per control step commanded during the strike
   // Outgoing-angle maps of the grip in use (expert.cc).
   double edge_bias_ = 0.0, edge_slope_ = 1.0, push_slope_ = 1.0;
+  // Added to the goal direction's angle before the maps are inverted (rad): PlanAim's result.
+  double aim_offset_ = 0.0;
+  double plan_speed_ = 0.1;  // PlanAim: the strike speed of the try it keeps
   Eigen::Vector2d strike_dir_ = Eigen::Vector2d::UnitX();
   Eigen::Vector2d contact_tcp_ = Eigen::Vector2d::Zero();
   bool detour_ = false;  // run-up start too near the base: come round at strike height

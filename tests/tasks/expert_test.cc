@@ -5,6 +5,7 @@
 #include "common/config.h"
 #include "common/config_fields.h"
 #include "tasks/demos.h"
+#include "tasks/expert_plan.h"
 #include "tasks/lift_peg_upright/lift_peg_upright.h"
 #include "tasks/registry.h"
 
@@ -89,6 +90,41 @@ TEST(ExpertInManiSkillGrip, LiftPegUprightTurnsThePegWithTheHand) {
     const Eigen::Vector3d hand_z = env.world().robot().tcp_pose().q * Eigen::Vector3d::UnitZ();
     EXPECT_LT(hand_z.dot(hand_z0), std::cos(60.0 * M_PI / 180)) << "seed " << seed;
   }
+  EXPECT_GE(ok, kRequiredOf20) << ok << "/20";
+}
+
+// An expert's private copy of the world, synced from the live env, steps exactly as the live env
+// does with the same actions (what the planning RollBall expert relies on: a try that succeeds
+// in the copy succeeds for real), from the reset and after a resync at step 30.
+TEST(PlanningEnvTest, ASyncedCopyStepsExactlyAsTheLiveEnv) {
+  EnvConfig cfg;
+  cfg.task = "RollBall";
+  ApplyYamlFile(ProjectRoot() + "/configs/world/maniskill_grip.yaml", &cfg.world);
+  Env env(cfg);
+  ExpertRunner runner(env, 3, ExpertRng(3));
+  PlanningEnv copy(env.task(), env.world());
+  copy.SyncFrom(env.task(), env.world());
+  for (int step = 0; step < 60; ++step) {
+    const StepResult live = runner.Step();
+    const StepResult planned = copy.Step(runner.last_action());
+    ASSERT_EQ(env.world().GetState(), copy.world().GetState()) << "step " << step;
+    EXPECT_EQ(live.reward, planned.reward) << "step " << step;
+    if (step == 30) copy.SyncFrom(env.task(), env.world());
+  }
+}
+
+// Under ManiSkill's grip RollBall's expert plans its aim in a copy of the world. Seeds 95, 103,
+// 156, 1010 and 1165 are ones its strike missed before it planned (too short, or off to one
+// side; measured), which now succeed, as do >= 19 of 20 fresh seeds.
+TEST(ExpertInManiSkillGrip, RollBallPlansItsAim) {
+  EnvConfig cfg;
+  cfg.task = "RollBall";
+  ApplyYamlFile(ProjectRoot() + "/configs/world/maniskill_grip.yaml", &cfg.world);
+  Env env(cfg);
+  for (std::uint64_t seed : {95, 103, 156, 1010, 1165})
+    EXPECT_TRUE(RunExpertEpisode(env, seed, 0).success) << "seed " << seed;
+  int ok = 0;
+  for (std::uint64_t seed = 5000; seed < 5020; ++seed) ok += RunExpertEpisode(env, seed, 0).success;
   EXPECT_GE(ok, kRequiredOf20) << ok << "/20";
 }
 
