@@ -65,6 +65,7 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(train.log_every >= 1, "train.log_every", ">= 1", train.log_every);
   Require(train.num_threads >= 0, "train.num_threads", ">= 0 (0 = all cores)", train.num_threads);
   if (HasTemporalStream()) optical_flow.Validate("optical_flow");
+  world.Validate();
   const auto& family_checks = FindPolicy(policy).validate;
   if (family_checks) family_checks(*this);
 }
@@ -167,6 +168,7 @@ void PolicyConfig::Describe(ConfigFields* f) {
   f->Section("mtp", &mtp);
   f->Section("train", &train);
   f->Section("act", &act);
+  f->Section("world", &world);
 }
 
 PolicyConfig BuildConfig(const ConfigLayers& layers) {
@@ -230,6 +232,9 @@ PolicyConfig ReadStoredConfig(const std::string& yaml_text, const std::string& w
   // Fields added with a behaviour-changing default, at the value their absence implies:
   // `fast` warped I1x and I1y (bicubic) before it warped I1 alone and differentiated.
   config.optical_flow.estimator.fast.warp_gradient = true;
+  // The world: as sim::ReadStoredWorld reads one (a config without `world` is of the world of
+  // that time).
+  config.world = sim::StoredWorldDefaults();
   ApplyYaml(ParseYamlText(yaml_text, where), &config, where);
   return config;
 }

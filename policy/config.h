@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "policy/optical_flow.h"
+#include "sim/world_config.h"
 
 namespace mtp {
 class ConfigFields;
@@ -149,6 +150,10 @@ struct PolicyConfig {
   MtpConfig mtp;
   TrainConfig train;
   ActConfig act;
+  // The world its demonstrations were made in and it is evaluated in (sim/world_config.h:
+  // physics and robot settings; training takes it from the dataset). Part of the identity, so a
+  // checkpoint of one world is never taken for another's.
+  sim::WorldConfig world;
 
   // The field table (common/config_fields.h): YAML read/write, flattening, unknown-key errors.
   void Describe(ConfigFields* f);

@@ -106,8 +106,15 @@ void ResolveDims(const tasks::Dataset& dataset, PolicyConfig* config) {
     throw InputError(Msg(DatasetName(dataset), " has state size ", info.state_dim,
                          " but the config expects state_dim ", config->state_dim));
   }
+  // The world is the data's: a config that names another (not the default) is an error.
+  if (!sim::SameWorld(config->world, sim::WorldConfig{}) &&
+      !sim::SameWorld(config->world, info.world)) {
+    throw InputError(Msg(DatasetName(dataset), " was made in another world than the config's (",
+                         sim::WorldDifference(info.world, config->world), ")"));
+  }
   config->action_dim = info.action_dim;
   config->state_dim = info.state_dim;
+  config->world = info.world;
 }
 
 TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& config, bool progress)

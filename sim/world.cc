@@ -47,47 +47,6 @@ btScalar TorsionalFriction(const btCollisionObject* a, const btCollisionObject* 
 
 }  // namespace
 
-void WorldConfig::Describe(ConfigFields* f) {
-  f->Add("sim_freq", &sim_freq);
-  f->Add("control_substeps", &control_substeps);
-  f->Add("internal_substeps", &internal_substeps);
-  f->Add("solver_iterations", &solver_iterations);
-  f->Add("contact_margin", &contact_margin);
-  f->Add("gravity", &gravity);
-  f->Add("default_friction", &default_friction);
-  f->Add("default_restitution", &default_restitution);
-  f->Add("robot_urdf", &robot_urdf);
-  f->Add("drive_stiffness", &drive_stiffness);
-  f->Add("drive_damping", &drive_damping);
-  f->Add("drive_force_limit", &drive_force_limit);
-  f->Add("finger_friction", &finger_friction);
-  f->Add("finger_patch_radius", &finger_patch_radius);
-  f->Add("robot_self_collision", &robot_self_collision);
-}
-
-void WorldConfig::Validate() const {
-  Require(sim_freq > 0 && std::isfinite(sim_freq), "world.sim_freq", "> 0", sim_freq);
-  Require(control_substeps >= 1, "world.control_substeps", ">= 1", control_substeps);
-  Require(internal_substeps >= 1 && internal_substeps <= 100, "world.internal_substeps",
-          "in [1, 100]", internal_substeps);
-  Require(solver_iterations >= 1 && solver_iterations <= 10000, "world.solver_iterations",
-          "in [1, 10000]", solver_iterations);
-  Require(contact_margin > 0 && contact_margin <= 0.01, "world.contact_margin", "in (0, 0.01] m",
-          contact_margin);
-  Require(std::isfinite(gravity), "world.gravity", "finite", gravity);
-  Require(default_friction >= 0, "world.default_friction", ">= 0", default_friction);
-  Require(default_restitution >= 0 && default_restitution <= 1, "world.default_restitution",
-          "in [0, 1]", default_restitution);
-  Require(drive_stiffness >= 0, "world.drive_stiffness", ">= 0", drive_stiffness);
-  Require(drive_damping >= 0, "world.drive_damping", ">= 0", drive_damping);
-  Require(drive_stiffness + drive_damping > 0, "world.drive_damping", "> 0 when stiffness is 0",
-          drive_damping);
-  Require(drive_force_limit > 0, "world.drive_force_limit", "> 0", drive_force_limit);
-  Require(finger_friction >= 0, "world.finger_friction", ">= 0", finger_friction);
-  Require(finger_patch_radius >= 0 && finger_patch_radius <= 1, "world.finger_patch_radius",
-          "in [0, 1] m", finger_patch_radius);
-}
-
 struct ActorRecord {
   ActorSpec spec;
   double mass = 0;

@@ -12,40 +12,13 @@
 #include "sim/robot.h"
 #include "sim/scene.h"
 #include "sim/types.h"
+#include "sim/world_config.h"
 
 namespace mtp {
 class ConfigFields;
 }
 
 namespace mtp::sim {
-
-// Physics configuration. Defaults are ManiSkill's rates and the contact settings chosen for the
-// tasks' cubes of half-size 2 cm (docs/physics.md, "Contacts and solver").
-struct WorldConfig {
-  double sim_freq = 100.0;    // Hz, physics step
-  int control_substeps = 5;   // physics steps per control step (20 Hz control)
-  int internal_substeps = 1;  // Bullet substeps inside one physics step, if contacts need it
-  int solver_iterations = 50;
-  double contact_margin = 0.001;  // m, collision margin for convex shapes
-  double gravity = -9.81;
-  double default_friction = 0.3;
-  double default_restitution = 0.0;
-  std::string robot_urdf;  // "" = assets/robots/panda/panda.urdf; relative: from the working
-                           // folder if it exists there, else from the repository root
-  // Robot drive and contact details (docs/physics.md).
-  double drive_stiffness = 1000.0;   // N m/rad (N/m for the fingers), ManiSkill's Panda
-  double drive_damping = 100.0;      // N m s/rad
-  double drive_force_limit = 100.0;  // N m (N)
-  double finger_friction = 2.0;      // friction of the finger links (ManiSkill's finger pads)
-  // Torsional friction of the finger pads (docs/physics.md): the radius (m) of the contact patch
-  // whose friction resists spinning about the contact normal, as PhysX's torsional patch radius
-  // (ManiSkill's Panda fingers: patch_radius = min_patch_radius = 0.1). 0 = none, the default:
-  // the experts, datasets and tables were made without it (configs/world/maniskill_grip.yaml).
-  double finger_patch_radius = 0.0;
-  bool robot_self_collision = false;  // non-adjacent robot links collide (adjacent never do)
-  void Validate() const;              // throws InputError naming the bad field
-  void Describe(ConfigFields* f);     // its fields for YAML (common/config_fields.h)
-};
 
 enum class BodyType { kDynamic, kStatic, kKinematic, kVisualOnly };
 

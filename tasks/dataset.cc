@@ -350,6 +350,13 @@ Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
                "' lacks env_info.env_id / max_episode_steps / "
                "env_kwargs.control_mode or episodes"));
   }
+  info.world = sim::StoredWorldDefaults();
+  if (meta.contains("physics_yaml")) {
+    if (!meta["physics_yaml"].is_string())
+      r.Fail(Msg("metadata '", json_path, "': physics_yaml must be a YAML string"));
+    info.world = sim::ReadStoredWorld(meta["physics_yaml"].get<std::string>(),
+                                      Msg("metadata '", json_path, "' physics_yaml"));
+  }
   info.task = info.env_id;
   if (info.task.size() > 3 && info.task.compare(info.task.size() - 3, 3, "-v1") == 0)
     info.task.resize(info.task.size() - 3);

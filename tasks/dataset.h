@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/world_config.h"
+
 namespace mtp::tasks {
 
 // One episode. T = number of actions; observations have T + 1 entries (ManiSkill's layout).
@@ -54,6 +56,9 @@ struct DatasetInfo {
   std::string env_id;                    // "PushCube-v1"
   std::vector<std::string> actor_names;  // env_states/actors/<name>, in world actor order
   int env_state_dim = 0;                 // 13 * actors + 31
+  // The world the episodes were made in (the JSON's physics_yaml, read by sim::ReadStoredWorld;
+  // a file without it is of the world of that time): replay and training take it from here.
+  sim::WorldConfig world;
 };
 
 struct Dataset {

@@ -120,9 +120,11 @@ void DemoConfig::Describe(ConfigFields* f) {
   f->Add("force", &force);
   f->Add("extra_steps", &extra_steps);
   f->Add("action_noise", &action_noise);
+  f->Section("world", &world);
 }
 
 void DemoConfig::Validate() const {
+  world.Validate();
   MakeTask(task);
   if (episodes <= 0) throw InputError(Msg("--episodes must be > 0, got ", episodes));
   if (seed_start >= kFirstEvalSeed)
@@ -155,6 +157,7 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   const auto t0 = std::chrono::steady_clock::now();
   EnvConfig env_config;
   env_config.task = config.task;
+  env_config.world = config.world;
   Env env(env_config, renderer);
   DatasetInfo info;
   info.task = env.task().name();
@@ -220,6 +223,7 @@ std::vector<ReplayEpisode> ReplayDataset(const std::string& h5_path, const std::
   EnvConfig cfg;
   cfg.task = d.info.task;
   cfg.control_mode = d.info.control_mode;
+  cfg.world = d.info.world;
   Env env(cfg, nullptr);
   const int n_actors = static_cast<int>(d.info.actor_names.size());
   if (n_actors != env.world().num_actors())

@@ -86,6 +86,7 @@ struct DemoConfig {
   bool force = false;              // overwrite an existing output folder
   int extra_steps = 2;             // steps recorded after the first success
   double action_noise = 0.0;       // DART noise std on the executed arm actions; 0 = off
+  sim::WorldConfig world;          // the world the episodes are made in (recorded in the JSON)
   void Validate() const;           // InputError naming the bad field
   void Describe(ConfigFields* f);  // its fields for YAML (common/config_fields.h)
 };

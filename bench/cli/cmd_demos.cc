@@ -23,7 +23,7 @@ struct DemosArgs {
   int measure = 0;
   bool no_rgb = false;
   std::string device = "auto";
-  std::string world_file;  // WorldConfig YAML for --measure ("" = the default world)
+  std::string world_file;  // WorldConfig YAML ("" = the default world)
 };
 
 // The 200-seed style measurement: success rate and mean episode length, no rendering.
@@ -69,18 +69,20 @@ void Run(const DemosArgs& a) {
     Measure(a);
     return;
   }
-  a.demo.Validate();
-  tasks::CheckOutputFolder(a.demo.out_dir, a.demo.force);
+  tasks::DemoConfig demo = a.demo;
+  if (!a.world_file.empty()) ApplyYamlFile(a.world_file, &demo.world);
+  demo.Validate();
+  tasks::CheckOutputFolder(demo.out_dir, demo.force);
   std::unique_ptr<sim::Renderer> renderer;
   if (!a.no_rgb) {
     sim::RendererConfig rc;
     rc.device = a.device;
     renderer = sim::Renderer::Create(rc);
   }
-  ProgressBar bar("demos " + a.demo.task, a.demo.episodes);
-  const tasks::DemoStats st = tasks::GenerateDemos(
-      a.demo, renderer.get(),
-      [&](int kept, int tried) { bar.Update(kept, Msg("success ", kept, "/", tried, " tried")); });
+  ProgressBar bar("demos " + demo.task, demo.episodes);
+  const tasks::DemoStats st = tasks::GenerateDemos(demo, renderer.get(), [&](int kept, int tried) {
+    bar.Update(kept, Msg("success ", kept, "/", tried, " tried"));
+  });
   bar.Finish(Msg("success ", st.kept, "/", st.tried, " tried"));
   nlohmann::json j = {{"file", st.h5_path},
                       {"episodes", st.kept},
@@ -113,12 +115,10 @@ void AddDemosCommand(CLI::App& app) {
   cmd->add_option("--measure", args->measure,
                   "run the expert on this many seeds and print its success rate; writes nothing");
   cmd->add_option("--world", args->world_file,
-                  "with --measure: world settings (YAML of WorldConfig fields, e.g. "
-                  "configs/world/maniskill_grip.yaml); datasets are always made in the default "
-                  "world, which replay and training assume");
+                  "world settings (YAML of WorldConfig fields, e.g. "
+                  "configs/world/maniskill_grip.yaml; default: the default world); the dataset "
+                  "records them, and replay, training and evaluation take them from it");
   cmd->callback([args] {
-    if (!args->world_file.empty() && args->measure <= 0)
-      throw InputError("demos: --world is only accepted with --measure N");
     if (args->measure <= 0 && args->demo.out_dir.empty())
       throw InputError("demos: --out is required (or --measure N)");
     Run(*args);

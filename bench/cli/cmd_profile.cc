@@ -80,6 +80,8 @@ void RunProfile(const ProfileArgs& a) {
   tasks::EnvConfig ec;
   ec.task = a.task;
   ec.condition = a.condition;
+  // A checkpoint's policy runs in the world its demonstrations were made in.
+  if (!a.checkpoint.empty()) ec.world = policy::ReadCheckpointMeta(a.checkpoint).config.world;
   ec.Validate();
   auto renderer = sim::Renderer::Create();
   tasks::Env env(ec, renderer.get());

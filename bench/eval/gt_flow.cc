@@ -42,6 +42,7 @@ void AttachGroundTruthFlow(tasks::Dataset* dataset, const std::string& egl_devic
   const auto renderer = sim::Renderer::Create(rc);
   tasks::EnvConfig ec;
   ec.task = info.task;
+  ec.world = info.world;
   ec.Validate();
   tasks::Env env(ec, renderer.get());
   const int h = info.height, w = info.width, a_dim = info.action_dim;

@@ -71,6 +71,7 @@ CellResult RunCell(policy::Policy& policy, const CellSpec& cell, const EvalSetti
   tasks::EnvConfig env_config;
   env_config.task = cell.task;
   env_config.condition = cell.condition;
+  env_config.world = policy.config().world;  // the world its demonstrations were made in
   env_config.Validate();
   if (settings.threads > 0) at::set_num_threads(settings.threads);
   for (int e : video.episodes) {

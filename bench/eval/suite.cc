@@ -93,6 +93,7 @@ void Suite::Describe(ConfigFields* f) {
   f->Add("train_seed", &train_seed);
   f->Add("iterations", &iterations);
   f->Add("video_episodes", &video_episodes);
+  f->Add("world", &world);
 }
 
 EvalSettings Suite::Settings() const {
@@ -120,6 +121,7 @@ policy::PolicyConfig MethodConfig(const Suite& suite, const SuiteMethod& m,
   layers.task = task;
   policy::PolicyConfig c = policy::BuildConfig(layers);
   c.train.seed = static_cast<std::uint64_t>(suite.train_seed);
+  c.world = suite.world_config;
   return c;
 }
 
@@ -187,6 +189,17 @@ Suite ReadSuite(const std::string& path) {
   }
   ApplyYaml(node, &s, what);
   try {
+    if (!s.world.empty()) {
+      // As given, else from the repository root (the shipped configs/world/*.yaml).
+      const std::string file = fs::exists(s.world) || fs::path(s.world).is_absolute()
+                                   ? s.world
+                                   : ProjectRoot() + "/" + s.world;
+      if (!fs::is_regular_file(file))
+        throw InputError(Msg("world: '", s.world, "' is not a file (a YAML of world settings, ",
+                             "e.g. configs/world/maniskill_grip.yaml)"));
+      ApplyYamlFile(file, &s.world_config);
+      s.world_config.Validate();
+    }
     ValidateSuite(&s);
   } catch (const InputError& e) {
     throw InputError(Msg(what, ": ", e.what()));
@@ -195,8 +208,12 @@ Suite ReadSuite(const std::string& path) {
   return s;
 }
 
-std::string DemosDir(const std::string& store_dir, const std::string& task, int demos) {
-  return (fs::path(store_dir) / "demos" / Msg(task, "_n", demos)).string();
+std::string DemosDir(const std::string& store_dir, const std::string& task, int demos,
+                     const sim::WorldConfig& world) {
+  const std::string mark = sim::SameWorld(world, sim::StoredWorldDefaults())
+                               ? ""
+                               : "_w" + HashText(ToYamlText(world)).substr(0, 8);
+  return (fs::path(store_dir) / "demos" / Msg(task, "_n", demos, mark)).string();
 }
 
 std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
@@ -382,7 +399,8 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
   // ---- Plan: what exists, what is missing; every existing record checked first. ----
   auto& demos_missing = p.demos_missing;
   for (const auto& task : suite.tasks)
-    if (DemosFile(DemosDir(store, task, suite.demos)).empty()) demos_missing.push_back(task);
+    if (DemosFile(DemosDir(store, task, suite.demos, suite.world_config)).empty())
+      demos_missing.push_back(task);
   auto& trainings = p.trainings;
   auto& ckpt_of = p.ckpt_of;
   for (const auto& task : suite.tasks) {
@@ -598,10 +616,11 @@ class JobRunner {
       rc.device = options_.egl_device;
       renderer_ = sim::Renderer::Create(rc);
     }
-    const std::string dir = DemosDir(plan_.store, task, suite_.demos);
+    const std::string dir = DemosDir(plan_.store, task, suite_.demos, suite_.world_config);
     tasks::DemoConfig dc;
     dc.task = task;
     dc.episodes = suite_.demos;
+    dc.world = suite_.world_config;
     dc.out_dir = dir + ".partial";
     dc.force = true;
     std::error_code ec;
@@ -623,8 +642,8 @@ class JobRunner {
     const std::string& ckpt = t.ckpt;
     tasks::ReadOptions read;
     read.expect_task = task;
-    tasks::Dataset data =
-        tasks::ReadDataset(DemosFile(DemosDir(plan_.store, task, suite_.demos)), read);
+    tasks::Dataset data = tasks::ReadDataset(
+        DemosFile(DemosDir(plan_.store, task, suite_.demos, suite_.world_config)), read);
     const policy::PolicyConfig config = MethodConfig(suite_, m, task);
     // Ground-truth flow is not in the file: replay the episodes through the renderer.
     if (config.HasTemporalStream() && config.optical_flow.ground_truth())

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bench/eval/rollout.h"
+#include "sim/world_config.h"
 
 namespace mtp {
 class ConfigFields;
@@ -46,7 +47,12 @@ struct Suite {
   int train_seed = 42;              // train.seed of every checkpoint
   int iterations = 0;               // > 0 overrides every preset's train.iterations
   std::vector<int> video_episodes;  // episodes of every cell written as MP4 (none by default)
-  std::string source;               // the file it was read from (not a YAML key)
+  // World settings (a YAML of sim::WorldConfig fields, e.g. configs/world/maniskill_grip.yaml,
+  // relative to the working folder or the repository root); "" = the default world. The
+  // demonstrations are made, and every policy is trained and evaluated, in it.
+  std::string world;
+  sim::WorldConfig world_config;  // read from `world` (not a YAML key)
+  std::string source;             // the file it was read from (not a YAML key)
   void Describe(ConfigFields* f);
   EvalSettings Settings() const;
 };
@@ -85,7 +91,10 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options);
 // speed-only field existed), that one is returned, so adding such a field retrains nothing.
 std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
                            const SuiteMethod& method, const std::string& task);
-// The demonstration folder of `task` with `demos` episodes in `store_dir`.
-std::string DemosDir(const std::string& store_dir, const std::string& task, int demos);
+// The demonstration folder of `task` with `demos` episodes made in `world`, in `store_dir`:
+// demos/<task>_n<demos>, with _w<hash of the world's settings> unless the world is the one
+// files without world settings are of (sim::StoredWorldDefaults).
+std::string DemosDir(const std::string& store_dir, const std::string& task, int demos,
+                     const sim::WorldConfig& world);
 
 }  // namespace mtp::eval

@@ -11,6 +11,7 @@
 #include "bench/eval/record.h"
 #include "common/config.h"
 #include "common/error.h"
+#include "policy/config.h"
 
 namespace mtp::eval {
 namespace fs = std::filesystem;
@@ -258,6 +259,11 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
     const auto& p = j.at("provenance");
     AddUnique(&t.commits, p.value("commit", std::string("unknown")));
     AddUnique(&t.presets, id.preset);
+    if (j.contains("policy_config"))
+      AddUnique(&t.worlds,
+                sim::WorldLabel(policy::ReadStoredConfig(j.at("policy_config").get<std::string>(),
+                                                         Msg("record '", path, "'"))
+                                    .world));
     AddUnique(&t.machines,
               Msg(p.value("host", std::string("?")), " (", p.value("cpu", std::string("?")), ", ",
                   p.value("cores", 0), " cores, BLAS ", p.value("blas", std::string("?")), ")"));
@@ -313,6 +319,13 @@ std::string JoinList(const std::vector<T>& v) {
   std::ostringstream os;
   for (size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << v[i];
   return os.str();
+}
+
+// World labels hold ", " themselves.
+std::string JoinWorlds(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& w : v) out += (out.empty() ? "" : " | ") + w;
+  return out;
 }
 
 }  // namespace
@@ -387,9 +400,13 @@ std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper) {
   if (any_missing) os << "\"missing\": no record yet for that cell.\n";
   if (any_partial || any_missing) os << "\n";
   os << "Provenance: commit " << (t.commits.empty() ? "-" : JoinList(t.commits)) << "; preset "
-     << (t.presets.empty() ? "-" : JoinList(t.presets)) << "; sampling seeds " << JoinList(t.seeds)
-     << "; episodes per cell " << (t.episodes.empty() ? "-" : JoinList(t.episodes)) << "; "
-     << t.records << " records; machine " << (t.machines.empty() ? "-" : JoinList(t.machines))
+     << (t.presets.empty() ? "-" : JoinList(t.presets))
+     << (t.worlds.empty() || t.worlds == std::vector<std::string>{"default"}
+             ? ""
+             : "; world " + JoinWorlds(t.worlds))
+     << "; sampling seeds " << JoinList(t.seeds) << "; episodes per cell "
+     << (t.episodes.empty() ? "-" : JoinList(t.episodes)) << "; " << t.records
+     << " records; machine " << (t.machines.empty() ? "-" : JoinList(t.machines))
      << "; last record " << (t.last_date.empty() ? "-" : t.last_date) << "; evaluation wall time "
      << Fixed(t.wall_seconds / 60.0, 1) << " min.\n";
   return os.str();

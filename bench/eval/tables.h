@@ -57,6 +57,7 @@ struct ResultsTable {
   std::vector<TableRow> rows;      // by method index
   // Provenance over the contributing records.
   std::vector<std::string> commits, presets, machines;
+  std::vector<std::string> worlds;  // sim::WorldLabel of the records' worlds
   std::vector<std::uint64_t> seeds;
   std::vector<int> episodes;
   std::string last_date;

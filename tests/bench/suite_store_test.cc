@@ -7,7 +7,9 @@
 #include <fstream>
 
 #include "bench/eval/suite.h"
+#include "common/config.h"
 #include "common/config_fields.h"
+#include "common/error.h"
 #include "policy/config.h"
 
 namespace mtp::eval {
@@ -154,6 +156,54 @@ TEST_F(SuiteStoreTest, WithoutAMatchingCheckpointTheNameIsTheCanonicalOne) {
   Plant("fp_quick_00bbbbbbbb_d50_s42.ckpt", "not: [valid");  // unreadable: skipped, not fatal
   EXPECT_EQ(Path(method_), canonical);
   EXPECT_FALSE(fs::exists(canonical));
+}
+
+// The world is part of what a checkpoint and a demonstration set are: a suite with another
+// world names other checkpoints and other demos folders, and a checkpoint whose stored config
+// has no `world` (written before the field existed) is of the world such files imply
+// (sim::StoredWorldDefaults), so it stays the default suite's and is never the grip world's.
+TEST_F(SuiteStoreTest, TheWorldNamesCheckpointsAndDemosAndOldFilesAreOfTheDefaultWorld) {
+  const std::string base = Path(method_);
+  const std::string base_demos = DemosDir(store_, "PushCube", 50, suite_.world_config);
+  EXPECT_EQ(fs::path(base_demos).filename(), "PushCube_n50");
+  Suite grip = suite_;
+  grip.world = "configs/world/maniskill_grip.yaml";
+  ApplyYamlFile(ProjectRoot() + "/" + grip.world, &grip.world_config);
+  ASSERT_GT(grip.world_config.finger_patch_radius, 0.0);
+  const std::string grip_ckpt = CheckpointPath(store_, grip, method_, "PushCube");
+  EXPECT_NE(grip_ckpt, base);
+  const std::string grip_demos = DemosDir(store_, "PushCube", 50, grip.world_config);
+  EXPECT_EQ(fs::path(grip_demos).filename().string().rfind("PushCube_n50_w", 0), 0u) << grip_demos;
+  // An old checkpoint: its sidecar has no world section.
+  auto c = Built();
+  std::string yaml = ToYamlText(c);
+  const auto at = yaml.find("world:\n");
+  ASSERT_NE(at, std::string::npos);
+  yaml.erase(at);  // the world section is the last one
+  EXPECT_TRUE(
+      sim::SameWorld(policy::ReadStoredConfig(yaml, "old").world, sim::StoredWorldDefaults()));
+  const std::string old = Plant("fp_quick_0123456789_d50_s42.ckpt", yaml);
+  EXPECT_EQ(Path(method_), old);
+  EXPECT_EQ(CheckpointPath(store_, grip, method_, "PushCube"), grip_ckpt);
+}
+
+// A suite's `world:` is read when the suite is: a missing file is a one-line error naming it.
+TEST(SuiteWorldTest, ASuiteReadsItsWorldAndRejectsAMissingOne) {
+  const fs::path dir = fs::temp_directory_path() / ("mtp_suite_world_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string body =
+      "name: w\ntasks: [PushCube]\nmethods: [{policy: fp, preset: quick}]\nworld: ";
+  std::ofstream(dir / "grip.yaml") << body << "configs/world/maniskill_grip.yaml\n";
+  std::ofstream(dir / "bad.yaml") << body << "configs/world/no_such.yaml\n";
+  const Suite s = ReadSuite((dir / "grip.yaml").string());
+  EXPECT_GT(s.world_config.finger_patch_radius, 0.0);
+  try {
+    ReadSuite((dir / "bad.yaml").string());
+    ADD_FAILURE() << "a missing world file was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such.yaml"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -27,8 +27,9 @@ expect_error 2 "known tasks: $tasks" \
   "$BIN" demos --task PushCubes --episodes 1 --out "$TMP/x" --no-rgb
 expect_error 2 "seed-start" "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --seed-start 10000 --no-rgb
 
-# --world: measurement only; a bad world field is named; the measurement reports its world.
-expect_error 2 "only accepted with --measure" \
+# --world: a missing file and a bad world field are named; the measurement reports its world; a
+# dataset made in it records it (physics_yaml) and replays in it.
+expect_error 2 "$TMP/w.yaml" \
   "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --no-rgb --world "$TMP/w.yaml"
 echo "finger_patch_radius: -1" >"$TMP/w.yaml"
 expect_error 2 "finger_patch_radius" "$BIN" demos --task PushCube --measure 1 --world "$TMP/w.yaml"
@@ -36,6 +37,12 @@ echo "finger_patch_radius: 0.1" >"$TMP/w.yaml"
 if ! "$BIN" demos --task PushCube --measure 2 --world "$TMP/w.yaml" >"$TMP/out" 2>"$TMP/err" ||
    ! grep -q '"world":"'"$TMP/w.yaml"'"' "$TMP/out"; then
   echo "FAIL: demos --measure --world"; cat "$TMP/out" "$TMP/err"; fail=1
+fi
+if ! "$BIN" demos --task PushCube --episodes 1 --out "$TMP/dw" --no-rgb --world "$TMP/w.yaml" \
+  >/dev/null 2>"$TMP/err" || ! grep -q 'finger_patch_radius: 0.1' "$TMP"/dw/*.json ||
+  ! "$BIN" replay "$TMP"/dw/*.h5 >"$TMP/out" 2>>"$TMP/err" ||
+  ! grep -q '"max_state_deviation":0.0' "$TMP/out"; then
+  echo "FAIL: demos --world dataset"; cat "$TMP/out" "$TMP/err"; fail=1
 fi
 
 # A small dataset (no images, so no EGL needed), then replay it.

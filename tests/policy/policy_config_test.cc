@@ -5,6 +5,7 @@
 #include "common/error.h"
 #include "policy/config.h"
 #include "policy/registry.h"
+#include "tests/policy/synthetic.h"
 
 namespace mtp::policy {
 namespace {
@@ -96,6 +97,28 @@ TEST(ConfigTest, UnknownPresetListsTheKnownOnes) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("quick"), std::string::npos) << e.what();
+  }
+}
+
+// The world is part of what a config trains (its identity), and training takes it from the
+// data: a config at the default world gets the dataset's, one naming another world is refused.
+TEST(ConfigTest, TheWorldIsPartOfTheIdentityAndTheDataDecidesIt) {
+  PolicyConfig c = synthetic::TinyConfig("dp");
+  PolicyConfig grip = c;
+  grip.world.finger_patch_radius = 0.1;
+  EXPECT_NE(IdentityText(c), IdentityText(grip));
+  EXPECT_NE(IdentityText(c).find("world.finger_patch_radius: "), std::string::npos);
+  tasks::Dataset ds = synthetic::MakeDataset(2, 10);
+  ds.info.world = grip.world;
+  ResolveDims(ds, &c);
+  EXPECT_EQ(c.world.finger_patch_radius, 0.1);
+  PolicyConfig other = synthetic::TinyConfig("dp");
+  other.world.finger_patch_radius = 0.05;
+  try {
+    ResolveDims(ds, &other);
+    ADD_FAILURE() << "a config of another world trained on the data";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("finger_patch_radius"), std::string::npos) << e.what();
   }
 }
 

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <utility>
 
+#include "common/config.h"
+#include "common/config_fields.h"
 #include "common/error.h"
 #include "tasks/demos.h"
 
@@ -271,6 +273,30 @@ TEST_F(DatasetTest, ExistingOutputFolderNeedsForce) {
 }
 
 // ExpertRunner (what render, video and flow-accuracy step) re-runs exactly the episode
+// Demonstrations made in another world record it (physics_yaml) and replay in it: under
+// ManiSkill's grip LiftPegUpright's expert turns the hand with the peg, which the default world's
+// grip would not hold, so replaying in the wrong world would deviate. A file without
+// physics_yaml (Write() above) is of the default world.
+TEST_F(DatasetTest, DemosRecordTheirWorldAndReplayInIt) {
+  DemoConfig c;
+  c.task = "LiftPegUpright";
+  c.out_dir = (dir_ / "demos").string();
+  c.episodes = 1;
+  ApplyYamlFile(ProjectRoot() + "/configs/world/maniskill_grip.yaml", &c.world);
+  const DemoStats stats = GenerateDemos(c, nullptr);
+  ReadOptions no_rgb;
+  no_rgb.load_rgb = false;
+  const Dataset d = ReadDataset(stats.h5_path, no_rgb);
+  EXPECT_TRUE(sim::SameWorld(d.info.world, c.world)) << sim::WorldDifference(d.info.world, c.world);
+  const auto rep = ReplayDataset(stats.h5_path);
+  ASSERT_EQ(rep.size(), 1u);
+  EXPECT_EQ(rep[0].max_state_deviation, 0.0);
+  EXPECT_TRUE(rep[0].replayed_success);
+  std::vector<EpisodeRecord> recs;
+  const Dataset plain = ReadDataset(Write("PushCube", 1, &recs), no_rgb);
+  EXPECT_TRUE(sim::SameWorld(plain.info.world, sim::StoredWorldDefaults()));
+}
+
 // GenerateDemos stored for a seed: the same actions, to the float32 value.
 TEST_F(DatasetTest, ExpertRunnerStepsTheDatasetsEpisode) {
   DemoConfig c;
