@@ -81,7 +81,8 @@ class TablesTest : public ::testing::Test {
     id.method_index = index;
     return id;
   }
-  void AddRecord(const std::string& m, int index, const std::string& task, int seed, int succ) {
+  void AddRecord(const std::string& m, int index, const std::string& task, int seed, int succ,
+                 const std::string& policy_config = "policy: fp\n") {
     CellResult r;
     for (int i = 0; i < 50; ++i) {
       EpisodeOutcome e;
@@ -94,7 +95,7 @@ class TablesTest : public ::testing::Test {
     r.batch = 50;
     r.wall_seconds = 10.0;
     const CellIdentity id = Id(m, index, task, seed);
-    auto j = MakeRecord(id, "policy: fp\n", "x.ckpt", "fnv1a64:0", EvalSettings{}, r);
+    auto j = MakeRecord(id, policy_config, "x.ckpt", "fnv1a64:0", EvalSettings{}, r);
     j["provenance"]["date"] = "2026-01-0" + std::to_string(index + 1) + "T00:00:00Z";
     j["provenance"]["host"] = "testhost";
     WriteJsonAtomic((dir_ / "records" / RecordFileName(id)).string(), j);
@@ -159,6 +160,17 @@ TEST_F(TablesTest, MarkdownBoldPaperRowsAndMissingCells) {
             "I,clean,A,,,0.200,0.800,,0.500\n"
             "I,clean,B,,,0.500,0.900,,0.700\n"
             "I,clean,C,,,,,,\n");
+}
+
+// The provenance line names the records' world only when one is not the default world.
+TEST_F(TablesTest, ProvenanceNamesAWorldOtherThanTheDefault) {
+  WriteTables(dir_.string(), paper_);
+  EXPECT_EQ(Read(dir_ / "tables" / "table_I_clean.md").find("; world "), std::string::npos);
+  AddRecord("B", 1, "PullCube", 62, 25, "policy: fp\nworld: {finger_patch_radius: 0.1}\n");
+  WriteTables(dir_.string(), paper_);
+  const std::string md = Read(dir_ / "tables" / "table_I_clean.md");
+  EXPECT_NE(md.find("; world "), std::string::npos) << md;
+  EXPECT_NE(md.find("default | finger_patch_radius 0.1;"), std::string::npos) << md;
 }
 
 TEST_F(TablesTest, UnchangedRecordsGiveByteIdenticalFiles) {
