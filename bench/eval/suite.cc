@@ -351,6 +351,7 @@ struct PlannedCell {
   std::string record_path;
   size_t method = 0;
   bool done = false;
+  bool orphan = false;  // a record whose checkpoint is not in the store
 };
 
 struct Training {
@@ -397,10 +398,6 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
       MeasureCosts(fs::absolute(out).lexically_normal().parent_path().string(), store);
 
   // ---- Plan: what exists, what is missing; every existing record checked first. ----
-  auto& demos_missing = p.demos_missing;
-  for (const auto& task : suite.tasks)
-    if (DemosFile(DemosDir(store, task, suite.demos, suite.world_config)).empty())
-      demos_missing.push_back(task);
   auto& trainings = p.trainings;
   auto& ckpt_of = p.ckpt_of;
   for (const auto& task : suite.tasks) {
@@ -440,8 +437,27 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
             const std::string& ckpt = ckpt_of[{task, mi}];
             const bool trained = std::none_of(trainings.begin(), trainings.end(),
                                               [&](const Training& t) { return t.ckpt == ckpt; });
+            const std::string where = Msg("record '", c.record_path, "'");
             std::string why;
-            if (!trained) {
+            if (!fs::exists(ckpt)) {
+              // A store without the checkpoint (a fresh clone: records are committed, the store
+              // is not). The record stands if this suite's config and settings made it; whether
+              // its pair still needs the training is decided below, once every cell is known.
+              policy::PolicyConfig want = MethodConfig(suite, m, task);
+              const auto made = policy::ReadStoredConfig(
+                  rec.at("policy_config").get<std::string>(), Msg(where, ": policy_config"));
+              if (want.action_dim == 0) want.action_dim = made.action_dim;
+              if (want.state_dim == 0) want.state_dim = made.state_dim;
+              const std::string fp = RecordFingerprint(
+                  want, rec.at("checkpoint").at("hash").get<std::string>(), base_settings,
+                  EpisodeSteps(suite, task),
+                  suite.batch > 0 ? std::min(suite.batch, suite.episodes) : suite.episodes);
+              if (fp != RecordFingerprint(rec, where))
+                why = "it was made with another config or evaluation settings";
+              else if (options.force)  // cannot be checked against its checkpoint: redone
+                why = "its checkpoint is not in the store";
+              c.orphan = true;
+            } else if (!trained) {
               why = Msg("its checkpoint '", ckpt, "' is not trained yet");
             } else {
               if (!ckpt_hash.count(ckpt)) ckpt_hash[ckpt] = HashFile(ckpt);
@@ -471,6 +487,38 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
         }
       }
     }
+  }
+  // A pair whose checkpoint is not in the store: when every cell has its record, the records
+  // stand and nothing is trained; otherwise it is trained and all its cells are redone, so that
+  // every record of the pair comes from the checkpoint the store then holds.
+  for (auto t = trainings.begin(); t != trainings.end();) {
+    bool all = true, any = false;
+    for (const auto& c : cells) {
+      if (c.method != t->method || c.id.task != t->task) continue;
+      all = all && c.orphan && c.done;
+      any = any || c.orphan;
+    }
+    if (any && all) {
+      spdlog::info("{} {}: every cell has its record; its checkpoint '{}' is not in the store "
+                   "and is not trained",
+                   t->task, suite.methods[t->method].name, t->ckpt);
+      t = trainings.erase(t);
+      continue;
+    }
+    for (auto& c : cells) {
+      if (c.method != t->method || c.id.task != t->task || !c.done) continue;
+      spdlog::info("record '{}' is redone: its checkpoint is trained anew", c.record_path);
+      c.done = false;
+    }
+    ++t;
+  }
+  // Demonstrations are made for the tasks that train.
+  auto& demos_missing = p.demos_missing;
+  for (const auto& task : suite.tasks) {
+    const bool trains = std::any_of(trainings.begin(), trainings.end(),
+                                    [&](const Training& t) { return t.task == task; });
+    if (trains && DemosFile(DemosDir(store, task, suite.demos, suite.world_config)).empty())
+      demos_missing.push_back(task);
   }
 
   // ---- The job graph, in the order one process runs it. ----

@@ -5,6 +5,7 @@
 #     record from another checkpoint) exits 2 with one line naming the key or file, writes nothing;
 #   - a suite killed with SIGKILL after its first record and restarted ends with exactly the
 #     records of an uninterrupted run (compared without wall-time, date and host fields);
+#   - on a fresh clone (records, no store) `suite` keeps the records, `run` redoes them;
 #   - `tables` is byte-identical when the records are unchanged; `eval` reproduces a cell.
 set -u
 bin="$1"
@@ -77,6 +78,20 @@ cp -r "$tmp/a/tiny/records" "$tmp/f/tiny/"
 "$bin" run --suite "$tmp/ok.yaml" --out "$tmp/f/tiny" --no-progress >"$tmp/f.log" 2>&1 || { cat "$tmp/f.log"; fail "run with records but no store failed"; }
 [ "$(ls "$tmp/f/tiny/records" | wc -l)" -eq 6 ] || fail "run on a fresh clone did not regenerate the 6 records"
 [ -s "$tmp/f/tiny/tables.md" ] || fail "run on a fresh clone wrote no tables"
+
+# ---- `suite` on a fresh clone: the records stand, nothing is trained; one record missing: the
+# pair is trained and all its cells redone (to the same records: training is deterministic) ----
+mkdir -p "$tmp/h/tiny"
+cp -r "$tmp/a/tiny/records" "$tmp/h/tiny/"
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/h/tiny" --no-progress >"$tmp/h.log" 2>&1 || { cat "$tmp/h.log"; fail "suite with records but no store failed"; }
+grep -q "every cell has its record" "$tmp/h.log" || { cat "$tmp/h.log"; fail "fresh clone: the records were not kept"; }
+[ ! -e "$tmp/h/store/checkpoints" ] || fail "fresh clone with every record: something was trained"
+diff <(strip_records "$tmp/a/tiny/records") <(strip_records "$tmp/h/tiny/records") >/dev/null || fail "fresh clone: the records changed"
+rm "$(ls "$tmp/h/tiny/records"/*.json | head -1)"
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/h/tiny" --no-progress >"$tmp/h2.log" 2>&1 || { cat "$tmp/h2.log"; fail "suite with one record missing and no store failed"; }
+[ "$(grep -c "is redone" "$tmp/h2.log")" -eq 5 ] || { cat "$tmp/h2.log"; fail "fresh clone, one record missing: the other 5 were not redone"; }
+ls "$tmp/h/store/checkpoints/PushCube/"*.ckpt >/dev/null 2>&1 || fail "fresh clone, one record missing: nothing was trained"
+diff <(strip_records "$tmp/a/tiny/records") <(strip_records "$tmp/h/tiny/records") >/dev/null || fail "fresh clone: retrained records differ from the first run's"
 
 # ---- two methods: the first is trained and evaluated before the second is trained ----
 suite "$tmp/two.yaml"
