@@ -101,15 +101,17 @@ inline bool SameWorld(const WorldConfig& a, const WorldConfig& b) {
   return ToYamlText(a) == ToYamlText(b);
 }
 
-// The fields in which `a` differs from `b`, "key a_value vs b_value" joined by ", " (for errors).
-inline std::string WorldDifference(const WorldConfig& a, const WorldConfig& b) {
+// The fields in which `a` differs from `b`, "key a_value vs b_value" (with `with_b`) or
+// "key a_value", joined by ", ".
+inline std::string WorldDifference(const WorldConfig& a, const WorldConfig& b,
+                                   bool with_b = true) {
   const auto fa = FlattenConfig(a), fb = FlattenConfig(b);
   std::string out;
   for (const auto& [key, value] : fa) {
     const auto it = fb.find(key);
     if (it != fb.end() && it->second == value) continue;
-    out += (out.empty() ? "" : ", ") + key + " " + value + " vs " +
-           (it == fb.end() ? std::string("?") : it->second);
+    out += (out.empty() ? "" : ", ") + key + " " + value;
+    if (with_b) out += " vs " + (it == fb.end() ? std::string("?") : it->second);
   }
   return out;
 }
@@ -117,14 +119,8 @@ inline std::string WorldDifference(const WorldConfig& a, const WorldConfig& b) {
 // "default", or the fields in which `world` differs from WorldConfig{}, "key value" joined by
 // ", " (for tables and logs).
 inline std::string WorldLabel(const WorldConfig& world) {
-  const auto fw = FlattenConfig(world), fd = FlattenConfig(WorldConfig{});
-  std::string out;
-  for (const auto& [key, value] : fw) {
-    const auto it = fd.find(key);
-    if (it != fd.end() && it->second == value) continue;
-    out += (out.empty() ? "" : ", ") + key + " " + value;
-  }
-  return out.empty() ? "default" : out;
+  const std::string diff = WorldDifference(world, WorldConfig{}, false);
+  return diff.empty() ? "default" : diff;
 }
 
 }  // namespace mtp::sim

@@ -231,6 +231,8 @@ std::string DatasetWriter::Finish(const nlohmann::json& extra) {
                      {"render_mode", "rgb_array"},
                      {"sensor_configs", {{"width", info.width}, {"height", info.height}}}}}};
   j["episodes"] = impl_->episodes;
+  // Every dataset names the world its episodes were made in (read back into DatasetInfo::world).
+  j["physics_yaml"] = ToYamlText(info.world);
   for (auto it = extra.begin(); it != extra.end(); ++it) j[it.key()] = it.value();
   {
     std::ofstream out(impl_->json_tmp);

@@ -165,6 +165,7 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   info.control_mode = env.control_mode();
   info.action_dim = env.action_dim();
   info.max_episode_steps = env.max_episode_steps();
+  info.world = env.config().world;
   const sim::Camera cam = env.task().policy_camera();
   info.height = cam.height;
   info.width = cam.width;
@@ -204,9 +205,7 @@ DemoStats GenerateDemos(const DemoConfig& config, sim::Renderer* renderer,
   extra["seeds_failed"] = stats.failed_seeds;
   extra["rgb"] = renderer != nullptr;
   extra["action_noise"] = config.action_noise;
-  // What made the data: the physics settings and the build, as every run records.
-  extra["physics_yaml"] = ToYamlText(env.config().world);
-  extra["commit"] = BuildCommit();
+  extra["commit"] = BuildCommit();  // what made the data (the world: DatasetInfo::world)
   stats.h5_path = writer.Finish(extra);
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;

@@ -275,8 +275,7 @@ TEST_F(DatasetTest, ExistingOutputFolderNeedsForce) {
 // ExpertRunner (what render, video and flow-accuracy step) re-runs exactly the episode
 // Demonstrations made in another world record it (physics_yaml) and replay in it: under
 // ManiSkill's grip LiftPegUpright's expert turns the hand with the peg, which the default world's
-// grip would not hold, so replaying in the wrong world would deviate. A file without
-// physics_yaml (Write() above) is of the default world.
+// grip would not hold, so replaying in the wrong world would deviate.
 TEST_F(DatasetTest, DemosRecordTheirWorldAndReplayInIt) {
   DemoConfig c;
   c.task = "LiftPegUpright";
@@ -292,9 +291,16 @@ TEST_F(DatasetTest, DemosRecordTheirWorldAndReplayInIt) {
   ASSERT_EQ(rep.size(), 1u);
   EXPECT_EQ(rep[0].max_state_deviation, 0.0);
   EXPECT_TRUE(rep[0].replayed_success);
+  // Every writer records its world (DatasetInfo::world), not only the demos generator; a file
+  // without physics_yaml (written before worlds were recorded) is of sim::StoredWorldDefaults().
   std::vector<EpisodeRecord> recs;
-  const Dataset plain = ReadDataset(Write("PushCube", 1, &recs), no_rgb);
-  EXPECT_TRUE(sim::SameWorld(plain.info.world, sim::StoredWorldDefaults()));
+  const std::string plain = Write("PushCube", 1, &recs);
+  nlohmann::json meta;
+  std::ifstream(DatasetJsonPath(plain)) >> meta;
+  EXPECT_EQ(meta.value("physics_yaml", std::string()), ToYamlText(sim::WorldConfig{}));
+  ASSERT_EQ(meta.erase("physics_yaml"), 1u);
+  std::ofstream(DatasetJsonPath(plain)) << meta.dump();
+  EXPECT_TRUE(sim::SameWorld(ReadDataset(plain, no_rgb).info.world, sim::StoredWorldDefaults()));
 }
 
 // GenerateDemos stored for a seed: the same actions, to the float32 value.
