@@ -103,8 +103,7 @@ inline bool SameWorld(const WorldConfig& a, const WorldConfig& b) {
 
 // The fields in which `a` differs from `b`, "key a_value vs b_value" (with `with_b`) or
 // "key a_value", joined by ", ".
-inline std::string WorldDifference(const WorldConfig& a, const WorldConfig& b,
-                                   bool with_b = true) {
+inline std::string WorldDifference(const WorldConfig& a, const WorldConfig& b, bool with_b = true) {
   const auto fa = FlattenConfig(a), fb = FlattenConfig(b);
   std::string out;
   for (const auto& [key, value] : fa) {

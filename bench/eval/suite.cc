@@ -444,8 +444,8 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
               // is not). The record stands if this suite's config and settings made it; whether
               // its pair still needs the training is decided below, once every cell is known.
               policy::PolicyConfig want = MethodConfig(suite, m, task);
-              const auto made = policy::ReadStoredConfig(
-                  rec.at("policy_config").get<std::string>(), Msg(where, ": policy_config"));
+              const auto made = policy::ReadStoredConfig(rec.at("policy_config").get<std::string>(),
+                                                         Msg(where, ": policy_config"));
               if (want.action_dim == 0) want.action_dim = made.action_dim;
               if (want.state_dim == 0) want.state_dim = made.state_dim;
               const std::string fp = RecordFingerprint(
@@ -499,9 +499,10 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
       any = any || c.orphan;
     }
     if (any && all) {
-      spdlog::info("{} {}: every cell has its record; its checkpoint '{}' is not in the store "
-                   "and is not trained",
-                   t->task, suite.methods[t->method].name, t->ckpt);
+      spdlog::info(
+          "{} {}: every cell has its record; its checkpoint '{}' is not in the store "
+          "and is not trained",
+          t->task, suite.methods[t->method].name, t->ckpt);
       t = trainings.erase(t);
       continue;
     }
