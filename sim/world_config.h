@@ -22,18 +22,20 @@ struct WorldConfig {
   double gravity = -9.81;
   double default_friction = 0.3;
   double default_restitution = 0.0;
-  std::string robot_urdf;  // "" = assets/robots/panda/panda.urdf; relative: from the working
-                           // folder if it exists there, else from the repository root
+  // The robot: the Panda with the Franka Hand's finger colliders (docs/physics.md, "The grip").
+  // "" = assets/robots/panda/panda.urdf (one box per finger); relative: from the working folder
+  // if it exists there, else from the repository root.
+  std::string robot_urdf = "assets/robots/panda/panda_franka_fingers.urdf";
   // Robot drive and contact details (docs/physics.md).
   double drive_stiffness = 1000.0;   // N m/rad (N/m for the fingers), ManiSkill's Panda
   double drive_damping = 100.0;      // N m s/rad
   double drive_force_limit = 100.0;  // N m (N)
   double finger_friction = 2.0;      // friction of the finger links (ManiSkill's finger pads)
-  // Torsional friction of the finger pads (docs/physics.md): the radius (m) of the contact patch
-  // whose friction resists spinning about the contact normal, as PhysX's torsional patch radius
-  // (ManiSkill's Panda fingers: patch_radius = min_patch_radius = 0.1). 0 = none, the default:
-  // the experts, datasets and tables were made without it (configs/world/maniskill_grip.yaml).
-  double finger_patch_radius = 0.0;
+  // Torsional friction of the finger pads (docs/physics.md, "The grip"): the radius (m) of the
+  // contact patch whose friction resists spinning about the contact normal, as PhysX's torsional
+  // patch radius. 0.02 = twice the radius a grasped peg needs not to swing; ManiSkill's 0.1
+  // (configs/world/maniskill_grip.yaml) rolls a cube the closed gripper pushes. 0 = none.
+  double finger_patch_radius = 0.02;
   bool robot_self_collision = false;  // non-adjacent robot links collide (adjacent never do)
   void Validate() const;              // throws InputError naming the bad field
   void Describe(ConfigFields* f);     // its fields for YAML (common/config_fields.h)
@@ -82,10 +84,16 @@ inline void WorldConfig::Validate() const {
 
 // The world a stored file (a dataset's physics_yaml, a checkpoint's or record's policy config)
 // means by the keys it lacks, having been written before they existed: the world as it was then.
-// Today that is WorldConfig{}; a change of WorldConfig's defaults (or a new field whose default
-// changes the behaviour) must set the old values here, so that files made before it are still
-// read as what they are.
-inline WorldConfig StoredWorldDefaults() { return WorldConfig{}; }
+// A change of WorldConfig's defaults (or a new field whose default changes the behaviour) must set
+// the old values here, so that files made before it are still read as what they are. Files have
+// recorded every field since before the grip (torsional fingers, Franka finger colliders) became
+// the default; the ones without them are of the simple fingers (configs/world/simple_fingers.yaml).
+inline WorldConfig StoredWorldDefaults() {
+  WorldConfig world;
+  world.robot_urdf = "";
+  world.finger_patch_radius = 0.0;
+  return world;
+}
 
 // A world read back from a file a run wrote (see StoredWorldDefaults); InputError naming `where`
 // for unknown keys or bad values.

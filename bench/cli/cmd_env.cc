@@ -107,7 +107,7 @@ void RunTaskEnv(const EnvOptions& o) {
   tasks::EnvConfig cfg;
   cfg.task = o.task;
   if (o.control_mode_given) cfg.control_mode = o.control_mode;
-  cfg.world.robot_urdf = o.urdf;
+  if (!o.urdf.empty()) cfg.world.robot_urdf = o.urdf;
   tasks::Env env(cfg, nullptr);  // validates task (listing the known ones) and control mode
   const int dim = env.action_dim();
   std::vector<Eigen::VectorXd> actions;
@@ -167,7 +167,7 @@ void RunEnv(const EnvOptions& o) {
     throw InputError(Msg("--steps ", steps, " exceeds the ", actions.size(), " actions in '",
                          o.actions_file, "'"));
   sim::WorldConfig cfg;
-  cfg.robot_urdf = o.urdf;
+  if (!o.urdf.empty()) cfg.robot_urdf = o.urdf;
   sim::World world(cfg);
   sim::BuildScene(o.scene, o.seed, &world);
   controller->Reset(world.robot());
@@ -215,7 +215,9 @@ void AddEnvCommand(CLI::App& app) {
       cmd->add_option("--control-mode", opts->control_mode,
                       "pd_ee_delta_pos, pd_ee_delta_pose, pd_joint_delta_pos, pd_joint_pos "
                       "(default: pd_ee_delta_pos, or the task's default mode)");
-  cmd->add_option("--urdf", opts->urdf, "robot URDF (default assets/robots/panda/panda.urdf)");
+  cmd->add_option(
+      "--urdf", opts->urdf,
+      "robot URDF (default: the world's, assets/robots/panda/panda_franka_fingers.urdf)");
   cmd->add_flag("--json", opts->json, "one JSON object per control step");
   cmd->callback([opts, mode] {
     opts->control_mode_given = mode->count() > 0;

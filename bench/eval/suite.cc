@@ -412,7 +412,10 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
   }
   auto& cells = p.cells;
   std::map<std::string, std::string> ckpt_hash;  // checkpoint -> content hash (finished ones)
+  // What a record of this suite was evaluated with (its fingerprint covers both).
+  const int want_batch = suite.batch > 0 ? std::min(suite.batch, suite.episodes) : suite.episodes;
   for (const auto& task : suite.tasks) {
+    const int want_steps = EpisodeSteps(suite, task);
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
       const SuiteMethod& m = suite.methods[mi];
       for (const auto& cond : suite.conditions) {
@@ -448,10 +451,9 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
                                                          Msg(where, ": policy_config"));
               if (want.action_dim == 0) want.action_dim = made.action_dim;
               if (want.state_dim == 0) want.state_dim = made.state_dim;
-              const std::string fp = RecordFingerprint(
-                  want, rec.at("checkpoint").at("hash").get<std::string>(), base_settings,
-                  EpisodeSteps(suite, task),
-                  suite.batch > 0 ? std::min(suite.batch, suite.episodes) : suite.episodes);
+              const std::string fp =
+                  RecordFingerprint(want, rec.at("checkpoint").at("hash").get<std::string>(),
+                                    base_settings, want_steps, want_batch);
               if (fp != RecordFingerprint(rec, where))
                 why = "it was made with another config or evaluation settings";
               else if (options.force)  // cannot be checked against its checkpoint: redone
@@ -462,13 +464,9 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
             } else {
               if (!ckpt_hash.count(ckpt)) ckpt_hash[ckpt] = HashFile(ckpt);
               const auto meta = policy::ReadCheckpointMeta(ckpt);
-              EvalSettings s = base_settings;
-              const int want_steps = EpisodeSteps(suite, task);
-              const int want_batch =
-                  suite.batch > 0 ? std::min(suite.batch, suite.episodes) : suite.episodes;
-              const std::string fp =
-                  RecordFingerprint(meta.config, ckpt_hash[ckpt], s, want_steps, want_batch);
-              if (fp != RecordFingerprint(rec, Msg("record '", c.record_path, "'"))) {
+              const std::string fp = RecordFingerprint(meta.config, ckpt_hash[ckpt], base_settings,
+                                                       want_steps, want_batch);
+              if (fp != RecordFingerprint(rec, where)) {
                 why = rec["checkpoint"]["hash"] != ckpt_hash[ckpt]
                           ? Msg("it was made from another checkpoint (",
                                 rec["checkpoint"]["hash"].get<std::string>(), ", now ",
@@ -479,7 +477,7 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
             if (why.empty()) {
               c.done = true;
             } else if (!options.force) {
-              throw InputError(Msg("record '", c.record_path, "' does not match this suite: ", why,
+              throw InputError(Msg(where, " does not match this suite: ", why,
                                    "; nothing was overwritten (pass --force to redo it)"));
             }
           }

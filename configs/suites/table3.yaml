@@ -14,3 +14,5 @@ seeds: [22, 42, 62]
 episodes: 50
 demos: 50
 train_seed: 42
+# Made in the simple fingers, the default world of the time (configs/world/simple_fingers.yaml).
+world: configs/world/simple_fingers.yaml

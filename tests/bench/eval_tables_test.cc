@@ -10,11 +10,21 @@
 
 #include "bench/eval/record.h"
 #include "bench/eval/tables.h"
+#include "common/config_fields.h"
 #include "common/error.h"
+#include "sim/world_config.h"
 
 namespace mtp::eval {
 namespace {
 namespace fs = std::filesystem;
+
+// A policy config's `world` section for `world` (every field, as runs write it).
+std::string WorldYaml(const sim::WorldConfig& world) {
+  std::istringstream in(ToYamlText(world));
+  std::string out = "world:\n", line;
+  while (std::getline(in, line)) out += "  " + line + "\n";
+  return out;
+}
 
 TEST(Wilson, MatchesHandComputedValues) {
   // p = 0.8, n = 50, z = 1.96: centre (p + z^2/2n) / (1 + z^2/n), half-width
@@ -82,7 +92,8 @@ class TablesTest : public ::testing::Test {
     return id;
   }
   void AddRecord(const std::string& m, int index, const std::string& task, int seed, int succ,
-                 const std::string& policy_config = "policy: fp\n") {
+                 const std::string& policy_config = "policy: fp\n" +
+                                                    WorldYaml(sim::WorldConfig{})) {
     CellResult r;
     for (int i = 0; i < 50; ++i) {
       EpisodeOutcome e;
@@ -166,11 +177,18 @@ TEST_F(TablesTest, MarkdownBoldPaperRowsAndMissingCells) {
 TEST_F(TablesTest, ProvenanceNamesAWorldOtherThanTheDefault) {
   WriteTables(dir_.string(), paper_);
   EXPECT_EQ(Read(dir_ / "tables" / "table_I_clean.md").find("; world "), std::string::npos);
-  AddRecord("B", 1, "PullCube", 62, 25, "policy: fp\nworld: {finger_patch_radius: 0.1}\n");
+  sim::WorldConfig grip;
+  grip.finger_patch_radius = 0.1;
+  AddRecord("B", 1, "PullCube", 62, 25, "policy: fp\n" + WorldYaml(grip));
   WriteTables(dir_.string(), paper_);
-  const std::string md = Read(dir_ / "tables" / "table_I_clean.md");
+  std::string md = Read(dir_ / "tables" / "table_I_clean.md");
   EXPECT_NE(md.find("; world "), std::string::npos) << md;
   EXPECT_NE(md.find("default | finger_patch_radius 0.1;"), std::string::npos) << md;
+  // A config without a world section is of the world of its time: the simple fingers.
+  AddRecord("B", 1, "PullCube", 62, 25, "policy: fp\n");
+  WriteTables(dir_.string(), paper_);
+  md = Read(dir_ / "tables" / "table_I_clean.md");
+  EXPECT_NE(md.find("default | finger_patch_radius 0, robot_urdf"), std::string::npos) << md;
 }
 
 TEST_F(TablesTest, UnchangedRecordsGiveByteIdenticalFiles) {

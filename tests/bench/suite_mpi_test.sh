@@ -94,8 +94,10 @@ diff <(strip_records "$tmp/a/tiny/records") <(strip_records "$tmp/k/tiny/records
 ls "$tmp/k/tiny/records" | grep -q tmp && fail "a temporary record file was left"
 
 # ---- a failing job stops every rank: one error line naming the job, no temporary record ----
-mkdir -p "$tmp/x/store/demos/PushCube_n2"
-head -c 4096 /dev/urandom >"$tmp/x/store/demos/PushCube_n2/trajectory.h5"
+# (the demos folder named as the first run named it: the name carries the world)
+demos=$(basename "$(ls -d "$tmp"/a/store/demos/PushCube_n2*)")
+mkdir -p "$tmp/x/store/demos/$demos"
+head -c 4096 /dev/urandom >"$tmp/x/store/demos/$demos/trajectory.h5"
 timeout 300 "${mpi[@]}" "$bin" suite "$tmp/two.yaml" --out "$tmp/x/tiny" >"$tmp/x.log" 2>&1
 rc=$?
 [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || { cat "$tmp/x.log"; fail "failing suite: exit $rc (want non-zero, no timeout)"; }

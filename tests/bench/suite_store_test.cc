@@ -159,21 +159,34 @@ TEST_F(SuiteStoreTest, WithoutAMatchingCheckpointTheNameIsTheCanonicalOne) {
 }
 
 // The world is part of what a checkpoint and a demonstration set are: a suite with another
-// world names other checkpoints and other demos folders, and a checkpoint whose stored config
-// has no `world` (written before the field existed) is of the world such files imply
-// (sim::StoredWorldDefaults), so it stays the default suite's and is never the grip world's.
-TEST_F(SuiteStoreTest, TheWorldNamesCheckpointsAndDemosAndOldFilesAreOfTheDefaultWorld) {
-  const std::string base = Path(method_);
+// world names other checkpoints and other demos folders. Files without world settings (written
+// before the field existed) are of sim::StoredWorldDefaults, the simple fingers: a checkpoint
+// whose stored config has no `world` is the simple-fingers suite's, never the default's or the
+// grip's, and that suite keeps the demos folder name of that time.
+TEST_F(SuiteStoreTest, TheWorldNamesCheckpointsAndDemosAndOldFilesAreOfTheSimpleFingers) {
+  auto in_world = [&](const std::string& yaml) {
+    Suite s = suite_;
+    s.world = yaml;
+    ApplyYamlFile(ProjectRoot() + "/" + yaml, &s.world_config);
+    return s;
+  };
+  const Suite simple = in_world("configs/world/simple_fingers.yaml");
+  const Suite grip = in_world("configs/world/maniskill_grip.yaml");
+  ASSERT_TRUE(sim::SameWorld(simple.world_config, sim::StoredWorldDefaults()));
+  ASSERT_GT(grip.world_config.finger_patch_radius, suite_.world_config.finger_patch_radius);
+  EXPECT_EQ(fs::path(DemosDir(store_, "PushCube", 50, simple.world_config)).filename(),
+            "PushCube_n50");
   const std::string base_demos = DemosDir(store_, "PushCube", 50, suite_.world_config);
-  EXPECT_EQ(fs::path(base_demos).filename(), "PushCube_n50");
-  Suite grip = suite_;
-  grip.world = "configs/world/maniskill_grip.yaml";
-  ApplyYamlFile(ProjectRoot() + "/" + grip.world, &grip.world_config);
-  ASSERT_GT(grip.world_config.finger_patch_radius, 0.0);
-  const std::string grip_ckpt = CheckpointPath(store_, grip, method_, "PushCube");
-  EXPECT_NE(grip_ckpt, base);
   const std::string grip_demos = DemosDir(store_, "PushCube", 50, grip.world_config);
+  EXPECT_EQ(fs::path(base_demos).filename().string().rfind("PushCube_n50_w", 0), 0u) << base_demos;
   EXPECT_EQ(fs::path(grip_demos).filename().string().rfind("PushCube_n50_w", 0), 0u) << grip_demos;
+  EXPECT_NE(base_demos, grip_demos);
+  const std::string base = Path(method_);
+  const std::string simple_ckpt = CheckpointPath(store_, simple, method_, "PushCube");
+  const std::string grip_ckpt = CheckpointPath(store_, grip, method_, "PushCube");
+  EXPECT_NE(base, simple_ckpt);
+  EXPECT_NE(base, grip_ckpt);
+  EXPECT_NE(simple_ckpt, grip_ckpt);
   // An old checkpoint: its sidecar has no world section.
   auto c = Built();
   std::string yaml = ToYamlText(c);
@@ -183,7 +196,8 @@ TEST_F(SuiteStoreTest, TheWorldNamesCheckpointsAndDemosAndOldFilesAreOfTheDefaul
   EXPECT_TRUE(
       sim::SameWorld(policy::ReadStoredConfig(yaml, "old").world, sim::StoredWorldDefaults()));
   const std::string old = Plant("fp_quick_0123456789_d50_s42.ckpt", yaml);
-  EXPECT_EQ(Path(method_), old);
+  EXPECT_EQ(CheckpointPath(store_, simple, method_, "PushCube"), old);
+  EXPECT_EQ(Path(method_), base);
   EXPECT_EQ(CheckpointPath(store_, grip, method_, "PushCube"), grip_ckpt);
 }
 

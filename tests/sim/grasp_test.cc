@@ -29,7 +29,7 @@ struct GraspRun {
 // Grasps the peg `offset` m from its centre along its axis, lifts it 12 cm, then turns the hand
 // about world y (the closing axis) for 20 control steps at the controller's full rate (the hand
 // turns ~35 degrees, where the arm's joints stop it), then holds still for 0.5 s.
-// `urdf` "" = the default robot.
+// `urdf` "" = panda.urdf (one box per finger).
 GraspRun GraspLiftTurn(double patch_radius, double offset, const std::string& urdf = "") {
   constexpr int kTurnSteps = 20;
   WorldConfig config;
@@ -123,6 +123,21 @@ TEST(GraspTest, GraspedPegTurnsWithTheHandOfFrankaFingers) {
   for (double offset : {0.0, 0.10}) {
     const GraspRun run = GraspLiftTurn(0.1, offset, urdf);
     EXPECT_GT(run.peg_lift_m, 0.10) << offset;
+    EXPECT_LT(run.max_slip_deg, 5.0) << offset;
+  }
+}
+
+// The default world's grip (the Franka fingers, a 0.02 m patch: about twice the r* above) holds
+// both grasps as well; ManiSkill's 0.1 is not needed for it (docs/physics.md, "The grip").
+TEST(GraspTest, TheDefaultWorldHoldsTheGraspedPeg) {
+  const WorldConfig defaults;
+  ASSERT_GT(defaults.finger_patch_radius, 0.0);
+  for (double offset : {0.0, 0.10}) {
+    const GraspRun run = GraspLiftTurn(defaults.finger_patch_radius, offset, defaults.robot_urdf);
+    RecordProperty("slip_deg_default_" + std::to_string(static_cast<int>(offset * 100)) + "cm",
+                   std::to_string(run.max_slip_deg));
+    EXPECT_GT(run.peg_lift_m, 0.10) << offset;
+    EXPECT_GT(run.hand_turn_deg, 25.0) << offset;
     EXPECT_LT(run.max_slip_deg, 5.0) << offset;
   }
 }

@@ -64,9 +64,12 @@ TEST(Physics, SlidingCubeStopsAfterCoulombDistance) {
 }
 
 // The closed gripper, lowered behind a cube, pushes it along +x: the cube slides (stays on
-// the table, level, no jitter) and ends ahead of the fingers.
-TEST(Physics, GripperPushesCube) {
-  World world;
+// the table, level, no jitter) and ends ahead of the fingers, in the default world (the Franka
+// fingers with a 0.02 m torsional patch) and with the simple fingers. (ManiSkill's 0.1 m patch
+// rolls it ~10 degrees about the push direction, docs/physics.md.)
+void PushCubeWithTheClosedGripper(const WorldConfig& config, const std::string& label) {
+  SCOPED_TRACE(label);
+  World world(config);
   Robot& robot = world.robot();
   ActorId c = world.AddActor(Cube("cube", {0.05, 0.0, kHalf}));
   auto ctrl = MakeController("pd_ee_delta_pos");
@@ -97,6 +100,13 @@ TEST(Physics, GripperPushesCube) {
   EXPECT_GT(z_min, kHalf - 0.001);  // pressed by the finger edge while pushed
   EXPECT_LT(z_max, kHalf + 0.002);
   EXPECT_GT(end.p.x(), robot.tcp_pose().p.x());  // did not pass through the fingers
+  // Level: its up axis within 2 degrees of vertical.
+  EXPECT_GT((end.q * Eigen::Vector3d::UnitZ()).z(), std::cos(2.0 * M_PI / 180));
+}
+
+TEST(Physics, GripperPushesCube) {
+  PushCubeWithTheClosedGripper(WorldConfig{}, "default world");
+  PushCubeWithTheClosedGripper(StoredWorldDefaults(), "simple fingers");
 }
 
 // Grasp contacts: lower the open gripper over a cube and close it (target -0.01 squeezes): both

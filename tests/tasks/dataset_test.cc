@@ -273,15 +273,16 @@ TEST_F(DatasetTest, ExistingOutputFolderNeedsForce) {
 }
 
 // ExpertRunner (what render, video and flow-accuracy step) re-runs exactly the episode
-// Demonstrations made in another world record it (physics_yaml) and replay in it: under
-// ManiSkill's grip LiftPegUpright's expert turns the hand with the peg, which the default world's
-// grip would not hold, so replaying in the wrong world would deviate.
+// Demonstrations made in another world record it (physics_yaml) and replay in it: with the
+// simple fingers LiftPegUpright's expert pivots the peg in the grip, which the default world's
+// torsional grip would not let it do, so replaying in the wrong world would deviate.
 TEST_F(DatasetTest, DemosRecordTheirWorldAndReplayInIt) {
   DemoConfig c;
   c.task = "LiftPegUpright";
   c.out_dir = (dir_ / "demos").string();
   c.episodes = 1;
-  ApplyYamlFile(ProjectRoot() + "/configs/world/maniskill_grip.yaml", &c.world);
+  ApplyYamlFile(ProjectRoot() + "/configs/world/simple_fingers.yaml", &c.world);
+  ASSERT_FALSE(sim::SameWorld(c.world, sim::WorldConfig{}));
   const DemoStats stats = GenerateDemos(c, nullptr);
   ReadOptions no_rgb;
   no_rgb.load_rgb = false;

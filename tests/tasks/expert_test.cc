@@ -34,6 +34,20 @@ TEST_P(ExpertTest, SucceedsOnTwentySeeds) {
   EXPECT_GE(ok, kRequiredOf20) << GetParam() << ": " << ok << "/20";
 }
 
+// The same in the simple fingers (configs/world/simple_fingers.yaml: no torsional friction, one
+// box per finger), where LiftPegUpright's expert pivots the peg in the grip and RollBall's strikes
+// without planning: the world results/table1..3 were made in.
+TEST_P(ExpertTest, SucceedsOnTwentySeedsWithSimpleFingers) {
+  EnvConfig cfg;
+  cfg.task = GetParam();
+  ApplyYamlFile(ProjectRoot() + "/configs/world/simple_fingers.yaml", &cfg.world);
+  ASSERT_TRUE(sim::SameWorld(cfg.world, sim::StoredWorldDefaults()));
+  Env env(cfg);
+  int ok = 0;
+  for (std::uint64_t seed = 5000; seed < 5020; ++seed) ok += RunExpertEpisode(env, seed, 0).success;
+  EXPECT_GE(ok, kRequiredOf20) << GetParam() << ": " << ok << "/20";
+}
+
 // The actions of the episode of env seed `seed` with the expert drawing from `expert_rng`, up to
 // the first success.
 std::vector<Eigen::VectorXd> ExpertActions(Env& env, std::uint64_t seed,

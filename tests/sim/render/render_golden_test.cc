@@ -117,6 +117,9 @@ Hashes RunEpisode(const std::string& task, const std::string& condition, uint64_
   tasks::EnvConfig cfg;
   cfg.task = task;
   cfg.condition = condition;
+  // The world the hashes were recorded in (the simple fingers): the pin is about the renderer,
+  // and the experts' motions differ between grips.
+  cfg.world = sim::StoredWorldDefaults();
   Renderer& r = SharedRenderer();
   tasks::Env env(cfg, &r);
   tasks::ExpertRunner expert(env, seed);
