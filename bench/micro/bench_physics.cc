@@ -3,6 +3,8 @@
 //   BM_PhysicsSubstep   one 100 Hz physics step (drives, contacts, canonical ordering)
 //   BM_ControlStep      one 20 Hz control step: pd_ee_delta_pos action (KDL IK) + 5 substeps
 //   BM_ControlStepJoint the same with pd_joint_delta_pos (no IK)
+//   BM_ControlStepSimpleFingers BM_ControlStep with the simple fingers (one box per finger, no
+//                       torsion: configs/world/simple_fingers.yaml), the default world's price
 //   BM_Reset            an episode reset: robot qpos + cube pose (teleports, contact cache drop)
 //   BM_SetState         exact restore of a saved WorldState
 // Target: >= 3000 control steps per second on one core (docs/physics.md).
@@ -20,8 +22,8 @@ namespace {
 
 using namespace mtp::sim;
 
-std::unique_ptr<World> MakeScene() {
-  auto world = std::make_unique<World>();
+std::unique_ptr<World> MakeScene(const WorldConfig& config = WorldConfig{}) {
+  auto world = std::make_unique<World>(config);
   BuildScene("default", 0, world.get());
   for (int i = 0; i < 20; ++i) world->StepPhysics();  // warm-up: cube settled, contacts present
   return world;
@@ -35,8 +37,9 @@ void BM_PhysicsSubstep(benchmark::State& state) {
 BENCHMARK(BM_PhysicsSubstep);
 
 // Random actions pushing down towards the cube, so contacts are exercised.
-void ControlLoop(benchmark::State& state, const std::string& mode) {
-  auto world = MakeScene();
+void ControlLoop(benchmark::State& state, const std::string& mode,
+                 const WorldConfig& config = WorldConfig{}) {
+  auto world = MakeScene(config);
   auto ctrl = MakeController(mode);
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -63,6 +66,10 @@ void BM_ControlStep(benchmark::State& state) { ControlLoop(state, "pd_ee_delta_p
 BENCHMARK(BM_ControlStep);
 void BM_ControlStepJoint(benchmark::State& state) { ControlLoop(state, "pd_joint_delta_pos"); }
 BENCHMARK(BM_ControlStepJoint);
+void BM_ControlStepSimpleFingers(benchmark::State& state) {
+  ControlLoop(state, "pd_ee_delta_pos", StoredWorldDefaults());
+}
+BENCHMARK(BM_ControlStepSimpleFingers);
 
 void BM_Reset(benchmark::State& state) {
   auto world = MakeScene();
