@@ -33,8 +33,9 @@ struct WorldConfig {
   double finger_friction = 2.0;      // friction of the finger links (ManiSkill's finger pads)
   // Torsional friction of the finger pads (docs/physics.md, "The grip"): the radius (m) of the
   // contact patch whose friction resists spinning about the contact normal, as PhysX's torsional
-  // patch radius. 0.02 = twice the radius a grasped peg needs not to swing; ManiSkill's 0.1
-  // (configs/world/maniskill_grip.yaml) rolls a cube the closed gripper pushes. 0 = none.
+  // patch radius. 0.02 = twice the radius a grasped peg needs not to swing; at ManiSkill's 0.1
+  // (configs/world/maniskill_grip.yaml) 50 solver iterations do not converge and a cube the
+  // closed gripper pushes rolls. 0 = none.
   double finger_patch_radius = 0.02;
   bool robot_self_collision = false;  // non-adjacent robot links collide (adjacent never do)
   void Validate() const;              // throws InputError naming the bad field

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
 
 #include "common/error.h"
 #include "sim/controller.h"
@@ -63,12 +64,16 @@ TEST(Physics, SlidingCubeStopsAfterCoulombDistance) {
   EXPECT_NEAR(end.z(), kHalf, 0.0005);
 }
 
-// The closed gripper, lowered behind a cube, pushes it along +x: the cube slides (stays on
-// the table, level, no jitter) and ends ahead of the fingers, in the default world (the Franka
-// fingers with a 0.02 m torsional patch) and with the simple fingers. (ManiSkill's 0.1 m patch
-// rolls it ~10 degrees about the push direction, docs/physics.md.)
-void PushCubeWithTheClosedGripper(const WorldConfig& config, const std::string& label) {
-  SCOPED_TRACE(label);
+// The closed gripper, lowered behind a cube (TCP 1.5 cm above the table), pushes it 10 cm along
+// +x at 0.25 cm per control step.
+struct Push {
+  double x0 = 0;                // cube x when the push starts
+  double z_min = 1, z_max = 0;  // cube height over the push
+  Pose end;                     // cube pose at the end
+  double tcp_x = 0;             // TCP x at the end
+  double tilt_deg() const { return std::acos((end.q * Eigen::Vector3d::UnitZ()).z()) * 180 / M_PI; }
+};
+Push PushCubeWithTheClosedGripper(const WorldConfig& config) {
   World world(config);
   Robot& robot = world.robot();
   ActorId c = world.AddActor(Cube("cube", {0.05, 0.0, kHalf}));
@@ -87,26 +92,48 @@ void PushCubeWithTheClosedGripper(const WorldConfig& config, const std::string& 
   const double base_x = -DefaultBasePose().p.x();
   go_to(Eigen::Vector3d(base_x - 0.03, 0, 0.05), 15);
   go_to(Eigen::Vector3d(base_x - 0.03, 0, 0.015), 15);
-  const double x0 = world.ActorPose(c).p.x();
-  double z_min = 1, z_max = 0;
+  Push push;
+  push.x0 = world.ActorPose(c).p.x();
   for (int i = 0; i < 40; ++i) {
     go_to(Eigen::Vector3d(base_x - 0.03 + 0.0025 * (i + 1), 0, 0.015), 1);
-    z_min = std::min(z_min, world.ActorPose(c).p.z());
-    z_max = std::max(z_max, world.ActorPose(c).p.z());
+    push.z_min = std::min(push.z_min, world.ActorPose(c).p.z());
+    push.z_max = std::max(push.z_max, world.ActorPose(c).p.z());
   }
-  const Pose end = world.ActorPose(c);
-  EXPECT_GT(end.p.x() - x0, 0.025);  // fingers travel 6 cm before touching, then push
-  EXPECT_LT(std::abs(end.p.y()), 0.01);
-  EXPECT_GT(z_min, kHalf - 0.001);  // pressed by the finger edge while pushed
-  EXPECT_LT(z_max, kHalf + 0.002);
-  EXPECT_GT(end.p.x(), robot.tcp_pose().p.x());  // did not pass through the fingers
-  // Level: its up axis within 2 degrees of vertical.
-  EXPECT_GT((end.q * Eigen::Vector3d::UnitZ()).z(), std::cos(2.0 * M_PI / 180));
+  push.end = world.ActorPose(c);
+  push.tcp_x = robot.tcp_pose().p.x();
+  return push;
 }
 
+// The cube slides (stays on the table, level, no jitter) and ends ahead of the fingers, in the
+// default world (the Franka fingers with a 0.02 m torsional patch) and with the simple fingers.
 TEST(Physics, GripperPushesCube) {
-  PushCubeWithTheClosedGripper(WorldConfig{}, "default world");
-  PushCubeWithTheClosedGripper(StoredWorldDefaults(), "simple fingers");
+  for (const auto& [config, label] : {std::pair{WorldConfig{}, "default world"},
+                                      std::pair{StoredWorldDefaults(), "simple fingers"}}) {
+    SCOPED_TRACE(label);
+    const Push p = PushCubeWithTheClosedGripper(config);
+    EXPECT_GT(p.end.p.x() - p.x0, 0.025);  // fingers travel 6 cm before touching, then push
+    EXPECT_LT(std::abs(p.end.p.y()), 0.01);
+    EXPECT_GT(p.z_min, kHalf - 0.001);  // pressed by the finger edge while pushed
+    EXPECT_LT(p.z_max, kHalf + 0.002);
+    EXPECT_GT(p.end.p.x(), p.tcp_x);  // did not pass through the fingers
+    EXPECT_LT(p.tilt_deg(), 2.0);     // level
+  }
+}
+
+// ManiSkill's 0.1 m patch rolls the pushed cube about the push direction at the default 50
+// solver iterations although the hand does not turn (docs/physics.md, "The grip"): an unconverged
+// solve, not a torque. With 1000 iterations the same push leaves it level. Measured tilt:
+// 50 iterations 5.8 degrees, 100 6.5, 200 2.4, 500 0.38, 1000 0.01 (r = 0.02: 0.39 at 50).
+TEST(Physics, TheRollOfAWidePatchIsAnUnconvergedSolve) {
+  WorldConfig wide;
+  wide.finger_patch_radius = 0.1;
+  const double at_50 = PushCubeWithTheClosedGripper(wide).tilt_deg();
+  wide.solver_iterations = 1000;
+  const double at_1000 = PushCubeWithTheClosedGripper(wide).tilt_deg();
+  RecordProperty("tilt_deg_50_iterations", std::to_string(at_50));
+  RecordProperty("tilt_deg_1000_iterations", std::to_string(at_1000));
+  EXPECT_GT(at_50, 3.0);
+  EXPECT_LT(at_1000, 0.5);
 }
 
 // Grasp contacts: lower the open gripper over a cube and close it (target -0.01 squeezes): both
