@@ -18,9 +18,11 @@ constexpr int kRequiredOf20 = 19;
 
 class ExpertTest : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(ExpertTest, SucceedsOnTwentySeeds) {
+// Runs the expert on env seeds 5000..5019 in `world`; returns its successes.
+int SuccessesOnTwentySeeds(const std::string& task, const sim::WorldConfig& world) {
   EnvConfig cfg;
-  cfg.task = GetParam();
+  cfg.task = task;
+  cfg.world = world;
   Env env(cfg);
   int ok = 0;
   for (std::uint64_t seed = 5000; seed < 5020; ++seed) {
@@ -31,6 +33,11 @@ TEST_P(ExpertTest, SucceedsOnTwentySeeds) {
       EXPECT_EQ(ep.steps, ep.first_success_step);  // extra_steps = 0: stops at success
     }
   }
+  return ok;
+}
+
+TEST_P(ExpertTest, SucceedsOnTwentySeeds) {
+  const int ok = SuccessesOnTwentySeeds(GetParam(), sim::WorldConfig{});
   EXPECT_GE(ok, kRequiredOf20) << GetParam() << ": " << ok << "/20";
 }
 
@@ -38,13 +45,10 @@ TEST_P(ExpertTest, SucceedsOnTwentySeeds) {
 // box per finger), where LiftPegUpright's expert pivots the peg in the grip and RollBall's strikes
 // without planning: the world results/table1..3 were made in.
 TEST_P(ExpertTest, SucceedsOnTwentySeedsWithSimpleFingers) {
-  EnvConfig cfg;
-  cfg.task = GetParam();
-  ApplyYamlFile(ProjectRoot() + "/configs/world/simple_fingers.yaml", &cfg.world);
-  ASSERT_TRUE(sim::SameWorld(cfg.world, sim::StoredWorldDefaults()));
-  Env env(cfg);
-  int ok = 0;
-  for (std::uint64_t seed = 5000; seed < 5020; ++seed) ok += RunExpertEpisode(env, seed, 0).success;
+  sim::WorldConfig simple;
+  ApplyYamlFile(ProjectRoot() + "/configs/world/simple_fingers.yaml", &simple);
+  ASSERT_TRUE(sim::SameWorld(simple, sim::StoredWorldDefaults()));
+  const int ok = SuccessesOnTwentySeeds(GetParam(), simple);
   EXPECT_GE(ok, kRequiredOf20) << GetParam() << ": " << ok << "/20";
 }
 
