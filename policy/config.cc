@@ -36,6 +36,8 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(obs.image_size >= 16, "obs.image_size", ">= 16", obs.image_size);
   Require(obs.crop_fraction > 0.0 && obs.crop_fraction <= 1.0, "obs.crop_fraction", "in (0, 1]",
           obs.crop_fraction);
+  Require(obs.state_scaling == "minmax" || obs.state_scaling == "grouped", "obs.state_scaling",
+          "minmax or grouped", obs.state_scaling);
   Require(encoder.type == "resnet18" || encoder.type == "small", "encoder.type",
           "'resnet18' or 'small'", encoder.type);
   Require(encoder.in_channels >= 1, "encoder.in_channels", ">= 1", encoder.in_channels);
@@ -55,6 +57,8 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(train.beta1 >= 0.0 && train.beta1 < 1.0, "train.beta1", "in [0, 1)", train.beta1);
   Require(train.beta2 >= 0.0 && train.beta2 < 1.0, "train.beta2", "in [0, 1)", train.beta2);
   Require(train.weight_decay >= 0.0, "train.weight_decay", ">= 0", train.weight_decay);
+  Require(train.state_noise >= 0.0 && std::isfinite(train.state_noise), "train.state_noise", ">= 0",
+          train.state_noise);
   Require(train.warmup_steps >= 0, "train.warmup_steps", ">= 0", train.warmup_steps);
   Require(train.ema_power > 0.0, "train.ema_power", "> 0", train.ema_power);
   Require(train.ema_max_decay >= 0.0 && train.ema_max_decay < 1.0, "train.ema_max_decay",
@@ -78,6 +82,7 @@ void ObsConfig::Describe(ConfigFields* f) {
   f->Add("act_horizon", &act_horizon);
   f->Add("image_size", &image_size);
   f->Add("crop_fraction", &crop_fraction);
+  f->Add("state_scaling", &state_scaling);
 }
 
 void EncoderConfig::Describe(ConfigFields* f) {
@@ -138,6 +143,7 @@ void TrainConfig::Describe(ConfigFields* f) {
   f->Add("seed", &seed);
   f->Add("num_threads", &num_threads);
   f->Add("channels_last", &channels_last);
+  f->Add("state_noise", &state_noise);
 }
 
 void ActConfig::Describe(ConfigFields* f) {

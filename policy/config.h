@@ -26,6 +26,9 @@ struct ObsConfig {
   int act_horizon = 8;         // actions executed from pred[n_obs-1 : n_obs-1+act_horizon]
   int image_size = 128;        // frames are resized (area filter) to image_size x image_size
   double crop_fraction = 0.9;  // random crop (train) / centre crop (eval) to this fraction
+  // How the agent state is scaled (policy::MinMaxNormalizer::Fit): "minmax" (each dimension's
+  // range to [-1, 1]) | "grouped" (one scale per physical part of the state).
+  std::string state_scaling = "minmax";
   // Side of the cropped square the encoder sees, in pixels.
   int CropSize() const;
   void Describe(ConfigFields* f);
@@ -115,6 +118,9 @@ struct TrainConfig {
   std::uint64_t seed = 42;
   int num_threads = 0;         // torch intra-op threads; 0 = all cores
   bool channels_last = false;  // NHWC images and conv weights for the encoder
+  // Standard deviation of the Gaussian noise added to every training state, in normalised units
+  // (0 = none): blurs what identifies an episode from its state alone.
+  double state_noise = 0.0;
   void Describe(ConfigFields* f);
 };
 

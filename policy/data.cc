@@ -12,6 +12,7 @@
 #include "flow/cache.h"
 #include "policy/flow_input.h"
 #include "policy/registry.h"
+#include "policy/samplers.h"
 
 namespace mtp::policy {
 namespace {
@@ -34,12 +35,32 @@ uint64_t Mix(uint64_t x) {
 
 // ---------------------------------------------------------------------------------------------
 
-MinMaxNormalizer MinMaxNormalizer::Fit(const at::Tensor& states, const at::Tensor& actions) {
+MinMaxNormalizer MinMaxNormalizer::Fit(const at::Tensor& states, const at::Tensor& actions,
+                                       const std::string& state_scaling) {
+  MTP_CHECK(state_scaling == "minmax" || state_scaling == "grouped",
+            "unknown state scaling '" + state_scaling + "'");
   MinMaxNormalizer n;
   n.state_min = std::get<0>(states.min(0)).to(at::kFloat).contiguous();
   n.state_max = std::get<0>(states.max(0)).to(at::kFloat).contiguous();
   n.action_min = std::get<0>(actions.min(0)).to(at::kFloat).contiguous();
   n.action_max = std::get<0>(actions.max(0)).to(at::kFloat).contiguous();
+  if (state_scaling == "grouped") {
+    // Each dimension keeps its centre; its half-span becomes the part's.
+    float* lo = n.state_min.data_ptr<float>();
+    float* hi = n.state_max.data_ptr<float>();
+    for (const tasks::StateGroup& g : tasks::AgentStateGroups(static_cast<int>(states.size(1)))) {
+      double span = g.fixed_range;
+      if (span <= 0.0)
+        for (int i = g.begin; i < g.begin + g.size; ++i)
+          span = std::max<double>(span, hi[i] - lo[i]);
+      if (span < kConstantRange) continue;  // the whole part is constant
+      for (int i = g.begin; i < g.begin + g.size; ++i) {
+        const double centre = 0.5 * (static_cast<double>(lo[i]) + hi[i]);
+        lo[i] = static_cast<float>(centre - 0.5 * span);
+        hi[i] = static_cast<float>(centre + 0.5 * span);
+      }
+    }
+  }
   return n;
 }
 
@@ -55,6 +76,8 @@ at::Tensor MinMaxNormalizer::NormalizeState(const at::Tensor& x) const {
   return (x - (state_max + state_min) * 0.5) * Scale(state_min, state_max);
 }
 
+at::Tensor MinMaxNormalizer::StateHalfRange() const { return 1.0 / Scale(state_min, state_max); }
+
 at::Tensor MinMaxNormalizer::NormalizeAction(const at::Tensor& x) const {
   return (x - (action_max + action_min) * 0.5) * Scale(action_min, action_max);
 }
@@ -65,6 +88,16 @@ at::Tensor MinMaxNormalizer::UnnormalizeAction(const at::Tensor& y) const {
 
 MinMaxNormalizer MinMaxNormalizer::To(const at::Device& device) const {
   return {state_min.to(device), state_max.to(device), action_min.to(device), action_max.to(device)};
+}
+
+void AddStateNoise(const MinMaxNormalizer& n, double sigma, std::uint64_t seed, int64_t step,
+                   at::Tensor* state) {
+  MTP_CHECK(state && state->size(-1) == n.state_min.numel(), "AddStateNoise: state size");
+  constexpr uint64_t kStateNoiseStream = 0x57A7E5ULL;
+  at::Generator gen =
+      MakeGenerator(Mix(Mix(seed ^ kStateNoiseStream) ^ static_cast<uint64_t>(step)));
+  const at::Tensor noise = at::randn(state->sizes(), gen, at::TensorOptions().dtype(at::kFloat));
+  state->add_(noise * (sigma * n.StateHalfRange().to(at::kCPU)));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -222,7 +255,7 @@ TrainingData::TrainingData(const tasks::Dataset& dataset, const PolicyConfig& co
 }
 
 MinMaxNormalizer TrainingData::FitNormalizer() const {
-  return MinMaxNormalizer::Fit(states_, actions_);
+  return MinMaxNormalizer::Fit(states_, actions_, config_.obs.state_scaling);
 }
 
 Batch TrainingData::MakeBatch(const std::vector<int64_t>& samples,

@@ -28,9 +28,19 @@ namespace mtp::policy {
 struct MinMaxNormalizer {
   at::Tensor state_min, state_max, action_min, action_max;  // [S], [S], [A], [A] float
 
-  // Statistics over the rows of states [N, S] and actions [M, A].
-  static MinMaxNormalizer Fit(const at::Tensor& states, const at::Tensor& actions);
+  // Statistics over the rows of states [N, S] and actions [M, A]. `state_scaling`
+  // (ObsConfig::state_scaling): "minmax" stretches every state dimension's own range to [-1, 1];
+  // "grouped" centres each dimension on its own range but scales all dimensions of one part of
+  // the agent state (tasks::AgentStateGroups) by that part's widest range, or by the part's
+  // physical span where it has one (a quaternion component: 2), so a dimension that barely
+  // moves (the reset noise of a joint, the constant TCP orientation under pd_ee_delta_pos) stays
+  // small instead of becoming a full-scale episode identifier. A state of another length has
+  // no known parts and is scaled per dimension. Actions are always per dimension.
+  static MinMaxNormalizer Fit(const at::Tensor& states, const at::Tensor& actions,
+                              const std::string& state_scaling = "minmax");
   at::Tensor NormalizeState(const at::Tensor& x) const;
+  // Raw state units per normalised unit, per dimension ([S]).
+  at::Tensor StateHalfRange() const;
   at::Tensor NormalizeAction(const at::Tensor& x) const;
   at::Tensor UnnormalizeAction(const at::Tensor& y) const;
   // A copy with every tensor on `device`.
@@ -59,6 +69,12 @@ at::Tensor ImagesToFloat(const at::Tensor& images);
 // An HWC uint8 frame [H, W, 3] (or [N, H, W, 3]) -> CHW [3, H, W] ([N, 3, H, W]).
 at::Tensor HwcToChw(const at::Tensor& frames);
 
+// Adds N(0, sigma) noise, in normalised units of `n`, to every state of `state` ([..., S], raw
+// units) in place (train.state_noise), drawn from a generator seeded by (seed, step) only, so a
+// resumed run draws the same noise; the stream is apart from the batch sampler's.
+void AddStateNoise(const MinMaxNormalizer& n, double sigma, std::uint64_t seed, int64_t step,
+                   at::Tensor* state);
+
 // Fills action_dim / state_dim of `config` from the dataset where they are 0, and throws
 // InputError naming the dataset when a configured size differs from the dataset's.
 void ResolveDims(const tasks::Dataset& dataset, PolicyConfig* config);
@@ -82,7 +98,8 @@ class TrainingData {
 
   int64_t num_samples() const { return static_cast<int64_t>(samples_.size()); }
   const PolicyConfig& config() const { return config_; }
-  // Min-max statistics over every state row and every action of the dataset.
+  // Min-max statistics over every state row and every action of the dataset, the state scaled
+  // as obs.state_scaling says.
   MinMaxNormalizer FitNormalizer() const;
   // The batch of the given samples, each cropped at its (y, x) offset.
   Batch MakeBatch(const std::vector<int64_t>& samples,

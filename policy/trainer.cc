@@ -153,6 +153,8 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
   bool first_window = true;
   for (int64_t step = start; step < end; ++step) {
     Batch batch = loader.Next();
+    if (tc.state_noise > 0.0)
+      AddStateNoise(policy->normalizer(), tc.state_noise, tc.seed, step, &batch.state);
     policy->network().train();
     LossOutput out;
     try {

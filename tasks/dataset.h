@@ -61,6 +61,28 @@ struct DatasetInfo {
   sim::WorldConfig world;
 };
 
+// One part of the agent state (EpisodeData::state), all of its values in one physical unit.
+struct StateGroup {
+  const char* name;
+  int begin = 0, size = 0;
+  // > 0: the part's span is this physical constant (a unit quaternion's component spans 2),
+  // not the data's range.
+  double fixed_range = 0.0;
+};
+
+// The parts of an agent state of `state_dim` values, in order: arm joint positions (7, rad),
+// finger joints (2, m), arm joint velocities (7), finger velocities (2), TCP position (3, m),
+// TCP orientation (4, quaternion wxyz), goal position (3, m; 28 values only). Empty for any other
+// length (a state that is not this layout).
+inline std::vector<StateGroup> AgentStateGroups(int state_dim) {
+  if (state_dim != 25 && state_dim != 28) return {};
+  std::vector<StateGroup> g = {{"arm_qpos", 0, 7}, {"finger_qpos", 7, 2},
+                               {"arm_qvel", 9, 7}, {"finger_qvel", 16, 2},
+                               {"tcp_pos", 18, 3}, {"tcp_quat", 21, 4, 2.0}};
+  if (state_dim == 28) g.push_back({"goal_pos", 25, 3});
+  return g;
+}
+
 struct Dataset {
   DatasetInfo info;
   std::vector<EpisodeData> episodes;

@@ -122,6 +122,8 @@ class Env {
   // The scene the renderer holds for this env: the world's scene plus this episode's
   // distractor bodies.
   const sim::SceneDescription& rendered_scene() const { return rendered_scene_; }
+  // This episode's visual perturbation (lights, render-only bodies, image post-process).
+  const sim::VisualPerturbation& perturbation() const { return perturbation_; }
 
  private:
   // Builds this episode's perturbation (after the task placed its objects).

@@ -16,7 +16,8 @@ at::Tensor GtFlowTracker::Observe(tasks::Env& env, cv::Mat* rgb) {
   sim::ScenePoses poses;
   env.RenderPolicyCamera(req, &out, &poses);
   at::Tensor flow;
-  if (valid_) {
+  // Under "no_image" the policy sees one constant frame: its exact flow is zero as well.
+  if (valid_ && !env.perturbation().constant_image) {
     const sim::GtFlow gt =
         sim::ComputeGtFlow(env.rendered_scene(), poses_, poses, env.task().policy_camera(), depth_,
                            seg_, out.depth, out.segmentation);

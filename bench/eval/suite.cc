@@ -89,6 +89,7 @@ void Suite::Describe(ConfigFields* f) {
   f->Add("episodes", &episodes);
   f->Add("episode_steps", &episode_steps);
   f->Add("batch", &batch);
+  f->Add("first_env_seed", &first_env_seed);
   f->Add("demos", &demos);
   f->Add("train_seed", &train_seed);
   f->Add("iterations", &iterations);
@@ -101,6 +102,7 @@ EvalSettings Suite::Settings() const {
   s.episodes = episodes;
   s.episode_steps = episode_steps;
   s.batch = batch;
+  s.first_env_seed = first_env_seed;
   return s;
 }
 

@@ -42,7 +42,10 @@ struct Suite {
   std::vector<int> seeds = {22, 42, 62};  // sampling seeds
   int episodes = 50;                      // per cell
   int episode_steps = 0;                  // 0 = 2 x the task's max episode steps
-  int batch = 0;                    // environments stepped in lockstep; 0 = all episodes of a cell
+  int batch = 0;  // environments stepped in lockstep; 0 = all episodes of a cell
+  // Episode i of a cell runs on env seed first_env_seed + i: 10000+ are seeds no demonstration
+  // was made on; 0 evaluates on the demonstrations' own seeds (how well a policy fits them).
+  std::uint64_t first_env_seed = 10000;
   int demos = 50;                   // demonstrations per task
   int train_seed = 42;              // train.seed of every checkpoint
   int iterations = 0;               // > 0 overrides every preset's train.iterations

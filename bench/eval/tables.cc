@@ -176,6 +176,40 @@ PaperTable ReadPaperTable(const std::string& path) {
   return t;
 }
 
+namespace {
+
+// Every cell's vision check from the clean and no_image cells of the same method and task.
+void FillVisionChecks(std::map<std::pair<std::string, std::string>, ResultsTable>* tables) {
+  std::map<std::pair<std::string, std::string>, const TaskCell*> clean, no_image;
+  for (const auto& [key, t] : *tables) {
+    if (t.condition != "clean" && t.condition != "no_image") continue;
+    auto& into = t.condition == "clean" ? clean : no_image;
+    for (const auto& r : t.rows)
+      for (const auto& [task, cell] : r.cells)
+        if (!cell.outcomes.empty()) into[{r.method, task}] = &cell;
+  }
+  for (auto& [key, t] : *tables) {
+    for (auto& r : t.rows) {
+      for (auto& [task, cell] : r.cells) {
+        VisionCheck& v = cell.vision;
+        v = VisionCheck();
+        auto c = clean.find({r.method, task});
+        if (c == clean.end() || cell.outcomes.empty()) continue;
+        v.has_clean = true;
+        v.floor = NoiseFloor(c->second->outcomes);
+        v.vs_clean = ChangedOutcomes(cell.outcomes, c->second->outcomes);
+        v.vs_clean_d = PairedSuccessDifference(cell.outcomes, c->second->outcomes);
+        auto ni = no_image.find({r.method, task});
+        if (ni == no_image.end()) continue;
+        v.has_no_image = true;
+        v.no_image = ChangedOutcomes(ni->second->outcomes, c->second->outcomes);
+      }
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<ResultsTable> LoadTables(const std::string& dir) {
   std::vector<CellIdentity> planned;
   std::string suite_name, title;
@@ -249,9 +283,13 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
     auto& cell = row_of(t, id).cells[id.task];
     if (planned.empty()) AddUnique(&cell.seeds_planned, id.sampling_seed);
     int succ = 0, n = 0;
+    auto& outcomes = cell.outcomes[id.sampling_seed];
+    outcomes.clear();
     for (const auto& e : j.at("episodes")) {
-      succ += e.at("success_once").get<bool>();
+      const bool success = e.at("success_once").get<bool>();
+      succ += success;
       ++n;
+      outcomes[e.at("env_seed").get<std::uint64_t>()] = success;
     }
     cell.by_seed[id.sampling_seed] = {succ, n};
     AddUnique(&t.tasks, id.task);
@@ -272,6 +310,7 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
     t.wall_seconds += p.value("wall_seconds", 0.0);
     ++t.records;
   }
+  FillVisionChecks(&tables);
   std::vector<ResultsTable> out;
   // Conditions in the suite's order.
   std::stable_sort(order.begin(), order.end(), [&](const auto& a, const auto& b) {
@@ -328,6 +367,111 @@ std::string JoinWorlds(const std::vector<std::string>& v) {
   return out;
 }
 
+std::string Percent(const ChangeCount& c) {
+  return c.pairs > 0 ? Fixed(100.0 * c.share(), 0) + "%" : "-";
+}
+
+std::string Signed(double v) { return (v >= 0 ? "+" : "") + Fixed(v); }
+
+std::string DifferenceText(const PairedDifference& d) {
+  if (!d.present) return "-";
+  return Msg(Signed(d.mean), " [", Signed(d.lo), ", ", Signed(d.hi), "]");
+}
+
+// One line per row: how many outcomes the image decides (clean: the noise floor and no_image;
+// another condition: the outcomes it changes against clean and the paired change of success).
+std::string VisionMarkdown(const ResultsTable& t) {
+  bool any = false;
+  for (const auto& r : t.rows)
+    for (const auto& [task, cell] : r.cells) any = any || cell.vision.has_clean;
+  if (!any) return "";
+  std::ostringstream os;
+  const bool clean = t.condition == "clean";
+  os << "### Vision check\n\n";
+  if (clean) {
+    os << "Outcomes (success at any step) that differ between two sampling seeds of the same env "
+          "seed (the noise floor; 0% for a policy whose outcome does not depend on its sampling "
+          "seed) and between no_image (a constant grey image, zero optical flow, the world as "
+          "usual) and clean. ";
+  } else {
+    os << "Outcomes that differ from clean (same env seed and sampling seed), the clean noise "
+          "floor, and the change of success against clean with a 95% paired bootstrap interval "
+          "over env seeds. ";
+  }
+  os << "† blind: no_image changes fewer than " << Fixed(kVisionFactor, 0)
+     << "x the floor's share of outcomes, or fewer than " << Fixed(100 * kVisionMinShare, 0)
+     << "%.\n\n| method |";
+  for (const auto& task : t.tasks) os << " " << task << " |";
+  os << "\n|---|";
+  for (size_t i = 0; i < t.tasks.size(); ++i) os << "---|";
+  os << "\n";
+  for (const auto& r : t.rows) {
+    os << "| " << r.label << " |";
+    for (const auto& task : t.tasks) {
+      auto it = r.cells.find(task);
+      if (it == r.cells.end() || !it->second.vision.has_clean) {
+        os << " - |";
+        continue;
+      }
+      const VisionCheck& v = it->second.vision;
+      std::string text = clean ? Msg("floor ", Percent(v.floor), ", no_image ",
+                                     v.has_no_image ? Percent(v.no_image) : "-")
+                               : Msg("changed ", Percent(v.vs_clean), " (floor ", Percent(v.floor),
+                                     "); ", DifferenceText(v.vs_clean_d));
+      os << " " << text << (v.blind() ? " †" : "") << " |";
+    }
+    os << "\n";
+  }
+  os << "\n";
+  return os.str();
+}
+
+// The row with the best mean over tasks minus every other row, paired over env seeds.
+std::string DifferencesMarkdown(const ResultsTable& t) {
+  if (t.rows.size() < 2) return "";
+  size_t best = 0;
+  double best_mean = -1.0;
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    const CellStats m = t.rows[i].Mean(t.tasks);
+    if (m.present && m.mean > best_mean) {
+      best_mean = m.mean;
+      best = i;
+    }
+  }
+  const TableRow& a = t.rows[best];
+  std::ostringstream os;
+  os << "### Paired differences\n\n"
+     << a.label
+     << " (best mean) minus each other method: success difference over the env seeds both ran "
+        "(per env seed the mean over sampling seeds) [95% paired bootstrap interval over env "
+        "seeds, 2000 resamples].\n\n| difference |";
+  for (const auto& task : t.tasks) os << " " << task << " |";
+  os << " mean |\n|---|";
+  for (size_t i = 0; i <= t.tasks.size(); ++i) os << "---|";
+  os << "\n";
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    if (i == best) continue;
+    const TableRow& b = t.rows[i];
+    os << "| " << a.label << " − " << b.label << " |";
+    std::vector<std::pair<const EpisodeOutcomes*, const EpisodeOutcomes*>> pairs;
+    for (const auto& task : t.tasks) {
+      auto ia = a.cells.find(task), ib = b.cells.find(task);
+      if (ia == a.cells.end() || ib == b.cells.end()) {
+        os << " - |";
+        continue;
+      }
+      pairs.push_back({&ia->second.outcomes, &ib->second.outcomes});
+      os << " " << DifferenceText(PairedSuccessDifference(ia->second.outcomes, ib->second.outcomes))
+         << " |";
+    }
+    os << " "
+       << (pairs.size() == t.tasks.size() ? DifferenceText(PairedMeanDifference(pairs)) : "-")
+       << " |\n";
+  }
+  os << "\n";
+  return os.str();
+}
+
 }  // namespace
 
 std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper) {
@@ -356,20 +500,26 @@ std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper) {
       if (s.present) best[c] = std::max(best[c], s.mean);
     }
   }
-  bool any_partial = false, any_missing = false;
+  bool any_partial = false, any_missing = false, any_blind = false;
   for (const auto& r : t.rows) {
     os << "| " << r.label << " |";
     for (size_t c = 0; c <= t.tasks.size(); ++c) {
       CellStats s;
+      bool blind = false;
       if (c < t.tasks.size()) {
         auto it = r.cells.find(t.tasks[c]);
-        if (it != r.cells.end()) s = Summarize(it->second);
+        if (it != r.cells.end()) {
+          s = Summarize(it->second);
+          blind = it->second.vision.blind();
+        }
       } else {
         s = r.Mean(t.tasks);
       }
       any_partial = any_partial || (s.present && !s.complete);
       any_missing = any_missing || !s.present;
-      os << " " << CellText(s, s.present && std::fabs(s.mean - best[c]) < 1e-12) << " |";
+      any_blind = any_blind || blind;
+      os << " " << CellText(s, s.present && std::fabs(s.mean - best[c]) < 1e-12)
+         << (blind ? " †" : "") << " |";
     }
     os << "\n";
     if (r.paper.empty()) continue;
@@ -398,7 +548,9 @@ std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper) {
   os << "\n";
   if (any_partial) os << "\\* fewer sampling seeds than planned (the run is incomplete).\n";
   if (any_missing) os << "\"missing\": no record yet for that cell.\n";
-  if (any_partial || any_missing) os << "\n";
+  if (any_blind) os << "† blind by the vision check below.\n";
+  if (any_partial || any_missing || any_blind) os << "\n";
+  os << VisionMarkdown(t) << DifferencesMarkdown(t);
   os << "Provenance: commit " << (t.commits.empty() ? "-" : JoinList(t.commits)) << "; preset "
      << (t.presets.empty() ? "-" : JoinList(t.presets))
      << (t.worlds.empty() || t.worlds == std::vector<std::string>{"default"}
@@ -435,9 +587,10 @@ std::string TableCsv(const ResultsTable& t) {
 std::string TableDetailCsv(const ResultsTable& t) {
   std::ostringstream os;
   os << "table,condition,method,task,mean,std,wilson_lo,wilson_hi,seeds,seeds_planned,successes,"
-        "episodes\n";
+        "episodes,changed_from_clean,noise_floor,no_image_changed,blind\n";
   for (const auto& r : t.rows) {
-    auto line = [&](const std::string& task, const CellStats& s, size_t planned) {
+    auto line = [&](const std::string& task, const CellStats& s, size_t planned,
+                    const VisionCheck& v) {
       os << (t.id.empty() ? t.suite : t.id) << "," << t.condition << "," << r.label << "," << task;
       if (s.present) {
         os << "," << Fixed(s.mean, 4) << "," << Fixed(s.std, 4) << "," << Fixed(s.wilson.lo, 4)
@@ -445,17 +598,21 @@ std::string TableDetailCsv(const ResultsTable& t) {
       } else {
         os << ",,,,";
       }
-      os << "," << s.seeds << "," << planned << "," << s.successes << "," << s.episodes << "\n";
+      os << "," << s.seeds << "," << planned << "," << s.successes << "," << s.episodes;
+      auto share = [](const ChangeCount& c) { return c.pairs > 0 ? Fixed(c.share(), 4) : ""; };
+      os << "," << (v.has_clean ? share(v.vs_clean) : "") << ","
+         << (v.has_clean ? share(v.floor) : "") << "," << (v.has_no_image ? share(v.no_image) : "")
+         << "," << (v.has_clean && v.has_no_image ? (v.blind() ? "1" : "0") : "") << "\n";
     };
     size_t planned_all = 0;
     for (const auto& task : t.tasks) {
       auto it = r.cells.find(task);
       const TaskCell empty;
       const TaskCell& c = it == r.cells.end() ? empty : it->second;
-      line(task, Summarize(c), c.seeds_planned.size());
+      line(task, Summarize(c), c.seeds_planned.size(), c.vision);
       planned_all = std::max(planned_all, c.seeds_planned.size());
     }
-    line("mean", r.Mean(t.tasks), planned_all);
+    line("mean", r.Mean(t.tasks), planned_all, VisionCheck());
   }
   return os.str();
 }

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/eval/paired.h"
+
 namespace mtp::eval {
 
 // The fixed column order of every table (the paper's, alphabetical).
@@ -23,10 +25,24 @@ struct Interval {
 // [0, 1].
 Interval WilsonInterval(int successes, int n, double z = 1.959963984540054);
 
+// The vision check of one (method, task, condition) from the cells of the same results folder
+// (bench/eval/paired.h): the clean cell of the same method and task, and its no_image cell.
+struct VisionCheck {
+  bool has_clean = false, has_no_image = false;
+  ChangeCount vs_clean;         // this condition's outcomes that differ from clean
+  PairedDifference vs_clean_d;  // this condition's success minus clean's
+  ChangeCount floor;            // the clean cell's noise floor (between sampling seeds)
+  ChangeCount no_image;         // no_image's outcomes that differ from clean
+  // Known (a no_image cell and a clean one) and the policy does not see (eval::Sees).
+  bool blind() const { return has_clean && has_no_image && !Sees(no_image, floor); }
+};
+
 // Outcomes of one (method, task) of a table.
 struct TaskCell {
   std::vector<std::uint64_t> seeds_planned;              // from plan.json (or the records)
   std::map<std::uint64_t, std::pair<int, int>> by_seed;  // seed -> (successes, episodes)
+  EpisodeOutcomes outcomes;                              // per episode
+  VisionCheck vision;
 };
 
 // Aggregate statistics of a cell or of a row's mean.
@@ -75,7 +91,8 @@ PaperTable ReadPaperTable(const std::string& path);
 // ProjectRoot()/results/paper_tables.csv.
 std::string DefaultPaperTablePath();
 
-// Reads DIR/plan.json (optional) and DIR/records/*.json. InputError naming a bad record.
+// Reads DIR/plan.json (optional) and DIR/records/*.json, and fills every cell's vision check
+// from the folder's clean and no_image cells. InputError naming a bad record.
 std::vector<ResultsTable> LoadTables(const std::string& results_dir);
 std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper);
 // Columns of the paper's CSV: table,condition,method,<5 tasks>,mean (our means; empty = missing).

@@ -340,7 +340,9 @@ void PerturbationConfig::Validate() const {
 
 const std::vector<std::string>& KnownConditions() {
   static const std::vector<std::string> names = {
-      "clean", "red_light", "green_light", "blue_light", "saturation_jitter", "static_distractors"};
+      "clean",      "red_light",         "green_light",
+      "blue_light", "saturation_jitter", "static_distractors",
+      "no_image"};
   return names;
 }
 
@@ -358,6 +360,10 @@ void VisualPerturbation::AddPosesTo(ScenePoses* poses) const {
 }
 
 void VisualPerturbation::PostProcess(cv::Mat* rgb) const {
+  if (constant_image) {
+    rgb->setTo(cv::Scalar::all(kConstantGrey));
+    return;
+  }
   if (saturation != 1.0) ApplySaturation(saturation, rgb);
 }
 
@@ -396,6 +402,7 @@ VisualPerturbation MakePerturbation(const std::string& condition, int episode, u
   if (condition == "green_light") tint({0, 1, 0});
   if (condition == "blue_light") tint({0, 0, 1});
   if (condition == "saturation_jitter") p.saturation = SaturationFactor(episode);
+  if (condition == "no_image") p.constant_image = true;
   if (condition == "static_distractors") {
     camera.Validate();
     AddDistractors(seed, scene, poses, keep_out, camera, cfg, &p);

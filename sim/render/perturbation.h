@@ -50,6 +50,9 @@ struct VisualPerturbation {
   std::vector<SceneBody> extra_bodies;  // render-only bodies (static distractors)
   ScenePoses extra_poses;               // their poses, same order
   double saturation = 1.0;              // post-process factor; 1 leaves the image as rendered
+  // "no_image", the vision check's control: every frame becomes one flat grey (kConstantGrey), so
+  // a policy sees no image and its optical flow is zero while the world runs as usual.
+  bool constant_image = false;
 
   // Appends the extra bodies / poses to a scene (before Renderer::SetScene) and to each frame's
   // poses (before Renderer::Render).
@@ -59,8 +62,12 @@ struct VisualPerturbation {
   void PostProcess(cv::Mat* rgb) const;
 };
 
-// "clean", "red_light", "green_light", "blue_light", "saturation_jitter", "static_distractors".
+// "clean", "red_light", "green_light", "blue_light", "saturation_jitter", "static_distractors",
+// "no_image" (the vision check: a constant image instead of the rendered one).
 const std::vector<std::string>& KnownConditions();
+
+// The grey level of every pixel under "no_image".
+inline constexpr int kConstantGrey = 128;
 
 // The saturation factors of "saturation_jitter": 0.80, 0.85, ..., 1.25; episode i uses
 // factor i mod 10.

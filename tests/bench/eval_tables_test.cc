@@ -77,8 +77,10 @@ class TablesTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  static CellIdentity Id(const std::string& m, int index, const std::string& task, int seed) {
+  static CellIdentity Id(const std::string& m, int index, const std::string& task, int seed,
+                         const std::string& condition = "clean") {
     CellIdentity id;
+    id.condition = condition;
     id.suite = "t";
     id.task = task;
     id.method = m;
@@ -94,18 +96,28 @@ class TablesTest : public ::testing::Test {
   void AddRecord(const std::string& m, int index, const std::string& task, int seed, int succ,
                  const std::string& policy_config = "policy: fp\n" +
                                                     WorldYaml(sim::WorldConfig{})) {
+    std::vector<bool> outcomes(50);
+    for (int i = 0; i < 50; ++i) outcomes[i] = i < succ;
+    AddOutcomes(m, index, task, seed, "clean", outcomes, policy_config);
+  }
+  // A record whose episode i (env seed 10000 + i) succeeds where outcomes[i].
+  void AddOutcomes(const std::string& m, int index, const std::string& task, int seed,
+                   const std::string& condition, const std::vector<bool>& outcomes,
+                   const std::string& policy_config = "policy: fp\n" +
+                                                      WorldYaml(sim::WorldConfig{})) {
     CellResult r;
-    for (int i = 0; i < 50; ++i) {
+    for (size_t i = 0; i < outcomes.size(); ++i) {
       EpisodeOutcome e;
-      e.index = i;
-      e.success_once = i < succ;
+      e.index = static_cast<int>(i);
+      e.env_seed = 10000 + i;
+      e.success_once = outcomes[i];
       e.steps = 100;
       r.episodes.push_back(e);
     }
     r.episode_steps = 100;
-    r.batch = 50;
+    r.batch = static_cast<int>(outcomes.size());
     r.wall_seconds = 10.0;
-    const CellIdentity id = Id(m, index, task, seed);
+    const CellIdentity id = Id(m, index, task, seed, condition);
     auto j = MakeRecord(id, policy_config, "x.ckpt", "fnv1a64:0", EvalSettings{}, r);
     j["provenance"]["date"] = "2026-01-0" + std::to_string(index + 1) + "T00:00:00Z";
     j["provenance"]["host"] = "testhost";
@@ -205,6 +217,77 @@ TEST_F(TablesTest, UnchangedRecordsGiveByteIdenticalFiles) {
   WriteTables(dir_.string(), paper_);
   EXPECT_NE(Read(dir_ / "tables.md"), a);
   EXPECT_EQ(Read(dir_ / "tables.md").find("(2 seeds)*"), std::string::npos);
+}
+
+// The vision check pairs each episode with the clean episode of the same env seed and sampling
+// seed; a method whose no_image outcomes equal clean's is marked blind.
+TEST_F(TablesTest, VisionCheckPairsEpisodesAndMarksBlindCells) {
+  fs::remove(dir_ / "plan.json");
+  fs::remove_all(dir_ / "records");
+  fs::create_directories(dir_ / "records");
+  // Method A: seeds 22 and 42 differ on episodes 0..4 of 50 (floor 10%); no_image flips 20 of 50
+  // (40%, over 3x the floor): it sees. Method B: identical seeds (floor 0%), no_image changes
+  // one episode of 50 (2% < 5%): blind. Green light: A loses episodes 0..9 (seed 22 only).
+  std::vector<bool> a22(50), a42(50), a_none(50), b(50), b_none(50);
+  for (int i = 0; i < 50; ++i) {
+    a22[i] = i % 2 == 0;
+    a42[i] = i < 5 ? !a22[i] : a22[i];
+    b[i] = i < 25;
+    b_none[i] = i == 0 ? false : b[i];
+  }
+  AddOutcomes("A", 0, "PushCube", 22, "clean", a22);
+  AddOutcomes("A", 0, "PushCube", 42, "clean", a42);
+  for (int seed : {22, 42}) {
+    auto none = seed == 22 ? a22 : a42;
+    for (int i = 10; i < 30; ++i) none[i] = !none[i];
+    AddOutcomes("A", 0, "PushCube", seed, "no_image", none);
+    AddOutcomes("B", 1, "PushCube", seed, "clean", b);
+    AddOutcomes("B", 1, "PushCube", seed, "no_image", b_none);
+  }
+  auto green = a22;
+  for (int i = 0; i < 10; ++i) green[i] = false;  // 5 of them were successes
+  AddOutcomes("A", 0, "PushCube", 22, "green_light", green);
+  AddOutcomes("A", 0, "PushCube", 42, "green_light", a42);
+
+  const auto tables = LoadTables(dir_.string());
+  ASSERT_EQ(tables.size(), 3u);
+  const ResultsTable* clean = nullptr;
+  const ResultsTable* light = nullptr;
+  for (const auto& t : tables) {
+    if (t.condition == "clean") clean = &t;
+    if (t.condition == "green_light") light = &t;
+  }
+  ASSERT_TRUE(clean && light);
+  const VisionCheck& va = clean->rows[0].cells.at("PushCube").vision;
+  EXPECT_EQ(va.floor.changed, 5);
+  EXPECT_EQ(va.floor.pairs, 50);
+  EXPECT_EQ(va.no_image.changed, 40);
+  EXPECT_EQ(va.no_image.pairs, 100);
+  EXPECT_FALSE(va.blind());
+  const VisionCheck& vb = clean->rows[1].cells.at("PushCube").vision;
+  EXPECT_EQ(vb.floor.changed, 0);
+  EXPECT_EQ(vb.no_image.changed, 2);
+  EXPECT_TRUE(vb.blind());
+  const VisionCheck& vg = light->rows[0].cells.at("PushCube").vision;
+  EXPECT_EQ(vg.vs_clean.changed, 5);
+  EXPECT_EQ(vg.vs_clean.pairs, 100);
+  // Per env seed the mean over the two seeds: env seeds 10000 + {0, 2, 4, 6, 8} lose seed 22's
+  // success, -0.5 each.
+  EXPECT_NEAR(vg.vs_clean_d.mean, -5 * 0.5 / 50, 1e-12);
+  EXPECT_LE(vg.vs_clean_d.lo, vg.vs_clean_d.mean);
+  EXPECT_GE(vg.vs_clean_d.hi, vg.vs_clean_d.mean);
+  EXPECT_LT(vg.vs_clean_d.hi, 0.0 + 1e-12);
+
+  WriteTables(dir_.string(), paper_);
+  const std::string md = Read(dir_ / "tables" / "table_I_clean.md");
+  EXPECT_NE(md.find("### Vision check"), std::string::npos) << md;
+  EXPECT_NE(md.find("| A | floor 10%, no_image 40% |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| B | floor 0%, no_image 2% † |"), std::string::npos) << md;
+  EXPECT_NE(md.find("### Paired differences"), std::string::npos) << md;
+  const std::string gmd = Read(dir_ / "tables" / "table_I_green_light.md");
+  EXPECT_NE(gmd.find("changed 5% (floor 10%); -0.050 ["), std::string::npos) << gmd;
+  const std::string csv = Read(dir_ / "tables" / "table_I_clean_detail.csv");
+  EXPECT_NE(csv.find(",0.0000,0.0000,0.0200,1\n"), std::string::npos) << csv;
 }
 
 TEST_F(TablesTest, BadRecordIsNamed) {

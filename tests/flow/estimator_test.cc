@@ -151,6 +151,15 @@ TEST(FlowEstimatorTest, IdenticalFramesGiveZeroFlow) {
   }
 }
 
+// What the no_image condition relies on: two constant frames give zero flow for every method.
+TEST(FlowEstimatorTest, ConstantFramesGiveZeroFlow) {
+  const cv::Mat grey(48, 48, CV_8UC3, cv::Scalar::all(128));
+  for (const std::string method : {"tvl1", "fast", "dis", "farneback"}) {
+    const cv::Mat f = MakeFlowEstimator(method)->Compute(grey, grey);
+    EXPECT_LT(cv::norm(f, cv::NORM_INF), 1e-6) << method;
+  }
+}
+
 TEST(FlowEstimatorTest, BadInputIsRejected) {
   auto est = MakeFlowEstimator("fast");
   const cv::Mat a(64, 64, CV_8UC3, cv::Scalar::all(100));

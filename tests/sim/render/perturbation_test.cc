@@ -197,6 +197,23 @@ TEST(Perturbation, DistractorsLeaveTheSceneUntouched) {
   for (const SceneBody& b : p.extra_bodies) EXPECT_EQ(b.name.rfind("distractor/", 0), 0u);
 }
 
+// The vision check's control: the rendered scene is replaced by one flat grey, lights and bodies
+// untouched.
+TEST(Perturbation, NoImageGivesOneConstantGrey) {
+  const ExampleScene ex = MakeExampleScene(kCube, kGoal);
+  const auto p = MakePerturbation("no_image", 3, 1, ex.scene, ex.poses, KeepOut(), Camera{});
+  EXPECT_TRUE(p.constant_image);
+  EXPECT_TRUE(p.extra_bodies.empty());
+  const RenderOutput clean = RenderWith(MakePerturbation("clean", 0, 0, {}, {}, {}, Camera{}));
+  const RenderOutput out = RenderWith(p);
+  ASSERT_EQ(out.rgb.size(), clean.rgb.size());
+  cv::Mat diff;
+  cv::absdiff(out.rgb, cv::Scalar::all(kConstantGrey), diff);
+  EXPECT_EQ(cv::countNonZero(diff.reshape(1)), 0);
+  // Depth and segmentation are the scene's: only the policy's image is replaced.
+  EXPECT_EQ(cv::norm(out.depth, clean.depth, cv::NORM_INF), 0.0);
+}
+
 TEST(Perturbation, UnknownConditionListsTheKnownOnes) {
   try {
     MakePerturbation("fog", 0, 0, {}, {}, {}, Camera{});
