@@ -78,6 +78,11 @@ void ReadOptimizerState(InputArchive& archive, torch::optim::Optimizer& optimize
       at::Tensor exp_avg, exp_avg_sq, max_exp_avg_sq;
       sub.read("exp_avg", exp_avg);
       sub.read("exp_avg_sq", exp_avg_sq);
+      if (!exp_avg.sizes().equals(p.sizes()) || !exp_avg_sq.sizes().equals(p.sizes()))
+        throw InputError(Msg("optimiser state ", index - 1, " has shape ", exp_avg.sizes(),
+                             ", its parameter ", p.sizes(),
+                             " (a per-parameter state, written before the flat training "
+                             "buffers: train it again from the start)"));
       s->exp_avg(exp_avg.to(p.device()));
       s->exp_avg_sq(exp_avg_sq.to(p.device()));
       if (sub.try_read("max_exp_avg_sq", max_exp_avg_sq))
@@ -207,6 +212,21 @@ CheckpointMeta RestoreCheckpoint(const std::string& path, Policy& policy, Policy
     throw InputError(Msg("checkpoint '", path, "' is incomplete (", what, ")"));
   }
   return meta;
+}
+
+void RestoreOptimizerState(const std::string& path, torch::optim::Optimizer* optimizer) {
+  InputArchive archive;
+  OpenArchive(path, &archive);
+  try {
+    InputArchive opt;
+    if (!archive.try_read("optimizer_state", opt))
+      throw InputError("no optimizer_state (written by an older build: train it again)");
+    ReadOptimizerState(opt, *optimizer);
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    what = what.substr(0, what.find('\n'));
+    throw InputError(Msg("checkpoint '", path, "': cannot restore the optimiser (", what, ")"));
+  }
 }
 
 std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& device,

@@ -42,6 +42,11 @@ CheckpointMeta ReadCheckpointMeta(const std::string& path);
 CheckpointMeta RestoreCheckpoint(const std::string& path, Policy& policy, Policy* ema,
                                  torch::optim::Optimizer* optimizer, at::Generator* generator);
 
+// Restores only the optimiser state of a checkpoint (the trainer restores the weights first and
+// then flattens them, policy/flat_params.h, before it builds the optimiser). InputError naming
+// the file when a stored state does not fit the optimiser's parameters.
+void RestoreOptimizerState(const std::string& path, torch::optim::Optimizer* optimizer);
+
 // A ready-to-run policy from a checkpoint (EMA weights unless use_ema is false).
 std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& device,
                                    bool use_ema = true);

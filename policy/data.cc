@@ -97,7 +97,7 @@ void AddStateNoise(const MinMaxNormalizer& n, double sigma, std::uint64_t seed, 
   at::Generator gen =
       MakeGenerator(Mix(Mix(seed ^ kStateNoiseStream) ^ static_cast<uint64_t>(step)));
   const at::Tensor noise = at::randn(state->sizes(), gen, at::TensorOptions().dtype(at::kFloat));
-  state->add_(noise * (sigma * n.StateHalfRange().to(at::kCPU)));
+  *state = *state + noise * (sigma * n.StateHalfRange().to(at::kCPU));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -69,9 +69,10 @@ at::Tensor ImagesToFloat(const at::Tensor& images);
 // An HWC uint8 frame [H, W, 3] (or [N, H, W, 3]) -> CHW [3, H, W] ([N, 3, H, W]).
 at::Tensor HwcToChw(const at::Tensor& frames);
 
-// Adds N(0, sigma) noise, in normalised units of `n`, to every state of `state` ([..., S], raw
-// units) in place (train.state_noise), drawn from a generator seeded by (seed, step) only, so a
-// resumed run draws the same noise; the stream is apart from the batch sampler's.
+// Replaces `state` ([..., S], raw units) by a copy with N(0, sigma) noise, in normalised units of
+// `n`, added to every value (train.state_noise; the batch's own tensor is left as it was), drawn
+// from a generator seeded by (seed, step) only, so a resumed run draws the same noise; the stream
+// is apart from the batch sampler's.
 void AddStateNoise(const MinMaxNormalizer& n, double sigma, std::uint64_t seed, int64_t step,
                    at::Tensor* state);
 

@@ -1,11 +1,8 @@
 #include "policy/trainer.h"
 
-// First: torch/nn/utils/clip_grad.h uses torch::Tensor without including its header.
-#include <torch/types.h>
-
 #include <ATen/Parallel.h>
+#include <torch/autograd.h>
 #include <torch/cuda.h>
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 
 #include <chrono>
@@ -82,6 +79,77 @@ double EmaDecay(const TrainConfig& train, int64_t step) {
   return std::min(1.0 - std::pow(1.0 + step, -train.ema_power), train.ema_max_decay);
 }
 
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+}  // namespace
+
+TrainingStep::TrainingStep(Policy* policy, Policy* ema, const TrainConfig& train)
+    : policy_(policy), ema_(ema), train_(train) {
+  flat_ = Flatten(policy_->network().parameters());
+  ema_flat_ = Flatten(ema_->network().parameters());
+  // One parameter: AdamW's per-parameter loop runs once over the whole buffer.
+  at::Tensor param = flat_.values;
+  param.set_requires_grad(true);
+  param.mutable_grad() = flat_.grads;
+  optimizer_ = std::make_unique<torch::optim::AdamW>(std::vector<at::Tensor>{param},
+                                                     torch::optim::AdamWOptions(train_.lr)
+                                                         .betas({train_.beta1, train_.beta2})
+                                                         .weight_decay(train_.weight_decay));
+}
+
+TrainingStep::~TrainingStep() = default;
+
+torch::optim::Optimizer& TrainingStep::optimizer() { return *optimizer_; }
+
+TrainingStep::Result TrainingStep::Run(Batch batch, int64_t step, at::Generator& gen) {
+  Result r;
+  auto t = Clock::now();
+  if (train_.state_noise > 0.0)
+    AddStateNoise(policy_->normalizer(), train_.state_noise, train_.seed, step, &batch.state);
+  policy_->network().train();
+  LossOutput out;
+  try {
+    out = policy_->ComputeLoss(batch, gen);
+  } catch (const InputError& e) {
+    throw InputError(Msg("step ", step, ": ", e.what()));
+  }
+  r.loss = out.metrics.at("loss");
+  if (!std::isfinite(r.loss)) {
+    throw InputError(
+        Msg("step ", step, ": the loss is not finite (", r.loss, "); the last checkpoint is kept"));
+  }
+  stages_.forward += Since(t);
+  t = Clock::now();
+  flat_.grads.zero_();
+  out.loss.backward();
+  stages_.backward += Since(t);
+  t = Clock::now();
+  torch::NoGradGuard no_grad;
+  if (train_.grad_clip_norm > 0.0) {
+    // torch::nn::utils::clip_grad_norm_ on the one buffer: scale by max / (norm + 1e-6) if < 1.
+    r.grad_norm = flat_.grads.norm().item<double>();
+    const double coef = train_.grad_clip_norm / (r.grad_norm + 1e-6);
+    if (coef < 1.0) flat_.grads.mul_(coef);
+  }
+  r.lr = LearningRate(train_, step);
+  for (auto& group : optimizer_->param_groups())
+    static_cast<torch::optim::AdamWOptions&>(group.options()).lr(r.lr);
+  optimizer_->step();
+  stages_.optimizer += Since(t);
+  t = Clock::now();
+  const double decay = EmaDecay(train_, step);
+  ema_flat_.values.mul_(decay).add_(flat_.values, 1.0 - decay);
+  stages_.ema += Since(t);
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+
 TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
                    const TrainOptions& options) {
   // --- Validate everything before anything is written.
@@ -106,14 +174,11 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
 
   auto policy = MakePolicy(config, device);
   auto ema = MakePolicy(config, device);
-  torch::optim::AdamW optimizer(
-      policy->network().parameters(),
-      torch::optim::AdamWOptions(tc.lr).betas({tc.beta1, tc.beta2}).weight_decay(tc.weight_decay));
   at::Generator gen = MakeGenerator(tc.seed);
   int64_t start = 0;
   if (options.resume) {
     const CheckpointMeta meta =
-        RestoreCheckpoint(options.out_path, *policy, ema.get(), &optimizer, &gen);
+        RestoreCheckpoint(options.out_path, *policy, ema.get(), nullptr, &gen);
     start = meta.step;
   } else {
     policy->set_normalizer(data.FitNormalizer());
@@ -123,6 +188,8 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
     auto dst = ema->network().parameters();
     for (size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i]);
   }
+  TrainingStep trainer(policy.get(), ema.get(), tc);  // flattens the restored weights
+  if (options.resume) RestoreOptimizerState(options.out_path, &trainer.optimizer());
   const int64_t end = options.stop_after >= 0 ? std::min<int64_t>(options.stop_after, tc.iterations)
                                               : tc.iterations;
 
@@ -143,8 +210,6 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
   CheckpointMeta meta{config, start, tc.seed};
   if (start >= end) return summary;
 
-  auto params = policy->network().parameters();
-  auto ema_params = ema->network().parameters();
   BatchLoader loader(data, tc.seed, tc.batch_size, start, end);
   ProgressBar bar(Msg("train ", config.policy), end - start);
   const auto t0 = std::chrono::steady_clock::now();
@@ -152,39 +217,11 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
   int window_n = 0;
   bool first_window = true;
   for (int64_t step = start; step < end; ++step) {
+    const auto t_data = Clock::now();
     Batch batch = loader.Next();
-    if (tc.state_noise > 0.0)
-      AddStateNoise(policy->normalizer(), tc.state_noise, tc.seed, step, &batch.state);
-    policy->network().train();
-    LossOutput out;
-    try {
-      out = policy->ComputeLoss(batch, gen);
-    } catch (const InputError& e) {
-      throw InputError(Msg("step ", step, ": ", e.what()));
-    }
-    const double loss = out.metrics.at("loss");
-    if (!std::isfinite(loss)) {
-      throw InputError(
-          Msg("step ", step, ": the loss is not finite (", loss, "); the last checkpoint is kept"));
-    }
-    optimizer.zero_grad();
-    out.loss.backward();
-    double grad_norm = 0.0;
-    if (tc.grad_clip_norm > 0.0) {
-      grad_norm = torch::nn::utils::clip_grad_norm_(params, tc.grad_clip_norm);
-    }
-    const double lr = LearningRate(tc, step);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-    }
-    optimizer.step();
-    {
-      torch::NoGradGuard no_grad;
-      const double decay = EmaDecay(tc, step);
-      for (size_t i = 0; i < params.size(); ++i) {
-        ema_params[i].mul_(decay).add_(params[i].detach(), 1.0 - decay);
-      }
-    }
+    trainer.stages().data += Since(t_data);
+    const TrainingStep::Result r = trainer.Run(std::move(batch), step, gen);
+    const double loss = r.loss, lr = r.lr, grad_norm = r.grad_norm;
     window_sum += loss;
     ++window_n;
     const int64_t done = step + 1;
@@ -202,7 +239,7 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
     }
     if (done % tc.checkpoint_every == 0 || done == end) {
       meta.step = done;
-      SaveCheckpoint(options.out_path, meta, *policy, ema.get(), &optimizer, &gen);
+      SaveCheckpoint(options.out_path, meta, *policy, ema.get(), &trainer.optimizer(), &gen);
     }
     if (options.progress) {
       const double rate = (done - start) / std::max(seconds, 1e-9);
@@ -213,6 +250,7 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   summary.samples_per_second =
       static_cast<double>(end - start) * tc.batch_size / std::max(summary.seconds, 1e-9);
+  summary.stages = trainer.stages();
   if (options.progress) bar.Finish(Msg("loss ", summary.last_loss));
   return summary;
 }

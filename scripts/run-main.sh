@@ -14,7 +14,15 @@ cmake --build --preset release -j"$(nproc)"
 bin=build/release/bench
 mkdir -p "$out"
 set -x
-"$bin/mtpbench" run
+# The quick suite on every core: one MPI rank per core when OpenMPI is installed (install-deps
+# installs it), so its two trainings and 12 cells run side by side; else one process.
+if command -v mpirun >/dev/null; then
+  as_root=()
+  if [[ $(id -u) -eq 0 ]]; then as_root=(--allow-run-as-root); fi
+  mpirun "${as_root[@]}" --oversubscribe -np "$(nproc)" "$bin/mtpbench" run
+else
+  "$bin/mtpbench" run
+fi
 "$bin/mtpbench" flow-accuracy --out results/flow_accuracy.md
 # The paper preset's policy benchmarks take ~20 min on 2 cores (batch-128 ResNet18 train
 # steps, encoders without oneDNN): the main job runs quick and cpu unless MTP_BENCH_PRESETS is

@@ -112,7 +112,13 @@ void RunTrain(const TrainArgs& a) {
                       {"first_loss", s.first_loss},
                       {"last_loss", s.last_loss},
                       {"seconds", s.seconds},
-                      {"samples_per_second", s.samples_per_second}};
+                      {"samples_per_second", s.samples_per_second},
+                      {"stage_seconds",
+                       {{"data", s.stages.data},
+                        {"forward", s.stages.forward},
+                        {"backward", s.stages.backward},
+                        {"optimizer", s.stages.optimizer},
+                        {"ema", s.stages.ema}}}};
   std::printf("%s\n", j.dump().c_str());
 }
 

@@ -36,11 +36,16 @@ ChangeCount NoiseFloor(const EpisodeOutcomes& cell) {
   return c;
 }
 
-bool Sees(const ChangeCount& no_image, const ChangeCount& floor) {
-  const double share = no_image.share();
+bool Sees(const ChangeCount& no_image, const ChangeCount& floor,
+          const PairedDifference& no_image_minus_clean) {
+  if (no_image.pairs == 0) return false;
   constexpr double kEps = 1e-12;  // 30 of 100 against 3 x 10 of 100 is "at least 3x"
-  return no_image.pairs > 0 && share >= kVisionMinShare - kEps &&
-         share >= kVisionFactor * floor.share() - kEps;
+  const double share = no_image.share();
+  const bool beyond_floor =
+      share >= kVisionMinShare - kEps && share >= kVisionFactor * floor.share() - kEps;
+  const auto& d = no_image_minus_clean;
+  const bool success_moved = d.present && (d.hi < 0.0 || d.lo > 0.0);
+  return beyond_floor || success_moved;
 }
 
 namespace {

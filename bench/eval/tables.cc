@@ -203,6 +203,7 @@ void FillVisionChecks(std::map<std::pair<std::string, std::string>, ResultsTable
         if (ni == no_image.end()) continue;
         v.has_no_image = true;
         v.no_image = ChangedOutcomes(ni->second->outcomes, c->second->outcomes);
+        v.no_image_d = PairedSuccessDifference(ni->second->outcomes, c->second->outcomes);
       }
     }
   }
@@ -392,15 +393,16 @@ std::string VisionMarkdown(const ResultsTable& t) {
     os << "Outcomes (success at any step) that differ between two sampling seeds of the same env "
           "seed (the noise floor; 0% for a policy whose outcome does not depend on its sampling "
           "seed) and between no_image (a constant grey image, zero optical flow, the world as "
-          "usual) and clean. ";
+          "usual) and clean; then no_image's success minus clean's with a 95% paired bootstrap "
+          "interval over env seeds. ";
   } else {
     os << "Outcomes that differ from clean (same env seed and sampling seed), the clean noise "
           "floor, and the change of success against clean with a 95% paired bootstrap interval "
           "over env seeds. ";
   }
   os << "† blind: no_image changes fewer than " << Fixed(kVisionFactor, 0)
-     << "x the floor's share of outcomes, or fewer than " << Fixed(100 * kVisionMinShare, 0)
-     << "%.\n\n| method |";
+     << "x the floor's share of outcomes (or fewer than " << Fixed(100 * kVisionMinShare, 0)
+     << "%) and its success difference from clean has an interval that holds 0.\n\n| method |";
   for (const auto& task : t.tasks) os << " " << task << " |";
   os << "\n|---|";
   for (size_t i = 0; i < t.tasks.size(); ++i) os << "---|";
@@ -415,7 +417,8 @@ std::string VisionMarkdown(const ResultsTable& t) {
       }
       const VisionCheck& v = it->second.vision;
       std::string text = clean ? Msg("floor ", Percent(v.floor), ", no_image ",
-                                     v.has_no_image ? Percent(v.no_image) : "-")
+                                     v.has_no_image ? Percent(v.no_image) : "-", "; ",
+                                     v.has_no_image ? DifferenceText(v.no_image_d) : "-")
                                : Msg("changed ", Percent(v.vs_clean), " (floor ", Percent(v.floor),
                                      "); ", DifferenceText(v.vs_clean_d));
       os << " " << text << (v.blind() ? " †" : "") << " |";

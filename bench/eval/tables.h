@@ -33,8 +33,9 @@ struct VisionCheck {
   PairedDifference vs_clean_d;  // this condition's success minus clean's
   ChangeCount floor;            // the clean cell's noise floor (between sampling seeds)
   ChangeCount no_image;         // no_image's outcomes that differ from clean
+  PairedDifference no_image_d;  // no_image's success minus clean's
   // Known (a no_image cell and a clean one) and the policy does not see (eval::Sees).
-  bool blind() const { return has_clean && has_no_image && !Sees(no_image, floor); }
+  bool blind() const { return has_clean && has_no_image && !Sees(no_image, floor, no_image_d); }
 };
 
 // Outcomes of one (method, task) of a table.

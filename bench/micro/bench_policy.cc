@@ -4,7 +4,9 @@
 //                                            batch 1
 //   BM_Ddpm100/<preset>, BM_Ddim10/<preset>  DP PredictChunk with 100 DDPM / 10 DDIM steps
 //   BM_Encoder/<preset>/<batch>/<channels_last>/<mkldnn>  encoder forward + backward
-//   BM_TrainStep/<policy>/<preset>           loss + backward + AdamW step; counter samples/s
+//   BM_TrainStep/<policy>/<preset>[/per_param]  the trainer's step (loss, backward, clipping,
+//                                            AdamW, EMA) on flat buffers, or per parameter
+//                                            tensor; counters samples/s, ms per stage
 //   BM_Chunk/<policy>/<preset>/<batch>       one PredictChunk of a batch of 1 or 50 episodes
 //                                            (both for every registered policy and variant)
 //   BM_MtpChunk/<preset>/<cache>             the closed-loop MTP step that predicts a chunk,
@@ -24,16 +26,22 @@
 // Presets: 0 quick, 1 cpu, 2 paper. MTP_BENCH_PRESETS=quick,cpu registers only the named ones
 // (the paper preset alone takes ~20 min on 2 cores). MTP_BENCH_SMOKE=1 registers only the quick
 // preset with tiny batches (the test suite runs each benchmark once that way).
+// First: torch/nn/utils/clip_grad.h uses torch::Tensor without including its header.
+#include <torch/types.h>
+
 #include <ATen/Context.h>
 #include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>
 #include <dlfcn.h>
+#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -46,6 +54,7 @@
 #include "policy/inference_guard.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
+#include "policy/trainer.h"
 
 namespace mtp::policy {
 namespace {
@@ -327,27 +336,61 @@ void BM_Encoder(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(b), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// Loss + backward + AdamW step of `name` on `preset`, its preset's batch size.
-void BM_TrainStep(benchmark::State& state, const std::string& name, int preset) {
+// One training step of `name` on `preset` at its preset's batch size, as the trainer runs it
+// (policy::TrainingStep: loss, backward, clipping, AdamW and EMA over the flat parameter
+// buffers); with `per_param`, the same step written per parameter tensor as the trainer did
+// before the flat buffers (AdamW over every parameter, torch::nn::utils::clip_grad_norm_, an EMA
+// loop): the reference the flat step is measured against in the same run.
+void BM_TrainStep(benchmark::State& state, const std::string& name, int preset, bool per_param) {
   auto c = Preset(preset, name);
   if (Smoke()) c.train.batch_size = 4;
   auto policy = MakePolicy(c, at::kCPU);
+  auto ema = MakePolicy(c, at::kCPU);
   policy->set_normalizer(UnitNormalizer(c));
-  torch::optim::AdamW opt(policy->network().parameters(),
-                          torch::optim::AdamWOptions(c.train.lr).betas({0.95, 0.999}));
+  ema->set_normalizer(UnitNormalizer(c));
   auto gen = MakeGenerator(2);
-  auto batch = RandomBatch(c, c.train.batch_size, gen);
-  auto step = [&] {
-    auto out = policy->ComputeLoss(batch, gen);
-    opt.zero_grad();
-    out.loss.backward();
-    opt.step();
-  };
+  const auto batch = RandomBatch(c, c.train.batch_size, gen);
+  int64_t k = 0;
+  std::function<void()> step;
+  std::unique_ptr<TrainingStep> trainer;
+  std::unique_ptr<torch::optim::AdamW> opt;
+  auto params = policy->network().parameters();
+  auto ema_params = ema->network().parameters();
+  if (per_param) {
+    opt = std::make_unique<torch::optim::AdamW>(params, torch::optim::AdamWOptions(c.train.lr)
+                                                            .betas({c.train.beta1, c.train.beta2})
+                                                            .weight_decay(c.train.weight_decay));
+    step = [&] {
+      policy->network().train();
+      auto out = policy->ComputeLoss(batch, gen);
+      opt->zero_grad();
+      out.loss.backward();
+      torch::nn::utils::clip_grad_norm_(params, c.train.grad_clip_norm);
+      opt->step();
+      torch::NoGradGuard no_grad;
+      const double decay = EmaDecay(c.train, k++);
+      for (size_t i = 0; i < params.size(); ++i)
+        ema_params[i].mul_(decay).add_(params[i].detach(), 1.0 - decay);
+    };
+  } else {
+    trainer = std::make_unique<TrainingStep>(policy.get(), ema.get(), c.train);
+    step = [&] { trainer->Run(batch, k++, gen); };
+  }
   step();  // warm-up
+  if (trainer) trainer->stages() = TrainStageSeconds();
   for (auto _ : state) step();
-  state.SetLabel(Msg(name, " ", kPresets[preset], " batch ", c.train.batch_size));
+  state.SetLabel(Msg(name, " ", kPresets[preset], " batch ", c.train.batch_size,
+                     per_param ? " per-parameter step" : ""));
   state.counters["samples_per_second"] = benchmark::Counter(
       static_cast<double>(c.train.batch_size), benchmark::Counter::kIsIterationInvariantRate);
+  if (trainer) {  // per-stage milliseconds per step
+    const TrainStageSeconds& st = trainer->stages();
+    const double n = static_cast<double>(state.iterations());
+    state.counters["forward_ms"] = 1e3 * st.forward / n;
+    state.counters["backward_ms"] = 1e3 * st.backward / n;
+    state.counters["optimizer_ms"] = 1e3 * st.optimizer / n;
+    state.counters["ema_ms"] = 1e3 * st.ema / n;
+  }
 }
 
 // One chunk for a batch of `batch` episodes (the evaluation runner's batched call): frames
@@ -408,9 +451,13 @@ void Register() {
     for (const auto& info : RegisteredPolicies()) {
       if (smoke && info.name != "dp" && info.name != "mtp" && info.name != "act") continue;
       const std::string suffix = "/" + info.name + "/" + kPresets[p];
-      ms(benchmark::RegisterBenchmark(
-          ("BM_TrainStep" + suffix).c_str(),
-          [name = info.name, p](benchmark::State& st) { BM_TrainStep(st, name, p); }));
+      for (const bool per_param : {false, true}) {
+        ms(benchmark::RegisterBenchmark(
+            ("BM_TrainStep" + suffix + (per_param ? "/per_param" : "")).c_str(),
+            [name = info.name, p, per_param](benchmark::State& st) {
+              BM_TrainStep(st, name, p, per_param);
+            }));
+      }
       for (int b : {1, 50}) {
         if (smoke && b > 1) break;
         each_variant("BM_Chunk" + suffix + "/" + std::to_string(b),

@@ -281,8 +281,9 @@ TEST_F(TablesTest, VisionCheckPairsEpisodesAndMarksBlindCells) {
   WriteTables(dir_.string(), paper_);
   const std::string md = Read(dir_ / "tables" / "table_I_clean.md");
   EXPECT_NE(md.find("### Vision check"), std::string::npos) << md;
-  EXPECT_NE(md.find("| A | floor 10%, no_image 40% |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| B | floor 0%, no_image 2% † |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| A | floor 10%, no_image 40%; "), std::string::npos) << md;
+  EXPECT_NE(md.find("| B | floor 0%, no_image 2%; -0.020 ["), std::string::npos) << md;
+  EXPECT_NE(md.find("] † |"), std::string::npos) << md;
   EXPECT_NE(md.find("### Paired differences"), std::string::npos) << md;
   const std::string gmd = Read(dir_ / "tables" / "table_I_green_light.md");
   EXPECT_NE(gmd.find("changed 5% (floor 10%); -0.050 ["), std::string::npos) << gmd;

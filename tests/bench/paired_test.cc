@@ -15,7 +15,7 @@ TEST(Paired, ChangedOutcomesPairBySeedAndEnvSeed) {
   a[22] = {{10000, true}, {10001, false}, {10002, true}};
   a[42] = {{10000, true}};
   b[22] = {{10000, false}, {10001, false}, {10003, true}};  // 10003 has no partner
-  b[62] = {{10000, true}};                                   // seed 62 has no partner
+  b[62] = {{10000, true}};                                  // seed 62 has no partner
   const ChangeCount c = ChangedOutcomes(a, b);
   EXPECT_EQ(c.pairs, 2);
   EXPECT_EQ(c.changed, 1);
@@ -36,12 +36,17 @@ TEST(Paired, NoiseFloorOverEveryPairOfSeeds) {
   EXPECT_EQ(NoiseFloor(one).pairs, 0);
 }
 
-TEST(Paired, SeesNeedsThreeTimesTheFloorAndFivePercent) {
-  EXPECT_TRUE(Sees({30, 100}, {10, 100}));
-  EXPECT_FALSE(Sees({29, 100}, {10, 100}));
-  EXPECT_FALSE(Sees({4, 100}, {0, 100}));
-  EXPECT_TRUE(Sees({5, 100}, {0, 100}));
-  EXPECT_FALSE(Sees({0, 0}, {0, 100}));
+TEST(Paired, SeesByTheFloorRatioOrByAMovedSuccessRate) {
+  const PairedDifference none{true, 100, 0.0, -0.05, 0.05};
+  EXPECT_TRUE(Sees({30, 100}, {10, 100}, none));
+  EXPECT_FALSE(Sees({29, 100}, {10, 100}, none));
+  EXPECT_FALSE(Sees({4, 100}, {0, 100}, none));
+  EXPECT_TRUE(Sees({5, 100}, {0, 100}, none));
+  EXPECT_FALSE(Sees({0, 0}, {0, 100}, none));
+  // A rare, seed-dependent success that no_image removes: 17% changed against a 34% floor, but
+  // success fell by 0.17 with an interval below 0.
+  EXPECT_TRUE(Sees({17, 100}, {34, 100}, {true, 100, -0.17, -0.24, -0.10}));
+  EXPECT_FALSE(Sees({17, 100}, {34, 100}, {true, 100, -0.03, -0.08, 0.02}));
 }
 
 // a succeeds with p = 0.6 and b with 0.4, independently, on 400 env seeds (one sampling seed):

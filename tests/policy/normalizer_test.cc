@@ -14,10 +14,10 @@ namespace {
 at::Tensor AgentStates() {
   auto s = at::zeros({3, 25});
   for (int r = 0; r < 3; ++r) {
-    s[r][0] = 0.5 * r;          // arm_qpos[0]: 0 .. 1
-    s[r][6] = 0.78 + 0.01 * r;  // arm_qpos[6]: 0.78 .. 0.80
-    s[r][7] = 0.02 * r;         // finger 0: 0 .. 0.04
-    s[r][18] = 0.1 * r;         // tcp x: 0 .. 0.2
+    s[r][0] = 0.5 * r;            // arm_qpos[0]: 0 .. 1
+    s[r][6] = 0.78 + 0.01 * r;    // arm_qpos[6]: 0.78 .. 0.80
+    s[r][7] = 0.02 * r;           // finger 0: 0 .. 0.04
+    s[r][18] = 0.1 * r;           // tcp x: 0 .. 0.2
     s[r][20] = 0.02 + 0.025 * r;  // tcp z: 0.02 .. 0.07
     s[r][21] = 0.0;               // quaternion w (constant)
     s[r][22] = 1.0 - 0.005 * r;   // quaternion x: 0.99 .. 1.0
@@ -74,9 +74,9 @@ TEST(StateScaling, GroupedScalesEachPartByItsWidestRange) {
   EXPECT_NEAR(half[9].item<float>(), 1.0, 1e-6);
   // A state of another length is per dimension, as minmax.
   const auto other = at::tensor({0.0f, 5.0f, 2.0f, 6.0f}).reshape({2, 2});
-  EXPECT_TRUE(at::allclose(MinMaxNormalizer::Fit(other, at::zeros({2, 1}), "grouped")
-                               .NormalizeState(other),
-                           at::tensor({-1.0f, -1.0f, 1.0f, 1.0f}).reshape({2, 2})));
+  EXPECT_TRUE(
+      at::allclose(MinMaxNormalizer::Fit(other, at::zeros({2, 1}), "grouped").NormalizeState(other),
+                   at::tensor({-1.0f, -1.0f, 1.0f, 1.0f}).reshape({2, 2})));
 }
 
 TEST(StateScaling, TrainingNoiseIsSigmaInNormalisedUnitsAndSeededByStep) {
