@@ -112,7 +112,7 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--seed", args->session.seed, "episode seed")->required();
   cmd->add_option("--condition", args->session.condition,
                   "visual condition: clean, red_light, green_light, blue_light, "
-                  "saturation_jitter, static_distractors")
+                  "saturation_jitter, static_distractors, no_image (the vision check)")
       ->capture_default_str();
   cmd->add_option("--episode", args->session.episode,
                   "episode index (saturation_jitter uses factor index episode mod 10)")

@@ -1,15 +1,20 @@
 # Results on a 2-core CPU (Tables I-V, Fig. 5): the quick preset's networks (48 px, the small
-# encoder, a narrow U-Net) trained 10x longer, so that Table I (20 trainings and their 60 cells)
-# fits in about 8 hours on one core. Measured on PushCube (docs/policy.md, "Tuning the cpu
-# preset"): the 64 px / wider preset cost 4x per sample and learned no better at equal steps;
-# success on unseen seeds comes with epochs (DP 600 -> 10000 steps: 24% -> 34%, its own
-# training seeds 24% -> 96%).
+# encoder, a narrow U-Net) with the recipe under which every method uses its image
+# (docs/policy.md, "Policies that look at the image"): the agent state scaled per physical part
+# (grouped; min-max per dimension turned the reset noise of the joints and the constant TCP
+# orientation into a full-scale episode identifier: FP on PushCube 0.18 and blind -> 0.88),
+# noise of 0.1 (normalised units) on every training state (0.96, and FP on LiftPegUpright looks
+# at the image: no_image takes its success from 0.17 to 0), 2 observation steps (1: 0.28), and
+# 24000 steps for every method (DP needed them: 0.29 at 6000 steps with grouped scaling, 1.00 at
+# 24000 with the noise; FP 0.96 at 6000, 0.99 at 12000). Table I from nothing: `mtpbench suite
+# configs/suites/table1_default.yaml --plan --ranks 2`.
 obs:
   n_obs_steps: 2
   pred_horizon: 16
   act_horizon: 8
   image_size: 48
   crop_fraction: 0.9
+  state_scaling: grouped
 encoder:
   type: small
   feature_dim: 32
@@ -44,13 +49,14 @@ mtp:
   flow_channels: [16, 16, 32]
   cache_flow_features: true
 train:
-  iterations: 6000
+  iterations: 24000
   batch_size: 32
   lr: 1.0e-3
   warmup_steps: 200
   checkpoint_every: 500
   log_every: 20
   seed: 42
+  state_noise: 0.1
   # One intra-op thread (see quick.yaml); suites run beside other work on this box.
   num_threads: 1
 # ACT scaled down so that a training step costs about what FP's does on this preset.

@@ -1,11 +1,14 @@
-# The main job and CI smoke runs: the smallest settings that still show
-# learning, minutes per policy on 2 cores.
+# The main job and CI smoke runs: the cpu preset's networks and recipe (grouped state scaling,
+# noise on the training state; docs/policy.md, "Policies that look at the image") trained
+# 3000 steps, so that the main job's suite (two trainings, 12 cells) stays within about 15
+# minutes on 2 cores.
 obs:
   n_obs_steps: 2
   pred_horizon: 16
   act_horizon: 8
   image_size: 48
   crop_fraction: 0.9
+  state_scaling: grouped
 encoder:
   type: small
   feature_dim: 32
@@ -40,13 +43,14 @@ mtp:
   flow_channels: [16, 16, 32]
   cache_flow_features: true
 train:
-  iterations: 600
+  iterations: 3000
   batch_size: 32
   lr: 1.0e-3
-  warmup_steps: 50
-  checkpoint_every: 200
+  warmup_steps: 100
+  checkpoint_every: 500
   log_every: 10
   seed: 42
+  state_noise: 0.1
   # One intra-op thread: measured 0.16 s/step with 1 thread vs 2.4 s/step with 2 on the shared,
   # loaded 2-core box (OpenMP barriers stall when another process holds a core); the main job
   # runs beside other work. Set 0 (all cores) on an idle machine.

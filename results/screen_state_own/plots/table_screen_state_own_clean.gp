@@ -1,0 +1,13 @@
+set terminal pngcairo size 900,500 font 'sans,10' noenhanced
+set output "results/screen_state_own/plots/table_screen_state_own_clean.png"
+set title "suite screen_state_own: clean success rate (mean +/- std over seeds)"
+set style data histograms
+set style histogram errorbars gap 2 lw 1
+set style fill solid 0.8 border -1
+set yrange [0:1.05]
+set ylabel 'success rate'
+set key outside right top
+set grid ytics
+set datafile separator '\t'
+set datafile missing 'NaN'
+plot "results/screen_state_own/plots/table_screen_state_own_clean.dat" using 2:3:xtic(1) title "FP min-max", "results/screen_state_own/plots/table_screen_state_own_clean.dat" using 4:5 title "FP grouped", "results/screen_state_own/plots/table_screen_state_own_clean.dat" using 6:7 title "FP grouped + noise 0.1", "results/screen_state_own/plots/table_screen_state_own_clean.dat" using 8:9 title "FP 1 obs step grouped", "results/screen_state_own/plots/table_screen_state_own_clean.dat" using 10:11 title "DP grouped", "results/screen_state_own/plots/table_screen_state_own_clean.dat" using 12:13 title "MTP grouped"
