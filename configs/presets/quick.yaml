@@ -1,7 +1,8 @@
 # The main job and CI smoke runs: the cpu preset's networks and recipe (grouped state scaling,
-# noise on the training state; docs/policy.md, "Policies that look at the image") trained
-# 3000 steps, so that the main job's suite (two trainings, 12 cells) stays within about 15
-# minutes on 2 cores.
+# noise on the training state; docs/policy.md, "Policies that look at the image") trained 6000
+# steps, so that the main job's suite (two trainings, 12 cells) stays within about 10 minutes on
+# 2 cores. 3000 steps were too few: DP 0.19 and MTP 0.14 on clean PushCube (the cpu runs learn
+# to use the image between 3000 and 6000 steps).
 obs:
   n_obs_steps: 2
   pred_horizon: 16
@@ -43,7 +44,7 @@ mtp:
   flow_channels: [16, 16, 32]
   cache_flow_features: true
 train:
-  iterations: 3000
+  iterations: 6000
   batch_size: 32
   lr: 1.0e-3
   warmup_steps: 100
