@@ -1,6 +1,6 @@
 // `mtpbench train`: trains a registered policy on a demonstration dataset.
 //   mtpbench train --policy dp --task PushCube --preset quick --data demos/PushCube
-//       --out runs/PushCube/dp.ckpt [--resume] [--iterations N] [--device cpu|cuda]
+//       --out runs/PushCube/dp.ckpt [--resume | --force] [--iterations N] [--device cpu|cuda]
 //       [--config FILE]
 //   mtpbench train --list      (every registered policy with its one-line description)
 // The config is built as: defaults < preset file < the policy variant's values < --config FILE
@@ -25,8 +25,10 @@ struct TrainArgs {
   std::string policy, task, preset = "quick", data, out, device = "cpu", config_file;
   std::string egl_device = "auto";
   int iterations = 0;
+  bool iterations_given = false;  // --iterations was on the command line
   int max_episodes = -1;
   bool resume = false;
+  bool force = false;
   bool no_progress = false;
   bool list = false;
 };
@@ -78,6 +80,13 @@ void RunTrain(const TrainArgs& a) {
                                     {&a.out, "--out"}}) {
     if (value->empty()) throw InputError(Msg("train: ", flag, " is required (or use --list)"));
   }
+  // Checked before any work: a value the preset would silently replace, and a finished run.
+  if (a.iterations_given && a.iterations < 1)
+    throw InputError(Msg("--iterations must be >= 1, got ", a.iterations));
+  if (a.resume && a.force) throw InputError("--resume and --force exclude each other");
+  if (!a.resume && !a.force && std::filesystem::exists(a.out))
+    throw InputError(Msg("--out '", a.out,
+                         "' exists: pass --resume to continue it or --force to train it anew"));
   policy::ConfigLayers layers;
   layers.policy = a.policy;
   layers.preset = a.preset;
@@ -135,7 +144,9 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--data", args->data, "folder with the trajectory .h5 (or the file)");
   cmd->add_option("--out", args->out, "checkpoint file to write");
   cmd->add_flag("--resume", args->resume, "continue from --out exactly where it stopped");
-  cmd->add_option("--iterations", args->iterations, "override the preset's train.iterations");
+  cmd->add_option("--iterations", args->iterations, "override the preset's train.iterations (>= 1)")
+      ->each([args](const std::string&) { args->iterations_given = true; });
+  cmd->add_flag("--force", args->force, "overwrite an existing --out (without it train refuses)");
   cmd->add_option("--device", args->device, "cpu | cuda | cuda:N")->capture_default_str();
   cmd->add_option("--egl-device", args->egl_device,
                   "EGL device for replaying demonstrations (ground-truth-flow policies)")

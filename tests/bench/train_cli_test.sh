@@ -44,4 +44,12 @@ expect_error 2 "device" train --policy dp --device tpu --data "$tmp" "${common[@
 echo "not hdf5" >"$tmp/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
 expect_error 2 "trajectory.rgb.pd_ee_delta_pos.bullet.h5" train --policy dp --data "$tmp" "${common[@]}"
 [ ! -e "$tmp/a.ckpt" ] || fail "a checkpoint was written after bad input"
+# A given --iterations below 1 is refused (the preset's value used to replace it silently).
+expect_error 2 "--iterations must be >= 1, got 0" train --policy dp --iterations 0 --data "$tmp" "${common[@]}"
+expect_error 2 "--iterations must be >= 1, got -5" train --policy dp --iterations -5 --data "$tmp" "${common[@]}"
+# An existing --out is kept unless --resume or --force says what to do with it.
+echo "finished run" >"$tmp/done.ckpt"
+expect_error 2 "exists: pass --resume" train --policy dp --data "$tmp" --task PushCube --out "$tmp/done.ckpt"
+expect_error 2 "exclude each other" train --policy dp --data "$tmp" --task PushCube --out "$tmp/done.ckpt" --resume --force
+[ "$(cat "$tmp/done.ckpt")" = "finished run" ] || fail "an existing checkpoint was overwritten"
 echo "train CLI: ok"
