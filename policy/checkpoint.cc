@@ -62,33 +62,78 @@ void WriteOptimizerState(OutputArchive& archive, torch::optim::Optimizer& optimi
   }
 }
 
+// One stored per-parameter AdamW state.
+struct StoredAdamState {
+  int64_t step = 0;
+  at::Tensor exp_avg, exp_avg_sq, max_exp_avg_sq;
+};
+
+bool ReadStoredAdamState(InputArchive& archive, int64_t index, StoredAdamState* out) {
+  InputArchive sub;
+  if (!archive.try_read(std::to_string(index), sub)) return false;
+  c10::IValue step;
+  sub.read("step", step);
+  out->step = step.toInt();
+  // A fresh tensor per read: InputArchive::read into a defined tensor rebinds that tensor.
+  at::Tensor exp_avg, exp_avg_sq, max_exp_avg_sq;
+  sub.read("exp_avg", exp_avg);
+  sub.read("exp_avg_sq", exp_avg_sq);
+  out->exp_avg = exp_avg;
+  out->exp_avg_sq = exp_avg_sq;
+  if (sub.try_read("max_exp_avg_sq", max_exp_avg_sq)) out->max_exp_avg_sq = max_exp_avg_sq;
+  return true;
+}
+
+// A state written per parameter tensor (before the trainer's flat buffers) as the state of the
+// one flat parameter `flat`: the moments concatenated in parameter order (the flat buffer's
+// order), zeros for a parameter that had no state yet, the step of the stored states (they all
+// stepped together).
+StoredAdamState ConcatenatedAdamState(InputArchive& archive, const at::Tensor& flat) {
+  StoredAdamState s, part;
+  std::vector<at::Tensor> m, v;
+  int64_t numel = 0;
+  for (int64_t i = 0; ReadStoredAdamState(archive, i, &part); ++i) {
+    s.step = std::max(s.step, part.step);
+    m.push_back(part.exp_avg.reshape({-1}));
+    v.push_back(part.exp_avg_sq.reshape({-1}));
+    numel += part.exp_avg.numel();
+  }
+  if (numel != flat.numel())
+    throw InputError(Msg("the stored per-parameter optimiser state holds ", numel,
+                         " values, the parameters ", flat.numel()));
+  s.exp_avg = at::cat(m).to(flat.device());
+  s.exp_avg_sq = at::cat(v).to(flat.device());
+  return s;
+}
+
 void ReadOptimizerState(InputArchive& archive, torch::optim::Optimizer& optimizer) {
   auto& state = optimizer.state();
   state.clear();
-  int64_t index = 0;
-  for (auto& group : optimizer.param_groups()) {
-    for (auto& p : group.params()) {
-      InputArchive sub;
-      if (!archive.try_read(std::to_string(index++), sub)) continue;
-      auto s = std::make_unique<torch::optim::AdamWParamState>();
-      c10::IValue step;
-      sub.read("step", step);
-      s->step(step.toInt());
-      // A fresh tensor per read: InputArchive::read into a defined tensor rebinds that tensor.
-      at::Tensor exp_avg, exp_avg_sq, max_exp_avg_sq;
-      sub.read("exp_avg", exp_avg);
-      sub.read("exp_avg_sq", exp_avg_sq);
-      if (!exp_avg.sizes().equals(p.sizes()) || !exp_avg_sq.sizes().equals(p.sizes()))
-        throw InputError(Msg("optimiser state ", index - 1, " has shape ", exp_avg.sizes(),
-                             ", its parameter ", p.sizes(),
-                             " (a per-parameter state, written before the flat training "
-                             "buffers: train it again from the start)"));
-      s->exp_avg(exp_avg.to(p.device()));
-      s->exp_avg_sq(exp_avg_sq.to(p.device()));
-      if (sub.try_read("max_exp_avg_sq", max_exp_avg_sq))
-        s->max_exp_avg_sq(max_exp_avg_sq.to(p.device()));
-      state[c10::guts::to_string(p.unsafeGetTensorImpl())] = std::move(s);
+  std::vector<at::Tensor> params;
+  for (auto& group : optimizer.param_groups())
+    for (auto& p : group.params()) params.push_back(p);
+  StoredAdamState first;
+  const bool any = ReadStoredAdamState(archive, 0, &first);
+  // The trainer's one flat parameter and a file of per-parameter states: concatenate them.
+  const bool per_parameter_file =
+      any && params.size() == 1 && !first.exp_avg.sizes().equals(params[0].sizes());
+  for (size_t index = 0; index < params.size(); ++index) {
+    const at::Tensor& p = params[index];
+    StoredAdamState stored;
+    if (per_parameter_file) {
+      stored = ConcatenatedAdamState(archive, p);
+    } else if (!ReadStoredAdamState(archive, static_cast<int64_t>(index), &stored)) {
+      continue;
     }
+    if (!stored.exp_avg.sizes().equals(p.sizes()) || !stored.exp_avg_sq.sizes().equals(p.sizes()))
+      throw InputError(Msg("optimiser state ", index, " has shape ", stored.exp_avg.sizes(),
+                           ", its parameter ", p.sizes()));
+    auto s = std::make_unique<torch::optim::AdamWParamState>();
+    s->step(stored.step);
+    s->exp_avg(stored.exp_avg.to(p.device()));
+    s->exp_avg_sq(stored.exp_avg_sq.to(p.device()));
+    if (stored.max_exp_avg_sq.defined()) s->max_exp_avg_sq(stored.max_exp_avg_sq.to(p.device()));
+    state[c10::guts::to_string(p.unsafeGetTensorImpl())] = std::move(s);
   }
 }
 

@@ -127,7 +127,8 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--first-env-seed", args->settings.first_env_seed,
                   "environment seed of episode 0 (episode i: + i; demonstrations use 0, 1, ...)")
       ->capture_default_str();
-  cmd->add_option("--batch", args->settings.batch, "episodes stepped in lockstep (0 = all)")
+  cmd->add_option("--batch", args->settings.batch,
+                  "episodes stepped in lockstep (0 = all, at most 100)")
       ->capture_default_str();
   cmd->add_option("--threads", args->settings.threads,
                   "torch intra-op threads (0 = libtorch default)")

@@ -19,6 +19,11 @@
 
 namespace mtp::eval {
 
+int ResolvedBatch(const EvalSettings& settings) {
+  const int batch = settings.batch > 0 ? settings.batch : kMaxDefaultBatch;
+  return std::max(1, std::min(batch, settings.episodes));
+}
+
 void EvalSettings::Describe(ConfigFields* f) {
   f->Add("episodes", &episodes);
   f->Add("episode_steps", &episode_steps);
@@ -83,8 +88,7 @@ CellResult RunCell(policy::Policy& policy, const CellSpec& cell, const EvalSetti
 
   const auto t_start = Clock::now();
   CellResult result;
-  result.batch =
-      settings.batch > 0 ? std::min(settings.batch, settings.episodes) : settings.episodes;
+  result.batch = ResolvedBatch(settings);
   // Distractors are render-only bodies re-uploaded per episode, so those envs cannot share a
   // renderer; every other condition draws the same scene with each env's own poses.
   const bool per_env_renderer = cell.condition == "static_distractors";

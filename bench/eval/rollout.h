@@ -24,9 +24,9 @@ namespace mtp::eval {
 // How a cell is run. Every field except `threads` and `device` can change outcomes and is part of
 // a record's identity.
 struct EvalSettings {
-  int episodes = 50;                     // per cell
-  int episode_steps = 0;                 // control steps per episode; 0 = 2 x max_episode_steps
-  int batch = 0;                         // environments stepped in lockstep; 0 = all episodes
+  int episodes = 50;      // per cell
+  int episode_steps = 0;  // control steps per episode; 0 = 2 x max_episode_steps
+  int batch = 0;  // environments stepped in lockstep; 0 = all episodes, at most kMaxDefaultBatch
   std::uint64_t first_env_seed = 10000;  // episode i uses first_env_seed + i
   // torch intra-op threads (0 = leave libtorch's default). 1 by default: on the shared 2-core
   // machine a batch-50 FP cpu cell took 34.8 s with 1 thread and 58.7 s with 2 (OpenMP
@@ -38,6 +38,14 @@ struct EvalSettings {
   // InputError naming the bad field.
   void Validate() const;
 };
+
+// What `batch: 0` becomes when a cell has more episodes: memory grows with every environment
+// stepped at once (its renderer targets, frames and flow history), so the default stays
+// bounded whatever the episode count.
+inline constexpr int kMaxDefaultBatch = 100;
+// The environments a cell of `settings` steps in lockstep: `batch` if > 0, else every episode
+// up to kMaxDefaultBatch; never more than `episodes`.
+int ResolvedBatch(const EvalSettings& settings);
 
 // One episode's outcome. "Normalised return" is the mean over the episode's steps of the task's
 // normalized_reward (dense reward / max reward), so it lies in [0, 1] whatever the length.

@@ -415,7 +415,7 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
   auto& cells = p.cells;
   std::map<std::string, std::string> ckpt_hash;  // checkpoint -> content hash (finished ones)
   // What a record of this suite was evaluated with (its fingerprint covers both).
-  const int want_batch = suite.batch > 0 ? std::min(suite.batch, suite.episodes) : suite.episodes;
+  const int want_batch = ResolvedBatch(suite.Settings());
   for (const auto& task : suite.tasks) {
     const int want_steps = EpisodeSteps(suite, task);
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {

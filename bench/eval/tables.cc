@@ -372,7 +372,10 @@ std::string Percent(const ChangeCount& c) {
   return c.pairs > 0 ? Fixed(100.0 * c.share(), 0) + "%" : "-";
 }
 
-std::string Signed(double v) { return (v >= 0 ? "+" : "") + Fixed(v); }
+std::string Signed(double v) {
+  if (std::fabs(v) < 5e-4) v = 0.0;  // no "+-0.000" for a negative zero or rounding to it
+  return (v >= 0 ? "+" : "") + Fixed(v);
+}
 
 std::string DifferenceText(const PairedDifference& d) {
   if (!d.present) return "-";

@@ -59,6 +59,21 @@ class RolloutTest : public ::testing::Test {
 };
 std::string RolloutTest::ckpt_;
 
+// The default batch is every episode of a cell, but never more than kMaxDefaultBatch (a cell of
+// 100000 episodes used to step them all at once and run out of memory).
+TEST(ResolvedBatch, DefaultIsAllEpisodesUpToTheBound) {
+  EvalSettings s;
+  s.episodes = 50;
+  EXPECT_EQ(ResolvedBatch(s), 50);
+  s.episodes = 100000;
+  EXPECT_EQ(ResolvedBatch(s), kMaxDefaultBatch);
+  s.batch = 7;
+  EXPECT_EQ(ResolvedBatch(s), 7);
+  s.batch = 500;
+  s.episodes = 30;
+  EXPECT_EQ(ResolvedBatch(s), 30);
+}
+
 TEST_F(RolloutTest, SameSeedsGiveSameOutcomes) {
   const CellResult a = Run(22, 0), b = Run(22, 0);
   ASSERT_EQ(a.episodes.size(), 3u);

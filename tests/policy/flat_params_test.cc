@@ -10,6 +10,9 @@
 
 #include <torch/nn/utils/clip_grad.h>
 
+#include <cstdio>
+
+#include "policy/checkpoint.h"
 #include "policy/registry.h"
 #include "policy/samplers.h"
 #include "policy/trainer.h"
@@ -95,6 +98,46 @@ TEST(FlatParameters, TrainingStepEqualsThePerParameterStep) {
     }
     EXPECT_FALSE(at::equal(pa[0], a_ema->network().parameters()[0]));  // it trained
   }
+}
+
+// A checkpoint whose AdamW state was written per parameter tensor (before the flat buffers)
+// resumes into the flat optimiser: its moments concatenated in parameter order.
+TEST(FlatParameters, APerParameterOptimiserStateResumesIntoTheFlatOne) {
+  PolicyConfig c = TinyConfig("fp");
+  const auto ds = MakeDataset(2, 12);
+  ResolveDims(ds, &c);
+  const TrainingData data(ds, c);
+  auto a = MakePolicy(c, at::kCPU);
+  a->set_normalizer(data.FitNormalizer());
+  auto params = a->network().parameters();
+  torch::optim::AdamW opt(params, torch::optim::AdamWOptions(1e-3));
+  at::Generator gen = MakeGenerator(5);
+  for (int64_t step = 0; step < 2; ++step) {
+    auto out = a->ComputeLoss(data.RandomBatch(42, step, 4), gen);
+    opt.zero_grad();
+    out.loss.backward();
+    opt.step();
+  }
+  const std::string path = ::testing::TempDir() + "/per_param_state.ckpt";
+  SaveCheckpoint(path, {c, 2, 42}, *a, nullptr, &opt, &gen);
+  std::vector<at::Tensor> m;
+  for (const auto& p : params) {
+    const auto& st = static_cast<const torch::optim::AdamWParamState&>(
+        *opt.state().at(c10::guts::to_string(p.unsafeGetTensorImpl())));
+    m.push_back(st.exp_avg().reshape({-1}));
+  }
+  auto b = MakePolicy(c, at::kCPU), b_ema = MakePolicy(c, at::kCPU);
+  b->set_normalizer(data.FitNormalizer());
+  b_ema->set_normalizer(data.FitNormalizer());
+  TrainingStep flat(b.get(), b_ema.get(), c.train);
+  RestoreOptimizerState(path, &flat.optimizer());
+  auto& group = flat.optimizer().param_groups().at(0);
+  const at::Tensor& fp = group.params().at(0);
+  const auto& st = static_cast<const torch::optim::AdamWParamState&>(
+      *flat.optimizer().state().at(c10::guts::to_string(fp.unsafeGetTensorImpl())));
+  EXPECT_EQ(st.step(), 2);
+  EXPECT_TRUE(at::equal(st.exp_avg(), at::cat(m)));
+  std::remove(path.c_str());
 }
 
 }  // namespace
