@@ -89,9 +89,9 @@ double Since(Clock::time_point t) {
 }  // namespace
 
 TrainingStep::TrainingStep(Policy* policy, Policy* ema, const TrainConfig& train)
-    : policy_(policy), ema_(ema), train_(train) {
+    : policy_(policy), train_(train) {
   flat_ = Flatten(policy_->network().parameters());
-  ema_flat_ = Flatten(ema_->network().parameters());
+  ema_flat_ = Flatten(ema->network().parameters());  // the EMA is used only through its buffer
   // One parameter: AdamW's per-parameter loop runs once over the whole buffer.
   at::Tensor param = flat_.values;
   param.set_requires_grad(true);

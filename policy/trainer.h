@@ -30,7 +30,6 @@ struct TrainStageSeconds {
   double backward = 0.0;   // autograd
   double optimizer = 0.0;  // gradient clipping and AdamW
   double ema = 0.0;        // the EMA update
-  double Total() const { return data + forward + backward + optimizer + ema; }
 };
 
 struct TrainOptions {
@@ -79,7 +78,6 @@ class TrainingStep {
 
  private:
   Policy* policy_;
-  Policy* ema_;
   TrainConfig train_;
   FlatParameters flat_, ema_flat_;
   std::unique_ptr<torch::optim::AdamW> optimizer_;
