@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 
 #include "common/config_fields.h"
@@ -10,6 +11,9 @@
 namespace mtp {
 
 YAML::Node LoadYamlFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(Msg("config '", path, "' is a folder, not a YAML file"));
   std::ifstream in(path);
   if (!in) throw InputError(Msg("cannot read config '", path, "': ", std::strerror(errno)));
   try {

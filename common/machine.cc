@@ -4,9 +4,12 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <thread>
+
+#include "common/error.h"
 
 namespace mtp {
 
@@ -53,6 +56,14 @@ bool KeepLargeAllocationsInHeap() {
   const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
   const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
   return mmap_ok && trim_ok;
+}
+
+void CheckThreads(long threads, const std::string& what) {
+  const long cores = std::max(1u, std::thread::hardware_concurrency());
+  if (threads < 0) throw InputError(Msg(what, " must be >= 0 (0 = the default), got ", threads));
+  if (threads > kMaxThreadsPerCore * cores)
+    throw InputError(Msg(what, " ", threads, " is more than ", kMaxThreadsPerCore, " x this machine's ",
+                         cores, " cores"));
 }
 
 }  // namespace mtp

@@ -31,4 +31,11 @@ std::string LoadedBlas();
 // if glibc refused a setting (the process then runs with glibc's defaults).
 bool KeepLargeAllocationsInHeap();
 
+// The most threads a run may ask for per core of this machine: beyond it every thread waits for
+// a core (a 1 s job measured 143 s at 1000 threads on 2 cores).
+inline constexpr int kMaxThreadsPerCore = 4;
+// InputError naming `what` unless 0 <= threads <= kMaxThreadsPerCore x this machine's cores
+// (0 = the default).
+void CheckThreads(long threads, const std::string& what);
+
 }  // namespace mtp

@@ -12,6 +12,8 @@
 
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/files.h"
+#include "common/zip_check.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
 
@@ -138,10 +140,13 @@ void ReadOptimizerState(InputArchive& archive, torch::optim::Optimizer& optimize
 }
 
 // Opens the archive and parses its metadata, turning every library error into one InputError.
-CheckpointMeta OpenArchive(const std::string& path, InputArchive* archive) {
+// `verify`: every entry's CRC is checked first (before weights are used; reading only the
+// metadata, as planning does for every stored checkpoint, skips the full read).
+CheckpointMeta OpenArchive(const std::string& path, InputArchive* archive, bool verify) {
   if (!std::filesystem::exists(path)) {
     throw InputError(Msg("checkpoint '", path, "' does not exist"));
   }
+  if (verify) VerifyZipArchive(path, Msg("checkpoint '", path, "'"));
   CheckpointMeta meta;
   std::string config_text;
   try {
@@ -208,26 +213,34 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, Policy&
   WriteNormalizer(norm, policy.normalizer());
   archive.write("normalizer", norm);
   if (generator) archive.write("torch_generator_state", generator->get_state());
-  const std::string tmp = path + ".tmp";
+  RemoveStaleTemps(path);
+  const std::string tmp = TempPathFor(path);
+  std::error_code ec;
   try {
     archive.save_to(tmp);
   } catch (const std::exception& e) {
-    throw SystemError(Msg("cannot write checkpoint '", tmp, "': ", e.what()));
+    std::filesystem::remove(tmp, ec);
+    std::string what = e.what();
+    throw SystemError(
+        Msg("cannot write checkpoint '", path, "': ", what.substr(0, what.find('\n'))));
   }
-  std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw SystemError(Msg("cannot rename '", tmp, "' to '", path, "': ", ec.message()));
+  if (ec) {
+    const std::string why = ec.message();
+    std::filesystem::remove(tmp, ec);
+    throw SystemError(Msg("cannot rename '", tmp, "' to '", path, "': ", why));
+  }
 }
 
 CheckpointMeta ReadCheckpointMeta(const std::string& path) {
   InputArchive archive;
-  return OpenArchive(path, &archive);
+  return OpenArchive(path, &archive, /*verify=*/false);
 }
 
 CheckpointMeta RestoreCheckpoint(const std::string& path, Policy& policy, Policy* ema,
                                  torch::optim::Optimizer* optimizer, at::Generator* generator) {
   InputArchive archive;
-  CheckpointMeta meta = OpenArchive(path, &archive);
+  CheckpointMeta meta = OpenArchive(path, &archive, /*verify=*/true);
   CheckConfigCompatible(meta.config, policy.config(), path);
   LoadModule(archive, "model", policy.network(), path);
   if (ema) LoadModule(archive, "ema", ema->network(), path);
@@ -261,7 +274,7 @@ CheckpointMeta RestoreCheckpoint(const std::string& path, Policy& policy, Policy
 
 void RestoreOptimizerState(const std::string& path, torch::optim::Optimizer* optimizer) {
   InputArchive archive;
-  OpenArchive(path, &archive);
+  OpenArchive(path, &archive, /*verify=*/false);  // verified by RestoreCheckpoint
   try {
     InputArchive opt;
     if (!archive.try_read("optimizer_state", opt))
@@ -277,7 +290,7 @@ void RestoreOptimizerState(const std::string& path, torch::optim::Optimizer* opt
 std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& device,
                                    bool use_ema) {
   InputArchive archive;
-  CheckpointMeta meta = OpenArchive(path, &archive);
+  CheckpointMeta meta = OpenArchive(path, &archive, /*verify=*/true);
   auto policy = MakePolicy(meta.config, device);
   LoadModule(archive, use_ema ? "ema" : "model", policy->network(), path);
   try {

@@ -12,6 +12,8 @@ PACKAGES=(
   libassimp-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libepoxy-dev
   libhdf5-dev
+  # minizip: checkpoints are zip archives whose CRCs libtorch does not check (policy/checkpoint.cc).
+  libminizip-dev
   libtorch-dev
   # libtorch calls whatever libblas.so.3 the system provides; without OpenBLAS that is the
   # reference BLAS (one quick U-Net call 4.33 ms instead of 1.11 ms; README "Latest measured numbers").

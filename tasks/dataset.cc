@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "common/error.h"
+#include "common/files.h"
 #include "sim/controller.h"
 #include "tasks/dataset_writer.h"
 #include "tasks/registry.h"
@@ -94,11 +95,6 @@ void WriteArray(hid_t parent, const std::string& name, hid_t file_type, hid_t me
     throw SystemError(Msg("HDF5: cannot write dataset '", name, "'"));
 }
 
-std::string TempName(const std::string& final_path) {
-  const fs::path p(final_path);
-  return (p.parent_path() / ("." + p.filename().string() + ".tmp-" + std::to_string(getpid())))
-      .string();
-}
 
 }  // namespace
 
@@ -128,9 +124,11 @@ DatasetWriter::DatasetWriter(const std::string& dir, const DatasetInfo& info)
   SilenceHdf5();
   impl_->info = info;
   impl_->h5_path = (fs::path(dir) / DatasetH5Name(info.control_mode)).string();
-  impl_->h5_tmp = TempName(impl_->h5_path);
+  RemoveStaleTemps(impl_->h5_path);  // what a killed writer left
+  impl_->h5_tmp = TempPathFor(impl_->h5_path);
   impl_->json_path = DatasetJsonPath(impl_->h5_path);
-  impl_->json_tmp = TempName(impl_->json_path);
+  RemoveStaleTemps(impl_->json_path);
+  impl_->json_tmp = TempPathFor(impl_->json_path);
   impl_->file =
       H5Id(H5Fcreate(impl_->h5_tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
   if (!impl_->file.ok())

@@ -7,6 +7,7 @@
 #include "common/build_info.h"
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "tasks/dataset_reader.h"
 #include "tasks/registry.h"
 
@@ -137,6 +138,7 @@ void DemoConfig::Validate() const {
 
 void CheckOutputFolder(const std::string& dir, bool force) {
   std::error_code ec;
+  mtp::CheckOutputFolder(dir, Msg("output '", dir, "'"));
   if (!fs::exists(dir, ec)) return;
   if (!fs::is_directory(dir, ec))
     throw InputError(Msg("output '", dir, "' exists and is not a folder"));

@@ -105,7 +105,8 @@ void AddDemosCommand(CLI::App& app) {
   cmd->add_option("--episodes", args->demo.episodes, "successful episodes to keep (default 50)");
   cmd->add_option("--out", args->demo.out_dir, "output folder");
   cmd->add_option("--seed-start", args->demo.seed_start,
-                  "first episode seed (demonstration seeds stay < 10000)");
+                  "first episode seed (demonstration seeds stay < 10000)")
+      ->check(kSeedValue);
   cmd->add_flag("--force", args->demo.force, "overwrite an existing output folder");
   cmd->add_option("--action-noise", args->demo.action_noise,
                   "DART noise: std of Gaussian noise on the executed arm actions (action units), "

@@ -12,6 +12,7 @@
 // adds to every JSON line: success, reward, normalized_reward, flags (name -> bool or number)
 // and goal (where the task has one).
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -45,6 +46,9 @@ struct EnvOptions {
 // Reads one action per line (comma separated); blank lines and lines starting with '#' are
 // skipped. Throws InputError naming the file, line and value for anything malformed.
 std::vector<Eigen::VectorXd> ReadActions(const std::string& path, int dim) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(Msg("actions file '", path, "' is a folder"));
   std::ifstream in(path);
   if (!in) throw InputError(Msg("actions file '", path, "': cannot open"));
   std::vector<Eigen::VectorXd> actions;
@@ -77,6 +81,7 @@ std::vector<Eigen::VectorXd> ReadActions(const std::string& path, int dim) {
                            " comma-separated values, got ", values.size()));
     actions.push_back(Eigen::Map<Eigen::VectorXd>(values.data(), dim));
   }
+  if (actions.empty()) throw InputError(Msg("actions file '", path, "' holds no actions"));
   return actions;
 }
 
@@ -207,7 +212,7 @@ void AddEnvCommand(CLI::App& app) {
   cmd->add_option("--task", opts->task,
                   "a task instead of a scene: " + JoinNames(tasks::TaskNames()))
       ->excludes(scene);
-  cmd->add_option("--seed", opts->seed, "seed for the reset randomisation");
+  cmd->add_option("--seed", opts->seed, "seed for the reset randomisation")->check(kSeedValue);
   cmd->add_option("--actions", opts->actions_file, "file with one comma-separated action per line");
   cmd->add_option("--steps", opts->steps, "control steps (default: all actions, or 20)")
       ->check(CLI::Range(0, 1000000));

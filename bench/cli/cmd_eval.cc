@@ -6,6 +6,7 @@
 // becomes RECORD.seed<N>.json).
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -14,6 +15,7 @@
 #include "bench/eval/rollout.h"
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "common/progress.h"
 #include "policy/checkpoint.h"
 #include "policy/policy.h"
@@ -51,13 +53,19 @@ void RunEval(const EvalArgs& a) {
   ec.Validate();
   a.settings.Validate();
   if (a.seeds.empty()) throw InputError("--seeds: give at least one sampling seed");
-  for (int s : a.seeds)
-    if (s < 0) throw InputError(Msg("--seeds: ", s, " is negative"));
+  for (size_t i = 0; i < a.seeds.size(); ++i) {
+    if (a.seeds[i] < 0) throw InputError(Msg("--seeds: ", a.seeds[i], " is negative"));
+    if (std::find(a.seeds.begin(), a.seeds.begin() + i, a.seeds[i]) != a.seeds.begin() + i)
+      throw InputError(Msg("--seeds: ", a.seeds[i], " is given twice"));
+  }
   policy::CheckDevice(a.settings.device);
   const policy::CheckpointMeta meta = policy::ReadCheckpointMeta(a.checkpoint);
   if (!meta.config.task.empty() && meta.config.task != a.task)
     throw InputError(Msg("--checkpoint '", a.checkpoint, "' was trained on ", meta.config.task,
                          ", not --task ", a.task));
+  if (meta.step < meta.config.train.iterations)
+    spdlog::warn("--checkpoint '{}' is trained to step {} of its {} (a training cut short)",
+                 a.checkpoint, meta.step, meta.config.train.iterations);
   const std::string config_yaml = ToYamlText(meta.config);
   const std::string hash = eval::HashFile(a.checkpoint);
   // Every record's target is checked before any rollout.
@@ -70,6 +78,7 @@ void RunEval(const EvalArgs& a) {
     id.condition = a.condition;
     id.sampling_seed = static_cast<std::uint64_t>(seed);
     const std::string path = RecordPath(a, id);
+    CheckOutputFile(path, Msg("record '", path, "'"));
     if (fs::exists(path) && !a.force) {
       const auto rec = eval::ReadRecord(path);
       if (rec["checkpoint"]["hash"] != hash || rec["policy_config"] != config_yaml)
@@ -78,6 +87,7 @@ void RunEval(const EvalArgs& a) {
     }
     ids.push_back(id);
   }
+  if (!a.video_dir.empty()) CheckOutputFolder(a.video_dir, Msg("--video '", a.video_dir, "'"));
   auto policy = policy::LoadPolicy(a.checkpoint, at::Device(a.settings.device));
   for (const auto& id : ids) {
     eval::VideoOptions video;
@@ -96,7 +106,7 @@ void RunEval(const EvalArgs& a) {
     if (!a.no_progress) bar.Finish(Msg("success ", r.successes(), "/", r.episodes.size()));
     const std::string path = RecordPath(a, id);
     eval::WriteJsonAtomic(path,
-                          eval::MakeRecord(id, config_yaml, a.checkpoint, hash, a.settings, r));
+                          eval::MakeRecord(id, config_yaml, {a.checkpoint, hash, meta.step}, a.settings, r));
     std::printf("%s %s %s seed %llu: success %d/%d = %.3f (%.1f s, batch %d) -> %s\n",
                 a.task.c_str(), id.policy.c_str(), a.condition.c_str(),
                 static_cast<unsigned long long>(id.sampling_seed), r.successes(),
@@ -118,6 +128,7 @@ void AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seeds", args->seeds, "sampling seeds, comma separated")
       ->delimiter(',')
+      ->check(kSeedValue)
       ->capture_default_str();
   cmd->add_option("--episodes", args->settings.episodes, "episodes per seed")
       ->capture_default_str();
@@ -126,6 +137,7 @@ void AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--first-env-seed", args->settings.first_env_seed,
                   "environment seed of episode 0 (episode i: + i; demonstrations use 0, 1, ...)")
+      ->check(kSeedValue)
       ->capture_default_str();
   cmd->add_option("--batch", args->settings.batch,
                   "episodes stepped in lockstep (0 = all, at most 100)")

@@ -18,6 +18,7 @@
 #include "bench/cli/commands.h"
 #include "bench/eval/observation.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "common/machine.h"
 #include "policy/checkpoint.h"
 #include "policy/config.h"
@@ -76,6 +77,8 @@ void RunProfile(const ProfileArgs& a) {
   if (a.steps < 1) throw InputError(Msg("--steps must be >= 1, got ", a.steps));
   if (a.warmup < 0) throw InputError(Msg("--warmup must be >= 0, got ", a.warmup));
   policy::CheckDevice(a.device);
+  CheckThreads(a.threads, "--threads");
+  if (!a.trace.empty()) CheckOutputFile(a.trace, Msg("--trace '", a.trace, "'"));
   if (a.threads > 0) at::set_num_threads(a.threads);
   tasks::EnvConfig ec;
   ec.task = a.task;
@@ -196,7 +199,7 @@ void AddProfileCommand(CLI::App& app) {
   cmd->add_option("--condition", a->condition, "visual condition")->capture_default_str();
   cmd->add_option("--steps", a->steps, "control steps timed")->capture_default_str();
   cmd->add_option("--warmup", a->warmup, "control steps run before timing")->capture_default_str();
-  cmd->add_option("--seed", a->seed, "env seed of the first episode")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "env seed of the first episode")->check(kSeedValue)->capture_default_str();
   cmd->add_option("--sampling-seed", a->sampling_seed, "policy noise seed")->capture_default_str();
   cmd->add_option("--threads", a->threads, "torch threads (0 = default)")->capture_default_str();
   cmd->add_option("--device", a->device, "cpu | cuda | cuda:N")->capture_default_str();

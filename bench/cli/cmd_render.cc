@@ -17,6 +17,7 @@
 #include "bench/cli/commands.h"
 #include "bench/cli/render_session.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "flow/flo_io.h"
 #include "sim/render/gt_flow.h"
 
@@ -51,8 +52,11 @@ void RunRender(const RenderArgs& a) {
     throw InputError(Msg("--camera must be base or human, got '", a.camera, "'"));
   if (a.at_step < 0) throw InputError(Msg("--at-step must be >= 0, got ", a.at_step));
   const bool want_flow = !a.flow_gt.empty() || !a.flow_png.empty() || !a.flow_mask.empty();
+  for (const auto& [path, flag] : {std::pair{a.out, "--out"}, {a.depth, "--depth"}, {a.seg, "--seg"},
+                                   {a.flow_gt, "--flow-gt"}, {a.flow_png, "--flow-png"},
+                                   {a.flow_mask, "--flow-mask"}})
+    if (!path.empty()) CheckOutputFile(path, Msg(flag, " '", path, "'"));
   RenderSession s(a.session);
-  spdlog::info("render: {}", s.renderer().device_description());
   for (int t = 0; t < a.at_step; ++t)
     if (!s.Step())
       throw InputError(
@@ -64,6 +68,8 @@ void RunRender(const RenderArgs& a) {
   sim::RenderOutput f0;
   s.Render(cam, req, &f0);
   WriteRgb(a.out, f0.rgb);
+  // After the work, so that an error stays the only line on stderr.
+  spdlog::info("render: {}", s.renderer().device_description());
   if (!a.depth.empty()) {
     cv::Mat mm;
     f0.depth.convertTo(mm, CV_16U, 1000.0);  // saturates at 65.535 m
@@ -109,7 +115,7 @@ void AddRenderCommand(CLI::App& app) {
   auto* task = cmd->add_option("--task", args->session.task, "task name (PushCube, ...)");
   auto* scene = cmd->add_option("--scene", args->session.scene, "physics scene name (default)");
   task->excludes(scene);
-  cmd->add_option("--seed", args->session.seed, "episode seed")->required();
+  cmd->add_option("--seed", args->session.seed, "episode seed")->required()->check(kSeedValue);
   cmd->add_option("--condition", args->session.condition,
                   "visual condition: clean, red_light, green_light, blue_light, "
                   "saturation_jitter, static_distractors, no_image (the vision check)")

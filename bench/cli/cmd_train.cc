@@ -13,6 +13,7 @@
 #include "bench/cli/commands.h"
 #include "bench/eval/gt_flow.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "policy/config.h"
 #include "policy/registry.h"
 #include "policy/trainer.h"
@@ -84,6 +85,7 @@ void RunTrain(const TrainArgs& a) {
   if (a.iterations_given && a.iterations < 1)
     throw InputError(Msg("--iterations must be >= 1, got ", a.iterations));
   if (a.resume && a.force) throw InputError("--resume and --force exclude each other");
+  CheckOutputFile(a.out, Msg("--out '", a.out, "'"));
   if (!a.resume && !a.force && std::filesystem::exists(a.out))
     throw InputError(Msg("--out '", a.out,
                          "' exists: pass --resume to continue it or --force to train it anew"));

@@ -9,6 +9,7 @@
 #include "bench/cli/render_session.h"
 #include "bench/eval/video.h"
 #include "common/error.h"
+#include "common/files.h"
 
 namespace mtp::cli {
 namespace {
@@ -31,6 +32,7 @@ cv::Mat ComposeFrame(RenderSession& s, const sim::Camera& human, const sim::Came
 void RunVideo(const VideoArgs& a) {
   if (!(a.fps > 0 && a.fps <= 240)) throw InputError(Msg("--fps must be in (0, 240], got ", a.fps));
   if (a.extra_steps < 0) throw InputError(Msg("--extra-steps must be >= 0, got ", a.extra_steps));
+  CheckOutputFile(a.out, Msg("--out '", a.out, "'"));
   RenderSession s(a.session);
   const sim::Camera human = s.human_camera(), policy = s.policy_camera();
   eval::Mp4Writer writer(a.out, a.fps);
@@ -56,7 +58,7 @@ void AddVideoCommand(CLI::App& app) {
   auto* task = cmd->add_option("--task", args->session.task, "task name (PushCube, ...)");
   auto* scene = cmd->add_option("--scene", args->session.scene, "physics scene name (default)");
   task->excludes(scene);
-  cmd->add_option("--seed", args->session.seed, "episode seed")->required();
+  cmd->add_option("--seed", args->session.seed, "episode seed")->required()->check(kSeedValue);
   cmd->add_option("--condition", args->session.condition, "visual condition")
       ->capture_default_str();
   cmd->add_option("--episode", args->session.episode, "episode index (saturation factor)")

@@ -25,6 +25,18 @@ void AddTablesCommand(CLI::App& app);  // results tables from records
 void AddPlotCommand(CLI::App& app);    // gnuplot figures from records
 void AddRunCommand(CLI::App& app);     // the main job: the quick suite
 
+// A seed on the command line: the decimal digits of a value that fits 64 bits unsigned (left to
+// itself CLI11 wraps "-1" to 2^64 - 1 and saturates larger values).
+inline const CLI::Validator kSeedValue(
+    [](std::string& text) -> std::string {
+      if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+        return "'" + text + "' is not a seed (a whole number >= 0)";
+      if (text.size() > 20 || (text.size() == 20 && text > "18446744073709551615"))
+        return "'" + text + "' is larger than the largest seed, 2^64 - 1";
+      return "";
+    },
+    "SEED");
+
 // Shared by `suite` and `run`: the suite file, its options and the run itself.
 struct SuiteArgs {
   std::string file;

@@ -11,6 +11,7 @@
 #include "common/build_info.h"
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "common/machine.h"
 
 namespace mtp::eval {
@@ -119,8 +120,8 @@ CellIdentity CellIdentityFromJson(const nlohmann::json& j) {
 }
 
 nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_config_yaml,
-                          const std::string& checkpoint_path, const std::string& checkpoint_hash,
-                          const EvalSettings& settings, const CellResult& result) {
+                          const CheckpointRef& checkpoint, const EvalSettings& settings,
+                          const CellResult& result) {
   nlohmann::json episodes = nlohmann::json::array();
   double ret = 0.0;
   int at_end = 0;
@@ -143,9 +144,10 @@ nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_conf
   j["cell"] = CellIdentityJson(id);
   j["fingerprint"] =
       RecordFingerprint(policy::ReadStoredConfig(policy_config_yaml, "policy config"),
-                        checkpoint_hash, settings, result.episode_steps, result.batch);
+                        checkpoint.hash, settings, result.episode_steps, result.batch);
   j["policy_config"] = policy_config_yaml;
-  j["checkpoint"] = {{"path", checkpoint_path}, {"hash", checkpoint_hash}};
+  j["checkpoint"] = {
+      {"path", checkpoint.path}, {"hash", checkpoint.hash}, {"step", checkpoint.step}};
   j["settings"] = SettingsJson(settings, result.episode_steps, result.batch);
   j["summary"] = {{"episodes", n},
                   {"successes", result.successes()},
@@ -171,16 +173,24 @@ void WriteTextAtomic(const std::string& path, const std::string& text) {
   const fs::path p(path);
   std::error_code ec;
   if (p.has_parent_path()) fs::create_directories(p.parent_path(), ec);
-  const std::string tmp = Msg(path, ".tmp.", ::getpid());
+  RemoveStaleTemps(path);
+  const std::string tmp = TempPathFor(path);
+  bool written = false;
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw SystemError(Msg("cannot write '", tmp, "'"));
-    out << text;
-    out.flush();
-    if (!out) throw SystemError(Msg("cannot write '", tmp, "'"));
+    if (out) {
+      out << text;
+      out.flush();
+      written = static_cast<bool>(out);
+    }
   }
-  fs::rename(tmp, path, ec);
-  if (ec) throw SystemError(Msg("cannot rename '", tmp, "' to '", path, "': ", ec.message()));
+  if (written) fs::rename(tmp, path, ec);
+  if (!written || ec) {
+    std::error_code rm;
+    fs::remove(tmp, rm);  // a failed write leaves nothing behind
+    throw SystemError(written ? Msg("cannot rename '", tmp, "' to '", path, "': ", ec.message())
+                              : Msg("cannot write '", path, "'"));
+  }
 }
 
 void WriteJsonAtomic(const std::string& path, const nlohmann::json& j) {

@@ -53,10 +53,19 @@ std::string RecordFingerprint(const nlohmann::json& record, const std::string& w
 nlohmann::json CellIdentityJson(const CellIdentity& id);
 CellIdentity CellIdentityFromJson(const nlohmann::json& j);
 
+// The checkpoint a record was evaluated from: its path (in a suite, relative to the store, so
+// records do not carry one machine's absolute paths), content hash and the training step it was
+// saved at.
+struct CheckpointRef {
+  std::string path;
+  std::string hash;
+  std::int64_t step = 0;
+};
+
 // The whole record of a finished cell.
 nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_config_yaml,
-                          const std::string& checkpoint_path, const std::string& checkpoint_hash,
-                          const EvalSettings& settings, const CellResult& result);
+                          const CheckpointRef& checkpoint, const EvalSettings& settings,
+                          const CellResult& result);
 
 // Writes JSON to `path` atomically (parent folders created); SystemError on failure.
 void WriteJsonAtomic(const std::string& path, const nlohmann::json& j);

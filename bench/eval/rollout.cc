@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <limits>
 #include <memory>
 
 #include "bench/eval/gt_flow.h"
 #include "bench/eval/observation.h"
 #include "bench/eval/video.h"
+#include "common/machine.h"
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "policy/policy.h"
@@ -40,7 +42,16 @@ void EvalSettings::Validate() const {
     throw InputError(
         Msg("eval.episode_steps must be >= 0 (0 = 2 x the task's), got ", episode_steps));
   if (batch < 0) throw InputError(Msg("eval.batch must be >= 0 (0 = all episodes), got ", batch));
-  if (threads < 0) throw InputError(Msg("eval.threads must be >= 0, got ", threads));
+  if (episodes > kMaxEpisodes)
+    throw InputError(Msg("eval.episodes must be <= ", kMaxEpisodes, " (one record holds them all), got ",
+                         episodes));
+  if (batch > kMaxBatch)
+    throw InputError(Msg("eval.batch must be <= ", kMaxBatch,
+                         " (each batched episode holds its own world and frames), got ", batch));
+  CheckThreads(threads, "eval.threads");
+  if (first_env_seed > std::numeric_limits<std::uint64_t>::max() - (episodes - 1))
+    throw InputError(Msg("eval.first_env_seed ", first_env_seed, " + ", episodes,
+                         " episodes runs past the largest env seed"));
 }
 
 int CellResult::successes() const {

@@ -43,6 +43,9 @@ struct EvalSettings {
 // stepped at once (its renderer targets, frames and flow history), so the default stays
 // bounded whatever the episode count.
 inline constexpr int kMaxDefaultBatch = 100;
+// The most episodes one cell (one record) and the most environments one batch may hold.
+inline constexpr int kMaxEpisodes = 100000;
+inline constexpr int kMaxBatch = 1000;
 // The environments a cell of `settings` steps in lockstep: `batch` if > 0, else every episode
 // up to kMaxDefaultBatch; never more than `episodes`.
 int ResolvedBatch(const EvalSettings& settings);

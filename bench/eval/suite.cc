@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +16,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "bench/eval/gt_flow.h"
 #include "bench/eval/job_graph.h"
@@ -25,6 +27,8 @@
 #include "common/config.h"
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/files.h"
+#include "common/machine.h"
 #include "common/progress.h"
 #include "policy/checkpoint.h"
 #include "policy/config.h"
@@ -127,6 +131,15 @@ policy::PolicyConfig MethodConfig(const Suite& suite, const SuiteMethod& m,
   return c;
 }
 
+// InputError naming the list and the position of the first value it holds twice (a repeated
+// seed, task or condition would run its cells twice into one record).
+template <typename T>
+void RejectRepeats(const std::string& list, const std::vector<T>& values) {
+  for (size_t i = 0; i < values.size(); ++i)
+    if (std::find(values.begin(), values.begin() + i, values[i]) != values.begin() + i)
+      throw InputError(Msg(list, "[", i, "]: '", values[i], "' is given twice"));
+}
+
 void ValidateSuite(Suite* s) {
   if (s->name.empty()) throw InputError("name: missing (the suite's name, e.g. quick)");
   for (char c : s->name)
@@ -138,6 +151,7 @@ void ValidateSuite(Suite* s) {
     if (!Contains(task_names, s->tasks[i]))
       throw InputError(Msg("tasks[", i, "]: unknown task '", s->tasks[i],
                            "' (known: ", JoinNames(task_names), ")"));
+  RejectRepeats("tasks", s->tasks);
   if (s->methods.empty()) throw InputError("methods: the list is empty");
   const auto policies = policy::PolicyNames();
   const auto presets = policy::PresetNames();
@@ -151,6 +165,8 @@ void ValidateSuite(Suite* s) {
     if (!Contains(presets, m.preset))
       throw InputError(Msg("methods[", i, "].preset: unknown preset '", m.preset,
                            "' (known: ", JoinNames(presets), ")"));
+    if (!std::isfinite(m.figure_x))
+      throw InputError(Msg("methods[", i, "].figure_x: must be a finite number"));
     if (m.name.empty()) m.name = m.policy;
     if (!names.insert(m.name).second)
       throw InputError(Msg("methods[", i, "].name: '", m.name, "' is used twice"));
@@ -166,9 +182,11 @@ void ValidateSuite(Suite* s) {
     if (!Contains(conds, s->conditions[i]))
       throw InputError(Msg("conditions[", i, "]: unknown condition '", s->conditions[i],
                            "' (known: ", JoinNames(conds), ")"));
+  RejectRepeats("conditions", s->conditions);
   if (s->seeds.empty()) throw InputError("seeds: the list is empty");
   for (size_t i = 0; i < s->seeds.size(); ++i)
     if (s->seeds[i] < 0) throw InputError(Msg("seeds[", i, "]: must be >= 0, got ", s->seeds[i]));
+  RejectRepeats("seeds", s->seeds);
   if (s->demos < 1) throw InputError(Msg("demos: must be >= 1, got ", s->demos));
   if (s->iterations < 0) throw InputError(Msg("iterations: must be >= 0, got ", s->iterations));
   if (s->train_seed < 0) throw InputError(Msg("train_seed: must be >= 0, got ", s->train_seed));
@@ -218,6 +236,18 @@ std::string DemosDir(const std::string& store_dir, const std::string& task, int 
   return (fs::path(store_dir) / "demos" / Msg(task, "_n", demos, mark)).string();
 }
 
+namespace {
+
+// A stored config's identity as the planned one is compared with: training fills the
+// dimensions in from the data, so a planned 0 ("from the data") matches any stored value.
+std::string AsPlanned(policy::PolicyConfig stored, const policy::PolicyConfig& planned) {
+  if (planned.action_dim == 0) stored.action_dim = 0;
+  if (planned.state_dim == 0) stored.state_dim = 0;
+  return policy::IdentityText(stored);
+}
+
+}  // namespace
+
 std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
                            const SuiteMethod& method, const std::string& task) {
   const policy::PolicyConfig config = MethodConfig(suite, method, task);
@@ -243,11 +273,8 @@ std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
       text << in.rdbuf();
       // Empty (cut short while written): it would read as all defaults, not as its training.
       if (text.str().empty()) continue;
-      policy::PolicyConfig stored = policy::ReadStoredConfig(text.str(), sidecar);
-      // Training fills the dimensions in from the data; unset (0) here means "from the data".
-      if (config.action_dim == 0) stored.action_dim = 0;
-      if (config.state_dim == 0) stored.state_dim = 0;
-      if (policy::IdentityText(stored) == identity) same.push_back(it->path().string());
+      const policy::PolicyConfig stored = policy::ReadStoredConfig(text.str(), sidecar);
+      if (AsPlanned(stored, config) == identity) same.push_back(it->path().string());
     } catch (const InputError& e) {
       spdlog::warn("ignoring checkpoint '{}': {}", it->path().string(), e.what());
     }
@@ -381,14 +408,55 @@ struct SuitePlan {
   double estimated_seconds = 0.0;
 };
 
+// The results folder and the store of a run: --out (default results/<suite>) and --store
+// (default a "store" folder beside the results folder); InputError unless both can be written.
+std::pair<std::string, std::string> SuiteFolders(const Suite& suite, const SuiteOptions& options) {
+  const std::string out = options.out_dir.empty() ? "results/" + suite.name : options.out_dir;
+  const std::string store =
+      options.store_dir.empty()
+          ? (fs::absolute(out).lexically_normal().parent_path() / "store").string()
+          : options.store_dir;
+  CheckOutputFolder(out, Msg("results folder '", out, "'"));
+  CheckOutputFolder(store, Msg("store '", store, "'"));
+  return {out, store};
+}
+
+// The locks a run holds on its results folder and its store, so that a second run on either
+// stops at once (instead of training and evaluating the same things twice).
+struct SuiteLocks {
+  SuiteLocks(const Suite& suite, const SuiteOptions& options) {
+    const auto [out, store] = SuiteFolders(suite, options);
+    results = std::make_unique<FolderLock>(out, "results folder");
+    if (fs::weakly_canonical(out) != fs::weakly_canonical(store))
+      store_lock = std::make_unique<FolderLock>(store, "store");
+  }
+  std::unique_ptr<FolderLock> results, store_lock;
+};
+
+// A stored checkpoint must be what its name says: trained with the planned config (InputError
+// naming the first differing key) and not beyond the planned iterations. Returns its step.
+int64_t CheckedStoredSteps(const std::string& ckpt, const policy::PolicyConfig& want) {
+  const policy::CheckpointMeta meta = policy::ReadCheckpointMeta(ckpt);
+  if (AsPlanned(meta.config, want) != policy::IdentityText(want)) {
+    policy::PolicyConfig stored = meta.config;
+    stored.action_dim = want.action_dim ? stored.action_dim : 0;
+    stored.state_dim = want.state_dim ? stored.state_dim : 0;
+    policy::CheckConfigCompatible(stored, want, ckpt);  // names the key where it can
+    throw InputError(Msg("checkpoint '", ckpt, "' was trained with another config than its name ",
+                         "says (move it out of the store)"));
+  }
+  if (meta.step > want.train.iterations)
+    throw InputError(Msg("checkpoint '", ckpt, "' is trained to step ", meta.step,
+                         ", beyond the planned ", want.train.iterations, " iterations"));
+  return meta.step;
+}
+
 // Checks every input and existing record, lists the missing jobs with their costs and (when
 // `print`) prints the plan.
 SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) {
   SuitePlan p;
-  p.out = options.out_dir.empty() ? "results/" + suite.name : options.out_dir;
-  p.store = options.store_dir.empty()
-                ? (fs::absolute(p.out).lexically_normal().parent_path() / "store").string()
-                : options.store_dir;
+  CheckThreads(options.threads, "--threads");
+  std::tie(p.out, p.store) = SuiteFolders(suite, options);
   const std::string& out = p.out;
   const std::string& store = p.store;
   p.records_dir = (fs::path(out) / "records").string();
@@ -406,8 +474,9 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
       const SuiteMethod& m = suite.methods[mi];
       Training t{task, CheckpointPath(store, suite, m, task), mi};
-      t.total_steps = MethodConfig(suite, m, task).train.iterations;
-      if (fs::exists(t.ckpt)) t.done_steps = policy::ReadCheckpointMeta(t.ckpt).step;
+      const policy::PolicyConfig want = MethodConfig(suite, m, task);
+      t.total_steps = want.train.iterations;
+      if (fs::exists(t.ckpt)) t.done_steps = CheckedStoredSteps(t.ckpt, want);
       ckpt_of[{task, mi}] = t.ckpt;
       if (t.done_steps < t.total_steps) trainings.push_back(t);
     }
@@ -590,9 +659,10 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
     if (j.kind != SuiteJob::Kind::kTrain) continue;
     const Training& t = trainings[j.index];
     const SuiteMethod& m = suite.methods[t.method];
-    std::printf("  train     %-15s %-22s %6lld/%lld steps  ~%s\n", t.task.c_str(),
+    std::printf("  train     %-15s %-22s %6lld/%lld steps  ~%-9s %s\n", t.task.c_str(),
                 (m.policy + "/" + m.preset).c_str(), static_cast<long long>(t.done_steps),
-                static_cast<long long>(t.total_steps), FormatDuration(j.cost).c_str());
+                static_cast<long long>(t.total_steps), FormatDuration(j.cost).c_str(),
+                fs::path(t.ckpt).filename().c_str());
   }
   std::printf("  evaluate  %d of %zu cells (%d episodes each)         ~%s\n", p.todo, cells.size(),
               suite.episodes, FormatDuration(eval_est).c_str());
@@ -613,13 +683,17 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
 // Removes temporary records of a run killed mid-write and writes plan.json (once per run,
 // before any job).
 void PrepareOutputs(const Suite& suite, const SuitePlan& p) {
-  // Temporary files of a run killed mid-write (records are renamed into place when complete).
+  // Temporary files of a run killed mid-write (records are renamed into place when complete),
+  // in today's naming (common/files.h) and in the one of earlier builds ("<record>.tmp.<pid>").
+  int removed = 0;
+  for (const auto& c : p.cells) removed += RemoveStaleTemps(c.record_path);
   std::error_code ec;
   for (auto it = fs::directory_iterator(p.records_dir, ec); !ec && it != fs::directory_iterator();
        it.increment(ec)) {
     if (it->path().filename().string().find(".json.tmp.") != std::string::npos)
-      fs::remove(it->path(), ec);
+      removed += fs::remove(it->path(), ec);
   }
+  if (removed > 0) spdlog::info("removed {} temporary file(s) of a killed run", removed);
 
   // The plan (every cell of the suite) lets tables mark the cells still missing.
   nlohmann::json plan = nlohmann::json::array();
@@ -715,8 +789,12 @@ class JobRunner {
     if (policy_ && ckpt == policy_ckpt_) return;
     policy_.reset();
     policy_ = policy::LoadPolicy(ckpt, at::Device(plan_.settings.device));
-    config_yaml_ = ToYamlText(policy::ReadCheckpointMeta(ckpt).config);
-    hash_ = HashFile(ckpt);
+    const policy::CheckpointMeta meta = policy::ReadCheckpointMeta(ckpt);
+    config_yaml_ = ToYamlText(meta.config);
+    // Records name the checkpoint relative to the store: the same on every machine.
+    ckpt_ref_ = {fs::path(ckpt).lexically_relative(plan_.store).string(), HashFile(ckpt),
+                 meta.step};
+    if (ckpt_ref_.path.empty() || ckpt_ref_.path.rfind("..", 0) == 0) ckpt_ref_.path = ckpt;
     policy_ckpt_ = ckpt;
   }
 
@@ -733,7 +811,7 @@ class JobRunner {
     }
     const CellSpec spec{c.id.task, c.id.condition, c.id.sampling_seed};
     const CellResult r = RunCell(*policy_, spec, plan_.settings, video, progress);
-    nlohmann::json rec = MakeRecord(c.id, config_yaml_, policy_ckpt_, hash_, plan_.settings, r);
+    nlohmann::json rec = MakeRecord(c.id, config_yaml_, ckpt_ref_, plan_.settings, r);
     if (rank_ >= 0) rec["provenance"]["rank"] = rank_;
     {
       std::lock_guard<std::mutex> lock(CommitMutex());
@@ -769,7 +847,8 @@ class JobRunner {
   const int rank_;
   std::unique_ptr<sim::Renderer> renderer_;
   std::unique_ptr<policy::Policy> policy_;
-  std::string policy_ckpt_, config_yaml_, hash_;
+  std::string policy_ckpt_, config_yaml_;
+  CheckpointRef ckpt_ref_;
 };
 
 // One process: the jobs in plan order, one progress bar per (task, method), tables rewritten
@@ -1026,7 +1105,9 @@ void RunParallel(const Suite& suite, SuiteOptions options, MpiSession* mpi, Suit
   SuitePlan p;
   int code = 0;
   std::string error;
+  std::unique_ptr<SuiteLocks> locks;  // rank 0 holds them for the whole run
   try {
+    if (rank == 0) locks = std::make_unique<SuiteLocks>(suite, options);
     p = MakePlan(suite, options, rank == 0);
     if (rank == 0) PrepareOutputs(suite, p);
   } catch (const std::exception& e) {
@@ -1080,6 +1161,8 @@ SuiteSummary RunSuite(const Suite& suite, const SuiteOptions& options) {
   if (mpi && mpi->size() > 1 && !options.plan_only) {
     RunParallel(suite, options, mpi.get(), &summary);
   } else {
+    std::unique_ptr<SuiteLocks> locks;
+    if (!options.plan_only) locks = std::make_unique<SuiteLocks>(suite, options);
     const SuitePlan p = MakePlan(suite, options, true);
     summary.out_dir = p.out;
     summary.estimated_seconds = p.estimated_seconds;

@@ -8,9 +8,12 @@
 #include <set>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
+
 #include "bench/eval/record.h"
 #include "common/config.h"
 #include "common/error.h"
+#include "common/files.h"
 #include "policy/config.h"
 
 namespace mtp::eval {
@@ -209,6 +212,28 @@ void FillVisionChecks(std::map<std::pair<std::string, std::string>, ResultsTable
   }
 }
 
+// Why a record does not stand for a planned cell ("" when it does): a file name the plan does not
+// use (a record copied in from another suite, a leftover of an earlier plan), or content that is
+// not the cell its file name says (another suite, method, policy, preset, condition or seed).
+std::string WhyNotPlanned(const std::string& path, const CellIdentity& id,
+                          const std::vector<CellIdentity>& planned) {
+  const std::string name = fs::path(path).filename().string();
+  const auto it = std::find_if(planned.begin(), planned.end(), [&](const CellIdentity& p) {
+    return RecordFileName(p) == name;
+  });
+  if (it == planned.end()) return "its file name is not a cell of the plan";
+  const auto same = [](const CellIdentity& a, const CellIdentity& b) {
+    return a.suite == b.suite && a.task == b.task && a.method == b.method &&
+           a.policy == b.policy && a.preset == b.preset && a.condition == b.condition &&
+           a.sampling_seed == b.sampling_seed;
+  };
+  if (!same(id, *it))
+    return Msg("its content is cell (suite '", id.suite, "', ", RecordFileName(id),
+               ", policy '", id.policy, "', preset '", id.preset, "'), not the planned (suite '",
+               it->suite, "', ", name, ", policy '", it->policy, "', preset '", it->preset, "')");
+  return "";
+}
+
 }  // namespace
 
 std::vector<ResultsTable> LoadTables(const std::string& dir) {
@@ -280,6 +305,13 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
   }
   for (const auto& [path, j] : records) {
     const CellIdentity id = CellIdentityFromJson(j.at("cell"));
+    if (!planned.empty()) {
+      const std::string why = WhyNotPlanned(path, id, planned);
+      if (!why.empty()) {
+        spdlog::warn("record '{}' left out of the tables: {}", path, why);
+        continue;
+      }
+    }
     auto& t = table_of(id);
     auto& cell = row_of(t, id).cells[id.task];
     if (planned.empty()) AddUnique(&cell.seeds_planned, id.sampling_seed);
@@ -624,8 +656,10 @@ std::string TableDetailCsv(const ResultsTable& t) {
 }
 
 namespace {
-// Writes only when the content changed (so unchanged records leave files and mtimes alone).
+// Writes only when the content changed (so unchanged records leave files and mtimes alone); a
+// killed earlier write's temporary goes either way.
 void WriteIfChanged(const std::string& path, const std::string& text) {
+  RemoveStaleTemps(path);
   std::ifstream in(path, std::ios::binary);
   if (in) {
     std::stringstream ss;
@@ -638,6 +672,9 @@ void WriteIfChanged(const std::string& path, const std::string& text) {
 
 int WriteTables(const std::string& dir, const std::string& paper_csv) {
   const auto tables = LoadTables(dir);
+  // A named paper table must exist (its rows would silently vanish); the default may be absent.
+  if (!paper_csv.empty() && !fs::is_regular_file(paper_csv))
+    throw InputError(Msg("--paper '", paper_csv, "' is not a file"));
   const PaperTable paper = ReadPaperTable(paper_csv.empty() ? DefaultPaperTablePath() : paper_csv);
   std::string all = "# Results";
   if (!tables.empty() && !tables[0].suite.empty()) all += ": suite " + tables[0].suite;

@@ -72,6 +72,53 @@ n=$(ls "$tmp/a/tiny/records" | wc -l)
 "$bin" suite "$tmp/ok.yaml" --out "$tmp/a/tiny" --plan >"$tmp/plan.log" 2>&1 || fail "plan failed"
 grep -q "evaluate  0 of 6 cells" "$tmp/plan.log" || { cat "$tmp/plan.log"; fail "plan of a finished suite is not empty"; }
 
+# ---- what a record says of its checkpoint: the trained step, a path relative to the store ----
+python3 - "$tmp/a/tiny/records" <<'PY' || fail "records do not carry the checkpoint's step and store-relative path"
+import json, os, sys
+for f in os.listdir(sys.argv[1]):
+    c = json.load(open(os.path.join(sys.argv[1], f)))["checkpoint"]
+    assert c["step"] == 20 and c["path"].startswith("checkpoints/PushCube/"), c
+PY
+
+# ---- a second run on a locked results folder stops at once, naming the holder ----
+echo 4242 >"$tmp/a/tiny/.lock"
+bash -c 'exec 9>>"$1" && flock 9 && exec sleep 30' _ "$tmp/a/tiny/.lock" &  # one process holds it
+holder=$!
+for _ in $(seq 1 100); do flock -n "$tmp/a/tiny/.lock" true 2>/dev/null || break; sleep 0.05; done
+expect_error 2 "is in use by process 4242" suite "$tmp/ok.yaml" --out "$tmp/a/tiny"
+kill $holder 2>/dev/null
+wait $holder 2>/dev/null
+# A lock file left by a dead process is taken over (the kernel dropped its lock).
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/a/tiny" --no-progress >"$tmp/stale.log" 2>&1 || { cat "$tmp/stale.log"; fail "a stale lock file blocked the suite"; }
+
+# ---- a stored checkpoint that is not what its name says: refused before any work ----
+mkdir -p "$tmp/m/store/checkpoints/PushCube"
+suite "$tmp/more.yaml"
+sed -i 's/^iterations: 20$/iterations: 21/' "$tmp/more.yaml"
+name=$(basename "$("$bin" suite "$tmp/more.yaml" --out "$tmp/m/tiny" --plan 2>&1 | grep -oE 'fp_quick_[0-9a-f]+_d2_s42.ckpt' | head -1)")
+[ -n "$name" ] || fail "no checkpoint name in the plan"
+cp "$(ls "$tmp/a/store/checkpoints/PushCube/"*.ckpt)" "$tmp/m/store/checkpoints/PushCube/$name"
+cp -r "$tmp/a/store/demos" "$tmp/m/store/"
+expect_error 2 "was made with train.iterations = 20 but the config has train.iterations = 21" \
+  suite "$tmp/more.yaml" --out "$tmp/m/tiny" --plan
+
+# ---- a checkpoint whose bytes changed (one flipped byte in a weight) is refused ----
+good=$(ls "$tmp/a/store/checkpoints/PushCube/"*.ckpt)
+cp "$good" "$tmp/flipped.ckpt"
+python3 - "$tmp/flipped.ckpt" <<'PY'
+import sys, zipfile
+path = sys.argv[1]
+z = zipfile.ZipFile(path)
+e = max(z.infolist(), key=lambda i: i.compress_size)
+with open(path, "r+b") as f:
+    f.seek(e.header_offset + 26)
+    n, m = (int.from_bytes(f.read(2), "little") for _ in range(2))
+    at = e.header_offset + 30 + n + m + e.compress_size // 2
+    f.seek(at); b = f.read(1); f.seek(at); f.write(bytes([b[0] ^ 0xFF]))
+PY
+expect_error 2 "fails its CRC-32 check" eval --checkpoint "$tmp/flipped.ckpt" --task PushCube --episodes 1 --out "$tmp/flip.json"
+[ ! -e "$tmp/flip.json" ] || fail "a corrupt checkpoint was evaluated"
+
 # ---- `run` on a fresh clone: the committed records without their checkpoint store ----
 mkdir -p "$tmp/f/tiny"
 cp -r "$tmp/a/tiny/records" "$tmp/f/tiny/"
@@ -124,6 +171,16 @@ ls "$tmp/b/tiny/records" | grep -q tmp && fail "a temporary record file was left
 cp "$tmp/a/tiny/tables.md" "$tmp/t1.md"
 "$bin" tables --results "$tmp/a/tiny" >/dev/null || fail "tables failed"
 cmp -s "$tmp/t1.md" "$tmp/a/tiny/tables.md" || fail "tables.md changed without record changes"
+
+# ---- a record the plan does not name (copied in from elsewhere) is left out of the tables, and
+# temporaries a killed write left are removed by the next run ----
+cp "$tmp/a/tiny/records/PushCube__fp__clean__seed22.json" "$tmp/a/tiny/records/PushCube__fp__clean__seed99.json"
+touch "$tmp/a/tiny/records/.PushCube__fp__clean__seed22.json.tmp-4194300" "$tmp/a/tiny/.tables.md.tmp-4194301"
+"$bin" suite "$tmp/ok.yaml" --out "$tmp/a/tiny" --no-progress >"$tmp/foreign.log" 2>&1 || { cat "$tmp/foreign.log"; fail "suite with a foreign record failed"; }
+grep -q "seed99.json' left out of the tables: its file name is not a cell of the plan" "$tmp/foreign.log" || { cat "$tmp/foreign.log"; fail "the foreign record was not named"; }
+cmp -s "$tmp/t1.md" "$tmp/a/tiny/tables.md" || fail "a foreign record changed the tables"
+[ -z "$(find "$tmp/a/tiny" -name '*.tmp-*')" ] || fail "temporaries of a killed write were left: $(find "$tmp/a/tiny" -name '*.tmp-*')"
+rm "$tmp/a/tiny/records/PushCube__fp__clean__seed99.json"
 
 # ---- a record from another checkpoint: rejected, nothing overwritten ----
 rec=$(ls "$tmp/a/tiny/records"/*.json | head -1)

@@ -130,11 +130,12 @@ TEST_F(RolloutTest, RecordHoldsEverything) {
   s.episodes = 3;
   s.episode_steps = 12;
   const auto meta = policy::ReadCheckpointMeta(ckpt_);
-  const auto j = MakeRecord(id, ToYamlText(meta.config), ckpt_, HashFile(ckpt_), s, r);
+  const auto j = MakeRecord(id, ToYamlText(meta.config), {ckpt_, HashFile(ckpt_), meta.step}, s, r);
   EXPECT_EQ(j["episodes"].size(), 3u);
   EXPECT_EQ(j["settings"]["episode_steps"], 12);
   EXPECT_EQ(j["settings"]["batch"], 3);
   EXPECT_EQ(j["checkpoint"]["hash"], HashFile(ckpt_));
+  EXPECT_EQ(j["checkpoint"]["step"], meta.step);
   EXPECT_NE(j["policy_config"].get<std::string>().find("policy: fp"), std::string::npos);
   for (const char* k : {"commit", "host", "cpu", "cores", "blas", "date", "wall_seconds"})
     EXPECT_TRUE(j["provenance"].contains(k)) << k;

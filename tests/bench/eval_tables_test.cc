@@ -118,7 +118,7 @@ class TablesTest : public ::testing::Test {
     r.batch = static_cast<int>(outcomes.size());
     r.wall_seconds = 10.0;
     const CellIdentity id = Id(m, index, task, seed, condition);
-    auto j = MakeRecord(id, policy_config, "x.ckpt", "fnv1a64:0", EvalSettings{}, r);
+    auto j = MakeRecord(id, policy_config, {"x.ckpt", "fnv1a64:0", 100}, EvalSettings{}, r);
     j["provenance"]["date"] = "2026-01-0" + std::to_string(index + 1) + "T00:00:00Z";
     j["provenance"]["host"] = "testhost";
     WriteJsonAtomic((dir_ / "records" / RecordFileName(id)).string(), j);
@@ -289,6 +289,30 @@ TEST_F(TablesTest, VisionCheckPairsEpisodesAndMarksBlindCells) {
   EXPECT_NE(gmd.find("changed 5% (floor 10%); -0.050 ["), std::string::npos) << gmd;
   const std::string csv = Read(dir_ / "tables" / "table_I_clean_detail.csv");
   EXPECT_NE(csv.find(",0.0000,0.0000,0.0200,1\n"), std::string::npos) << csv;
+}
+
+TEST_F(TablesTest, RecordsThePlanDoesNotNameAreLeftOut) {
+  const fs::path rdir = dir_ / "records";
+  const std::string a_push_22 = RecordFileName(Id("A", 0, "PushCube", 22));
+  // A copy under a name the plan does not use (another suite's seed), a copy of B's record under
+  // B's missing cell's name (content says seed 22, name says 62), and a record whose file name is
+  // planned but whose content is a condition the suite never ran.
+  fs::copy_file(rdir / a_push_22, rdir / "PushCube__A__clean__seed99.json");
+  fs::copy_file(rdir / RecordFileName(Id("B", 1, "PullCube", 22)),
+                rdir / RecordFileName(Id("B", 1, "PullCube", 62)));
+  auto purple = ReadRecord((rdir / a_push_22).string());
+  purple["cell"]["condition"] = "purple";
+  WriteJsonAtomic((rdir / RecordFileName(Id("C", 2, "PushCube", 22))).string(), purple);
+  const auto tables = LoadTables(dir_.string());
+  ASSERT_EQ(tables.size(), 1u);  // no "purple" table
+  const ResultsTable& t = tables[0];
+  EXPECT_EQ(t.records, 11);
+  const CellStats a_push = Summarize(t.rows[0].cells.at("PushCube"));
+  EXPECT_EQ(a_push.episodes, 150);  // not 200: the seed-99 copy is not pooled
+  EXPECT_EQ(a_push.successes, 120);
+  const CellStats b_pull = Summarize(t.rows[1].cells.at("PullCube"));
+  EXPECT_EQ(b_pull.seeds, 2);  // seed 62 is still missing
+  EXPECT_FALSE(t.rows[2].Mean(t.tasks).present);
 }
 
 TEST_F(TablesTest, BadRecordIsNamed) {

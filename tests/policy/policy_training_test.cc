@@ -317,8 +317,12 @@ TEST_F(PolicyTrainingTest, CorruptOrTruncatedCheckpointsNameTheFile) {
   {
     std::ofstream(Path("garbage.ckpt"), std::ios::binary) << "this is not a checkpoint";
     std::ofstream(Path("short.ckpt"), std::ios::binary) << good.substr(0, good.size() / 2);
+    // One flipped bit in the middle (inside a weight tensor): libtorch alone loads it silently.
+    std::string flipped = good;
+    flipped[flipped.size() / 2] ^= 0x01;
+    std::ofstream(Path("flipped.ckpt"), std::ios::binary) << flipped;
   }
-  for (const std::string name : {"garbage.ckpt", "short.ckpt", "absent.ckpt"}) {
+  for (const std::string name : {"garbage.ckpt", "short.ckpt", "absent.ckpt", "flipped.ckpt"}) {
     try {
       LoadPolicy(Path(name), at::kCPU);
       FAIL() << name;
