@@ -2,6 +2,7 @@
 set(git_info_cc ${CMAKE_CURRENT_BINARY_DIR}/git_info.cc)
 add_custom_target(mtp_git_info
                   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${git_info_cc}
+                          -DVERSION=${PROJECT_VERSION}
                           -P ${PROJECT_SOURCE_DIR}/cmake/git_info.cmake
                   BYPRODUCTS ${git_info_cc}
                   COMMENT "git describe")

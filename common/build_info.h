@@ -6,4 +6,7 @@ namespace mtp {
 // `git describe --always --dirty` of the source tree at build time ("unknown" outside git).
 const char* BuildCommit();
 
+// The project's version (CMake's project(VERSION)), e.g. "0.1.0".
+const char* BuildVersion();
+
 }  // namespace mtp

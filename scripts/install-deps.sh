@@ -21,6 +21,9 @@ PACKAGES=(
   gnuplot-nox
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libbenchmark-dev libgtest-dev libgmock-dev
+  # Test tools: h5py and pytest (datasets opened as ManiSkill's loaders open them), ffprobe
+  # (videos are H.264).
+  python3-h5py python3-pytest ffmpeg
   # OpenMPI: `mpirun -np N mtpbench suite ...` spreads a suite's jobs over processes (optional).
   libopenmpi-dev openmpi-bin
 )

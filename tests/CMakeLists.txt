@@ -11,7 +11,7 @@ set(MTP_SLOW_TESTS mtp_test act_test policy_overfit_test policy_training_test
     cli.suite_mpi_test cli.tasks_cli_test cli.train_cli_test)
 set(MTP_EGL_TESTS distractor_visibility_test eval_rollout_test gt_flow_replay_test gt_flow_test
     perturbation_test render_golden_test render_optimize_test renderer_test world_render_test
-    cli.cli_fuzz_test cli.eval_cli_test cli.render_cli_test
+    cli.cli_fuzz_test cli.eval_cli_test cli.render_cli_test python.test_datasets_h5py
     cli.suite_mpi_test smoke.bench_render)
 
 # mtp_test_labels(NAME FOLDER_LABEL OUT): the label list of test binary or script NAME.
@@ -80,6 +80,18 @@ foreach(script ${cli_tests})
   mtp_test_labels(cli.${name} cli labels)
   set_tests_properties(cli.${name} PROPERTIES ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR}"
                                               LABELS "${labels}")
+endforeach()
+
+# Python tests (pytest, with Debian's python3: h5py and numpy come from Debian packages, not from
+# whatever python3 comes first on PATH) against the built mtpbench.
+file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+foreach(script ${python_tests})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME python.${name} COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${script})
+  mtp_test_labels(python.${name} python labels)
+  set_tests_properties(python.${name} PROPERTIES
+                       ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR};MTPBENCH=$<TARGET_FILE:mtpbench>"
+                       LABELS "${labels}")
 endforeach()
 
 # Every microbenchmark binary runs once with a tiny budget so it cannot rot.

@@ -8,6 +8,7 @@
 #include <exception>
 
 #include "bench/cli/commands.h"
+#include "common/build_info.h"
 #include "common/error.h"
 #include "common/machine.h"
 
@@ -16,6 +17,8 @@ int main(int argc, char** argv) {
   const bool heap_tuned = mtp::KeepLargeAllocationsInHeap();
   CLI::App app{"mtpbench: simulation benchmark harness for visuomotor robot policies"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("mtpbench ") + mtp::BuildVersion() + " (commit " +
+                                        mtp::BuildCommit() + ")");
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));

@@ -12,7 +12,7 @@ namespace mtp::eval {
 // pixels stay visible), both RGB in; BGR out, as cv::VideoWriter expects.
 cv::Mat SideBySideFrame(const cv::Mat& human_rgb, const cv::Mat& policy_rgb);
 
-// An MP4 (mp4v) file opened on its first frame.
+// An MP4 file (H.264; MPEG-4 Part 2 where OpenCV has no H.264 encoder) opened on its first frame.
 class Mp4Writer {
  public:
   Mp4Writer(std::string path, double fps) : path_(std::move(path)), fps_(fps) {}

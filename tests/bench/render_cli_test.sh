@@ -35,5 +35,15 @@ if [ "$(head -c 4 "$tmp/f.flo")" != "PIEH" ]; then echo "FAIL render: f.flo lack
 size=$(stat -c %s "$tmp/f.flo" 2>/dev/null || echo 0)
 if [ "$size" -ne $((12 + 128 * 128 * 8)) ]; then echo "FAIL render: f.flo has $size bytes"; fail=1; fi
 
+# Videos are H.264 (what browsers and players decode), one frame per control step and the first.
+if ! "$bin" --log-level off video --task PushCube --seed 1 --extra-steps 0 --out "$tmp/v.mp4" >"$tmp/out" 2>"$tmp/err"; then
+  echo "FAIL video: nonzero exit"; cat "$tmp/err"; fail=1
+fi
+probe=$(ffprobe -v error -select_streams v:0 -count_frames -show_entries stream=codec_name,pix_fmt,nb_read_frames -of csv=p=0 "$tmp/v.mp4" 2>&1)
+case "$probe" in
+  h264,yuv420p,[1-9]*) ;;
+  *) echo "FAIL video: ffprobe says '$probe', want h264,yuv420p,<frames>"; fail=1 ;;
+esac
+
 [ "$fail" -eq 0 ] && echo "render CLI: all checks passed"
 exit "$fail"
