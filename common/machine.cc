@@ -35,8 +35,17 @@ std::string LoadedBlas() {
   return "none loaded";
 }
 
+// OpenBLAS's name of the kernels it picked at load time (OPENBLAS_CORETYPE overrides it).
+std::string BlasCore() {
+  using CoreName = char* (*)();
+  if (auto fn = reinterpret_cast<CoreName>(::dlsym(RTLD_DEFAULT, "openblas_get_corename")))
+    if (const char* name = fn()) return name;
+  return "";
+}
+
 MachineInfo CurrentMachine() {
   MachineInfo m;
+  m.blas_core = BlasCore();
   char host[256] = {0};
   if (::gethostname(host, sizeof host - 1) == 0) m.host = host;
   std::ifstream in("/proc/cpuinfo");

@@ -12,6 +12,10 @@ struct MachineInfo {
   std::string cpu;   // /proc/cpuinfo "model name"
   int cores = 0;     // std::thread::hardware_concurrency()
   std::string blas;  // the BLAS library libtorch calls (LoadedBlas())
+  // The kernel set that BLAS chose for this CPU (OpenBLAS's openblas_get_corename(): "Haswell",
+  // "Zen", "SkylakeX", ...; "" for another BLAS). Kernels sum in different orders, so weights
+  // trained under two core names differ in their last bits (README "Reproducing records").
+  std::string blas_core;
 };
 
 // Reads the facts now (the BLAS entry reflects the libraries mapped into this process).

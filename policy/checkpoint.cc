@@ -6,8 +6,11 @@
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <set>
 
 #include "common/config_fields.h"
@@ -217,7 +220,14 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, Policy&
   const std::string tmp = TempPathFor(path);
   std::error_code ec;
   try {
-    archive.save_to(tmp);
+    // Through a stream, so that the archive's inner folder name is the same ("archive") whatever
+    // the file is called: equal weights give equal bytes, and equal content hashes, under any
+    // name or temporary.
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(std::strerror(errno));
+    archive.save_to(out);
+    out.close();
+    if (!out) throw std::runtime_error("write failed");
   } catch (const std::exception& e) {
     std::filesystem::remove(tmp, ec);
     std::string what = e.what();

@@ -7,6 +7,8 @@
 # the build, plus ~5 minutes of microbenchmarks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=pin-kernels.sh
+source scripts/pin-kernels.sh
 out=${1:-runs/main}
 bash scripts/install-deps.sh
 cmake --preset release >/dev/null

@@ -4,6 +4,8 @@
 # With CI=true warnings are errors (-DMTP_WERROR=ON).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=pin-kernels.sh
+source scripts/pin-kernels.sh
 bash scripts/install-deps.sh
 # Only CI forces the option, so a developer's own -DMTP_WERROR choice in build/release stays.
 werror=()

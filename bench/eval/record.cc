@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -119,6 +120,18 @@ CellIdentity CellIdentityFromJson(const nlohmann::json& j) {
   return id;
 }
 
+namespace {
+
+// The vector width ATen's CPU kernels were told to use (ATEN_CPU_CAPABILITY, which
+// scripts/pin-kernels.sh sets), or "auto" (ATen's own choice for this CPU; libtorch does not
+// export which one it made).
+std::string CpuCapability() {
+  const char* env = std::getenv("ATEN_CPU_CAPABILITY");
+  return env && *env ? env : "auto";
+}
+
+}  // namespace
+
 nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_config_yaml,
                           const CheckpointRef& checkpoint, const EvalSettings& settings,
                           const CellResult& result) {
@@ -160,6 +173,8 @@ nlohmann::json MakeRecord(const CellIdentity& id, const std::string& policy_conf
                      {"cpu", m.cpu},
                      {"cores", m.cores},
                      {"blas", m.blas},
+                     {"blas_core", m.blas_core},
+                     {"cpu_capability", CpuCapability()},
                      {"date", UtcNow()},
                      {"wall_seconds", result.wall_seconds},
                      {"policy_seconds", result.policy_seconds},
