@@ -23,6 +23,7 @@
 #include "bench/eval/mpi_comm.h"
 #include "bench/eval/plot.h"
 #include "bench/eval/record.h"
+#include "bench/eval/store_names.h"
 #include "bench/eval/tables.h"
 #include "common/config.h"
 #include "common/config_fields.h"
@@ -253,17 +254,18 @@ std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
   const policy::PolicyConfig config = MethodConfig(suite, method, task);
   const std::string identity = policy::IdentityText(config);
   const fs::path dir = fs::path(store_dir) / "checkpoints" / task;
-  const std::string prefix = Msg(method.policy, "_", method.preset, "_");
-  const std::string suffix = Msg("_d", suite.demos, "_s", suite.train_seed, ".ckpt");
-  const fs::path canonical = dir / (prefix + HashText(identity).substr(0, 10) + suffix);
+  const CheckpointName want{method.policy, method.preset, HashText(identity).substr(0, 10),
+                            suite.demos, suite.train_seed};
+  const fs::path canonical = dir / want.File();
   if (fs::exists(canonical)) return canonical.string();
   std::vector<std::string> same;  // checkpoints of this identity under another name
   std::error_code ec;
   for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator();
        it.increment(ec)) {
     const std::string name = it->path().filename().string();
-    if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
-        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+    const auto n = CheckpointName::Parse(name);
+    if (!n || name != n->File() || n->policy != want.policy || n->preset != want.preset ||
+        n->demos != want.demos || n->seed != want.seed)
       continue;
     const std::string sidecar = it->path().string() + ".config.yaml";
     if (!fs::exists(sidecar)) continue;
@@ -302,10 +304,13 @@ std::string DemosFile(const std::string& dir) {
 // Measured costs for the plan: from earlier records and training logs under `results_root`,
 // else defaults measured on the 2-core build machine (docs/eval.md).
 struct CostModel {
-  std::map<std::string, double> eval_step;   // policy/preset -> s per episode-step of a cell
-  std::map<std::string, double> train_step;  // policy_preset -> s per training step
+  static std::string Key(const std::string& policy, const std::string& preset) {
+    return policy + "/" + preset;
+  }
+  std::map<std::string, double> eval_step;   // Key -> s per episode-step of a cell
+  std::map<std::string, double> train_step;  // Key -> s per training step
   double EvalStep(const std::string& policy, const std::string& preset) const {
-    auto it = eval_step.find(policy + "/" + preset);
+    auto it = eval_step.find(Key(policy, preset));
     if (it != eval_step.end()) return it->second;
     // 2-core defaults: batch-50 cells, FP/MTP 10 Euler steps, DP 100 DDPM steps.
     const bool cpu = preset != "quick";
@@ -313,7 +318,7 @@ struct CostModel {
     return (cpu ? 0.004 : 0.002) * (ddpm ? 6.0 : 1.0) + 0.0012;
   }
   double TrainStep(const std::string& policy, const std::string& preset) const {
-    auto it = train_step.find(policy + "_" + preset);
+    auto it = train_step.find(Key(policy, preset));
     if (it != train_step.end()) return it->second;
     if (preset != "quick" && preset != "cpu") return 30.0;
     // quick and cpu share their networks (batch 32, one thread): DP/FP/ACT 0.07-0.11 s, the
@@ -332,8 +337,8 @@ CostModel MeasureCosts(const std::string& results_root, const std::string& store
     if (p.extension() != ".json" || p.parent_path().filename() != "records") continue;
     try {
       const auto j = ReadRecord(p.string());
-      const std::string key =
-          j["cell"]["policy"].get<std::string>() + "/" + j["cell"]["preset"].get<std::string>();
+      const std::string key = CostModel::Key(j["cell"]["policy"].get<std::string>(),
+                                             j["cell"]["preset"].get<std::string>());
       auto& s = eval_sum[key];
       s.first += j["provenance"]["wall_seconds"].get<double>();
       s.second +=
@@ -343,24 +348,33 @@ CostModel MeasureCosts(const std::string& results_root, const std::string& store
   }
   for (const auto& [k, v] : eval_sum)
     if (v.second > 0) m.eval_step[k] = v.first / v.second;
+  std::map<std::string, std::pair<double, double>> train_sum;  // key -> (seconds, steps)
   for (auto it = fs::recursive_directory_iterator(fs::path(store_dir) / "checkpoints", ec);
        !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    const std::string n = it->path().filename().string();
-    if (n.size() < 13 || n.substr(n.size() - 13) != ".ckpt.log.csv") continue;
+    const std::string file = it->path().filename().string();
+    const auto name = CheckpointName::Parse(file);
+    if (!name || file != name->File() + ".log.csv") continue;
+    auto& sum = train_sum[CostModel::Key(name->policy, name->preset)];
+    // Rows "step,loss,lr,grad_norm,seconds"; `seconds` counts from the start of each (resumed)
+    // run, so the rate is summed over the runs' own stretches.
     std::ifstream in(it->path());
-    std::string line, last;
+    std::string line;
     std::getline(in, line);
-    while (std::getline(in, line))
-      if (!line.empty()) last = line;
-    double step = 0, loss, lr, gn, seconds = 0;
-    if (std::sscanf(last.c_str(), "%lf,%lf,%lf,%lf,%lf", &step, &loss, &lr, &gn, &seconds) == 5 &&
-        step > 0) {
-      // file name: <policy>_<preset>_<hash>_d<demos>_s<seed>.ckpt.log.csv
-      const auto parts = n.substr(0, n.find("_d"));
-      const auto cut = parts.rfind('_');
-      if (cut != std::string::npos) m.train_step[parts.substr(0, cut)] = seconds / step;
+    double last_step = 0, last_seconds = 0;
+    while (std::getline(in, line)) {
+      double step = 0, loss, lr, gn, seconds = 0;
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &step, &loss, &lr, &gn, &seconds) != 5)
+        continue;
+      if (seconds >= last_seconds && step > last_step) {
+        sum.first += seconds - last_seconds;
+        sum.second += step - last_step;
+      }
+      last_step = step;
+      last_seconds = seconds;
     }
   }
+  for (const auto& [k, v] : train_sum)
+    if (v.second > 0) m.train_step[k] = v.first / v.second;
   return m;
 }
 

@@ -6,17 +6,10 @@ set -u
 BIN="$1"
 TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+bin="$BIN"
+# shellcheck source-path=SCRIPTDIR source=cli_lib.sh
+source "$(dirname "$0")/cli_lib.sh"
 
-# Expects exit code $1, a single stderr line containing $2, for the command after.
-expect_error() {
-  local code="$1" pattern="$2"; shift 2
-  "$@" >"$TMP/out" 2>"$TMP/err"
-  local rc=$?
-  [ "$rc" -eq "$code" ] || fail "'$*' exited $rc, expected $code: $(cat "$TMP/err")"
-  [ "$(wc -l <"$TMP/err")" -eq 1 ] || fail "'$*' printed more than one error line: $(cat "$TMP/err")"
-  grep -q -- "$pattern" "$TMP/err" || fail "'$*' error lacks '$pattern': $(cat "$TMP/err")"
-}
 
 # A valid run: 1 + N JSON lines with the documented keys.
 printf '0.5,0,0,1\n0,0.3,-0.2,-1\n0,0,0,0\n' >"$TMP/acts.csv"
@@ -35,23 +28,23 @@ cmp -s "$TMP/a.jsonl" "$TMP/c.jsonl" && fail "different seeds gave the same stre
 
 # Bad input.
 # Command-line errors that CLI11 finds are bad input too: exit 2, one line; --help exits 0.
-expect_error 2 "no-such-option" "$BIN" env --no-such-option
-expect_error 2 "steps" "$BIN" env --steps notanumber
+expect_error 2 "no-such-option" env --no-such-option
+expect_error 2 "steps" env --steps notanumber
 "$BIN" env --help >/dev/null 2>&1 || fail "env --help exited non-zero"
 printf '0.5,0,0,1\nnan,0,0,1\n' >"$TMP/nan.csv"
-expect_error 2 "line 2 value 0 is nan" "$BIN" env --actions "$TMP/nan.csv" --json
+expect_error 2 "line 2 value 0 is nan" env --actions "$TMP/nan.csv" --json
 printf '0.5,0,inf,1\n' >"$TMP/inf.csv"
-expect_error 2 "line 1 value 2 is inf" "$BIN" env --actions "$TMP/inf.csv"
+expect_error 2 "line 1 value 2 is inf" env --actions "$TMP/inf.csv"
 printf '0.5,0,0\n' >"$TMP/short.csv"
-expect_error 2 "expected 4 comma-separated values, got 3" "$BIN" env --actions "$TMP/short.csv"
-expect_error 2 "expected 8 comma-separated values, got 4" "$BIN" env --actions "$TMP/acts.csv" --control-mode pd_joint_pos
+expect_error 2 "expected 4 comma-separated values, got 3" env --actions "$TMP/short.csv"
+expect_error 2 "expected 8 comma-separated values, got 4" env --actions "$TMP/acts.csv" --control-mode pd_joint_pos
 printf '0.5,abc,0,1\n' >"$TMP/text.csv"
-expect_error 2 "'abc' is not a number" "$BIN" env --actions "$TMP/text.csv"
-expect_error 2 "cannot open" "$BIN" env --actions "$TMP/missing.csv"
+expect_error 2 "'abc' is not a number" env --actions "$TMP/text.csv"
+expect_error 2 "cannot open" env --actions "$TMP/missing.csv"
 printf '<robot name="x"><link name="a"/><joint name="j" type="revolute">' >"$TMP/broken.urdf"
-expect_error 2 "$TMP/broken.urdf" "$BIN" env --urdf "$TMP/broken.urdf"
+expect_error 2 "$TMP/broken.urdf" env --urdf "$TMP/broken.urdf"
 printf '<robot name="x"><link name="a"/></robot>' >"$TMP/one_link.urdf"
-expect_error 2 "expected 7 revolute" "$BIN" env --urdf "$TMP/one_link.urdf"
-expect_error 2 "unknown control mode" "$BIN" env --control-mode pd_banana
-expect_error 2 "unknown scene" "$BIN" env --scene nowhere
+expect_error 2 "expected 7 revolute" env --urdf "$TMP/one_link.urdf"
+expect_error 2 "unknown control mode" env --control-mode pd_banana
+expect_error 2 "unknown scene" env --scene nowhere
 echo "env CLI tests passed"

@@ -12,20 +12,11 @@ bin="$1"
 tmp=$(mktemp -d)
 [ -n "${KEEP_TMP:-}" ] && echo "tmp: $tmp"
 trap '[ -n "${KEEP_TMP:-}" ] || rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+# shellcheck source-path=SCRIPTDIR source=cli_lib.sh
+source "$(dirname "$0")/cli_lib.sh"
 # shellcheck source=records_lib.sh
 source "$(dirname "$0")/records_lib.sh"
 
-expect_error() {  # RC SUBSTRING ARGS...
-  local rcs="$1" want="$2"
-  shift 2
-  local out rc
-  out=$("$bin" "$@" 2>&1 >/dev/null)
-  rc=$?
-  [[ "$rc" =~ ^($rcs)$ ]] || fail "exit $rc (want $rcs) for: $* -> $out"
-  [ "$(wc -l <<<"$out")" -eq 1 ] || fail "more than one line for: $* -> $out"
-  grep -qF -- "$want" <<<"$out" || fail "error for: $* lacks '$want': $out"
-}
 
 suite() {  # FILE [extra lines...]
   local f="$1"

@@ -6,16 +6,45 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bench/eval/store_names.h"
 #include "bench/eval/suite.h"
 #include "common/config.h"
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "policy/config.h"
+#include "policy/registry.h"
 
 namespace mtp::eval {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Every registered policy and preset, hashes that look like the separators ("d..."), and the
+// log and sidecar names: parsed back to what wrote them.
+TEST(CheckpointNameTest, EveryRegisteredNameRoundTrips) {
+  for (const auto& policy : policy::PolicyNames()) {
+    for (const auto& preset : policy::PresetNames()) {
+      for (const char* hash : {"0123456789", "d50abcdef1", "d0d0d0d0d0"}) {
+        const CheckpointName n{policy, preset, hash, 50, 42};
+        for (const std::string extra : {"", ".log.csv", ".config.yaml"}) {
+          const auto back = CheckpointName::Parse(n.File() + extra);
+          ASSERT_TRUE(back) << n.File() << extra;
+          EXPECT_EQ(back->policy, policy);
+          EXPECT_EQ(back->preset, preset);
+          EXPECT_EQ(back->hash, hash);
+          EXPECT_EQ(back->demos, 50);
+          EXPECT_EQ(back->seed, 42);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(CheckpointName::Parse("mtp_dis_cpu_d3ad5e1234_d50_s42.ckpt")->policy, "mtp_dis");
+  for (const char* bad : {"fp_cpu_0123456789_d50_s42.ckpt.tmp", "zz_cpu_0123456789_d50_s42.ckpt",
+                          "fp_fast_0123456789_d50_s42.ckpt", "fp_cpu_01234567xy_d50_s42.ckpt",
+                          "fp_cpu_0123456789_d50.ckpt", "fp_cpu_0123456789_d50_s42x.ckpt",
+                          ".fp_cpu_0123456789_d50_s42.ckpt.tmp-12", "notes.txt"})
+    EXPECT_FALSE(CheckpointName::Parse(bad)) << bad;
+}
 
 class SuiteStoreTest : public ::testing::Test {
  protected:

@@ -6,33 +6,25 @@ BIN="$1"
 TMP="$(mktemp -d)"
 trap 'rm -rf "$TMP"' EXIT
 fail=0
+bin="$BIN"
+CLI_KEEP_GOING=1  # every check runs; the end reports them all
+# shellcheck source-path=SCRIPTDIR source=cli_lib.sh
+source "$(dirname "$0")/cli_lib.sh"
 
-# expect_error CODE NEEDLE CMD...: the command exits with CODE and prints one stderr line
-# containing NEEDLE.
-expect_error() {
-  local code="$1" needle="$2"; shift 2
-  "$@" >"$TMP/out" 2>"$TMP/err"
-  local rc=$?
-  local lines; lines=$(grep -c . "$TMP/err")
-  if [[ $rc -ne $code ]] || ! grep -q -- "$needle" "$TMP/err" || [[ $lines -ne 1 ]]; then
-    echo "FAIL: '$*' -> rc $rc (want $code), $lines stderr lines, want '$needle':"; cat "$TMP/err"
-    fail=1
-  fi
-}
 
 # Unknown task: one line naming the known tasks, as `demos --help` lists them.
 tasks=$("$BIN" demos --help | sed -n 's/.*task name: \([A-Za-z, ]*[A-Za-z]\).*/\1/p')
 [[ "$tasks" == *PushCube* ]] || { echo "FAIL: demos --help lists no tasks"; fail=1; }
 expect_error 2 "known tasks: $tasks" \
-  "$BIN" demos --task PushCubes --episodes 1 --out "$TMP/x" --no-rgb
-expect_error 2 "seed-start" "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --seed-start 10000 --no-rgb
+  demos --task PushCubes --episodes 1 --out "$TMP/x" --no-rgb
+expect_error 2 "seed-start" demos --task PushCube --episodes 1 --out "$TMP/x" --seed-start 10000 --no-rgb
 
 # --world: a missing file and a bad world field are named; the measurement reports its world; a
 # dataset made in it records it (physics_yaml) and replays in it.
 expect_error 2 "$TMP/w.yaml" \
-  "$BIN" demos --task PushCube --episodes 1 --out "$TMP/x" --no-rgb --world "$TMP/w.yaml"
+  demos --task PushCube --episodes 1 --out "$TMP/x" --no-rgb --world "$TMP/w.yaml"
 echo "finger_patch_radius: -1" >"$TMP/w.yaml"
-expect_error 2 "finger_patch_radius" "$BIN" demos --task PushCube --measure 1 --world "$TMP/w.yaml"
+expect_error 2 "finger_patch_radius" demos --task PushCube --measure 1 --world "$TMP/w.yaml"
 echo "finger_patch_radius: 0.1" >"$TMP/w.yaml"
 if ! "$BIN" demos --task PushCube --measure 2 --world "$TMP/w.yaml" >"$TMP/out" 2>"$TMP/err" ||
    ! grep -q '"world":"'"$TMP/w.yaml"'"' "$TMP/out"; then
@@ -58,25 +50,25 @@ grep -q '"success_reproduced":2' "$TMP/out" || { echo "FAIL: replay success"; ca
 
 # Existing output folder: never overwritten without --force.
 before=$(md5sum "$H5")
-expect_error 2 "use --force" "$BIN" demos --task PushCube --episodes 1 --out "$TMP/d" --no-rgb
+expect_error 2 "use --force" demos --task PushCube --episodes 1 --out "$TMP/d" --no-rgb
 [[ "$(md5sum "$H5")" == "$before" ]] || { echo "FAIL: dataset changed without --force"; fail=1; }
 "$BIN" demos --task PushCube --episodes 1 --out "$TMP/d" --no-rgb --force >/dev/null 2>&1 \
   || { echo "FAIL: --force"; fail=1; }
 
 # Dataset of another task / control mode.
-expect_error 2 "task 'PushCube', expected 'PullCube'" "$BIN" replay "$H5" --task PullCube
+expect_error 2 "task 'PushCube', expected 'PullCube'" replay "$H5" --task PullCube
 expect_error 2 "control mode 'pd_ee_delta_pos', expected 'pd_ee_delta_pose'" \
-  "$BIN" replay "$H5" --control-mode pd_ee_delta_pose
-expect_error 2 "unknown task" "$BIN" replay "$H5" --task Nope
+  replay "$H5" --control-mode pd_ee_delta_pose
+expect_error 2 "unknown task" replay "$H5" --task Nope
 
 # Truncated and corrupt files.
 mkdir -p "$TMP/t"
 cp "${H5%.h5}.json" "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.json"
 head -c 3000 "$H5" >"$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
-expect_error 2 "dataset '$TMP/t/" "$BIN" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+expect_error 2 "dataset '$TMP/t/" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
 head -c 4096 /dev/urandom >"$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
-expect_error 2 "not an HDF5 file" "$BIN" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
-expect_error 2 "no such file" "$BIN" replay "$TMP/none.h5"
+expect_error 2 "not an HDF5 file" replay "$TMP/t/trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+expect_error 2 "no such file" replay "$TMP/none.h5"
 
 # mtpbench env --task: JSON lines carry success, reward, normalized_reward, flags, goal.
 if "$BIN" env --task PullCube --seed 2 --steps 2 --json >"$TMP/env.jsonl" 2>"$TMP/err"; then
@@ -87,7 +79,7 @@ if "$BIN" env --task PullCube --seed 2 --steps 2 --json >"$TMP/env.jsonl" 2>"$TM
 else
   echo "FAIL: env --task"; cat "$TMP/err"; fail=1
 fi
-expect_error 2 "known tasks: PushCube" "$BIN" env --task Pushcube --steps 1
+expect_error 2 "known tasks: PushCube" env --task Pushcube --steps 1
 
-[[ $fail -eq 0 ]] && echo "tasks CLI tests passed"
-exit $fail
+[[ $fail -eq 0 && $cli_failures -eq 0 ]] && echo "tasks CLI tests passed" && exit 0
+exit 1

@@ -5,7 +5,8 @@ set -u
 bin="$1"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+# shellcheck source-path=SCRIPTDIR source=cli_lib.sh
+source "$(dirname "$0")/cli_lib.sh"
 
 help=$("$bin" train --help) || fail "train --help exited non-zero"
 for p in dp fp dp_single_obs fp_single_obs dp_multi_obs fp_multi_obs; do
@@ -18,17 +19,6 @@ for p in dp fp mtp mtp_concat mtp_average mtp_cross_attention mtp_t2 mtp_t4 mtp_
   grep -qE "^  $p +[A-Z]" <<<"$list" || fail "train --list does not describe $p"
 done
 
-# expect_error RC_PATTERN SUBSTRING ARGS...
-expect_error() {
-  local rcs="$1" want="$2"
-  shift 2
-  local out rc
-  out=$("$bin" "$@" 2>&1 >/dev/null)
-  rc=$?
-  [[ "$rc" =~ ^($rcs)$ ]] || fail "exit $rc (want $rcs) for: $* -> $out"
-  [ "$(wc -l <<<"$out")" -eq 1 ] || fail "more than one line for: $* -> $out"
-  grep -q -- "$want" <<<"$out" || fail "error for: $* lacks '$want': $out"
-}
 common=(--task PushCube --out "$tmp/a.ckpt")
 expect_error 2 "--data is required" train --policy dp --task PushCube --out "$tmp/a.ckpt"
 expect_error 2 "unknown policy 'xx'" train --policy xx --data "$tmp" "${common[@]}"
