@@ -55,6 +55,7 @@ add_subdirectory(tasks)    # the five tasks, experts, registry, env, datasets
 add_subdirectory(flow)     # optical flow estimators, ring buffer, cache (no torch)
 add_subdirectory(policy)   # libtorch networks, samplers, policies, training
 add_subdirectory(bench)    # mtpbench CLI and microbenchmarks
+add_subdirectory(python)   # `import mtpbench`: the task environments from Python (pybind11)
 
 if(MTP_BUILD_TESTS)
   enable_testing()

@@ -33,10 +33,9 @@ void ProgressBar::Draw(long done, const std::string& status) {
   bar.resize(width, '.');
   // Without a terminal, print a plain line at most every 10% so logs stay readable.
   if (!tty_) {
-    static thread_local long last_decile = -1;
     const long decile = total_ > 0 ? 10 * done / total_ : 10;
-    if (decile == last_decile && done < total_) return;
-    last_decile = decile;
+    if (decile == last_decile_ && done < total_) return;
+    last_decile_ = decile;
   }
   std::fprintf(stderr, "%s%s [%s] %ld/%ld %s | %.0fs elapsed, %.0fs left%s", tty_ ? "\r" : "",
                label_.c_str(), bar.c_str(), done, total_, status.c_str(), elapsed, left,

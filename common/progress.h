@@ -20,6 +20,7 @@ class ProgressBar {
   std::string label_;
   long total_;
   bool tty_;
+  long last_decile_ = -1;  // without a terminal: the tenth of the work last printed
   std::chrono::steady_clock::time_point start_, last_draw_;
 };
 

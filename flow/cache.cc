@@ -73,10 +73,6 @@ cv::Mat FlowCache::Flow(int e, int t) const {
   return f;
 }
 
-void FlowCache::NetworkInput(int e, int t, float* out, float clip_px) const {
-  FlowToNetworkInput(Flow(e, t), out, clip_px);
-}
-
 std::string FlowCachePath(const std::string& dataset_path, const FlowConfig& config) {
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx",

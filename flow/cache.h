@@ -44,8 +44,6 @@ class FlowCache {
   int flows(int e) const;
   // Flow t (frame t -> t + 1) of episode e, decoded to CV_32FC2 px.
   cv::Mat Flow(int e, int t) const;
-  // The same written as network input [2, H, W] (see FlowToNetworkInput).
-  void NetworkInput(int e, int t, float* out, float clip_px = 20.0f) const;
   std::uint64_t params_hash() const { return params_hash_; }
   std::uint64_t fingerprint() const { return fingerprint_; }
   const std::string& params() const { return params_; }

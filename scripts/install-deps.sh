@@ -24,6 +24,8 @@ PACKAGES=(
   # Test tools: h5py and pytest (datasets opened as ManiSkill's loaders open them), ffprobe
   # (videos are H.264).
   python3-h5py python3-pytest ffmpeg
+  # The Python module (python/): pybind11 against Debian's python3 and numpy.
+  pybind11-dev python3-pybind11 python3-dev python3-numpy
   # OpenMPI: `mpirun -np N mtpbench suite ...` spreads a suite's jobs over processes (optional).
   libopenmpi-dev openmpi-bin
 )

@@ -42,9 +42,6 @@ class Kinematics {
   bool SolveIk(const Pose& target, const Eigen::VectorXd& q_init, Eigen::VectorXd* q_out,
                const IkOptions& options = {}, int* iterations = nullptr) const;
 
-  const Eigen::Matrix<double, 7, 1>& arm_lower() const { return lower_; }
-  const Eigen::Matrix<double, 7, 1>& arm_upper() const { return upper_; }
-
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

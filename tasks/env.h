@@ -111,7 +111,6 @@ class Env {
   const Task& task() const { return *task_; }
   sim::World& world() { return *world_; }
   const sim::World& world() const { return *world_; }
-  bool has_renderer() const { return renderer_ != nullptr; }
   // Renders the given camera (e.g. the task's human camera) under the env's condition.
   cv::Mat RenderCamera(const sim::Camera& camera);
   // Renders the policy camera under the env's condition with `request` (the rgb post-processed

@@ -43,8 +43,4 @@ Eigen::Vector3d DeltaRotAction(const sim::World& world, const Eigen::Vector3d& r
   return (r / kRotScale).cwiseMax(-1.0).cwiseMin(1.0);
 }
 
-double TcpDistance(const sim::World& world, const Eigen::Vector3d& p) {
-  return (world.robot().tcp_pose().p - p).norm();
-}
-
 }  // namespace mtp::tasks

@@ -29,7 +29,4 @@ Eigen::VectorXd MakeAction(const Eigen::VectorXd& arm, double gripper);
 Eigen::Vector3d DeltaRotAction(const sim::World& world, const Eigen::Vector3d& rotvec_world,
                                double max_angle);
 
-// Distance of the TCP to a world point (m).
-double TcpDistance(const sim::World& world, const Eigen::Vector3d& p);
-
 }  // namespace mtp::tasks

@@ -38,7 +38,6 @@ class Flags {
   double Number(const std::string& name) const;
   bool Has(const std::string& name) const;
   bool success() const { return Bool("success"); }
-  const std::vector<Flag>& items() const { return items_; }
   // {"success": true, "cube_to_goal_dist": 0.05, ...}
   nlohmann::json ToJson() const;
 

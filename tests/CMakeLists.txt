@@ -11,7 +11,7 @@ set(MTP_SLOW_TESTS mtp_test act_test policy_overfit_test policy_training_test
     cli.suite_mpi_test cli.tasks_cli_test cli.train_cli_test)
 set(MTP_EGL_TESTS distractor_visibility_test eval_rollout_test gt_flow_replay_test gt_flow_test
     perturbation_test render_golden_test render_optimize_test renderer_test world_render_test
-    cli.cli_fuzz_test cli.eval_cli_test cli.render_cli_test python.test_datasets_h5py
+    cli.cli_fuzz_test cli.eval_cli_test cli.render_cli_test python.test_datasets_h5py python.test_env
     cli.suite_mpi_test smoke.bench_render)
 
 # mtp_test_labels(NAME FOLDER_LABEL OUT): the label list of test binary or script NAME.
@@ -90,7 +90,7 @@ foreach(script ${python_tests})
   add_test(NAME python.${name} COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${script})
   mtp_test_labels(python.${name} python labels)
   set_tests_properties(python.${name} PROPERTIES
-                       ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR};MTPBENCH=$<TARGET_FILE:mtpbench>"
+                       ENVIRONMENT "MTP_ROOT=${PROJECT_SOURCE_DIR};MTPBENCH=$<TARGET_FILE:mtpbench>;PYTHONPATH=${CMAKE_BINARY_DIR}/python"
                        LABELS "${labels}")
 endforeach()
 

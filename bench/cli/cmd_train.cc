@@ -84,6 +84,8 @@ void RunTrain(const TrainArgs& a) {
   // Checked before any work: a value the preset would silently replace, and a finished run.
   if (a.iterations_given && a.iterations < 1)
     throw InputError(Msg("--iterations must be >= 1, got ", a.iterations));
+  if (a.max_episodes == 0 || a.max_episodes < -1)
+    throw InputError(Msg("--max-episodes must be >= 1 (or -1: all), got ", a.max_episodes));
   if (a.resume && a.force) throw InputError("--resume and --force exclude each other");
   CheckOutputFile(a.out, Msg("--out '", a.out, "'"));
   if (!a.resume && !a.force && std::filesystem::exists(a.out))
@@ -154,7 +156,7 @@ void AddTrainCommand(CLI::App& app) {
                   "EGL device for replaying demonstrations (ground-truth-flow policies)")
       ->capture_default_str();
   cmd->add_option("--config", args->config_file, "YAML overrides applied over the preset");
-  cmd->add_option("--max-episodes", args->max_episodes, "use only the first N episodes");
+  cmd->add_option("--max-episodes", args->max_episodes, "use only the first N episodes (-1: all)");
   cmd->add_flag("--no-progress", args->no_progress, "no progress bar");
   cmd->footer(PolicyList());
   cmd->callback([args] { RunTrain(*args); });

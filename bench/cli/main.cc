@@ -10,6 +10,7 @@
 #include "bench/cli/commands.h"
 #include "common/build_info.h"
 #include "common/error.h"
+#include "common/exit_code.h"
 #include "common/machine.h"
 
 int main(int argc, char** argv) {
@@ -50,15 +51,9 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
     std::fprintf(stderr, "error: %s (see --help)\n", e.what());
     return 2;
-  } catch (const mtp::InputError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
-  } catch (const mtp::SystemError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
+    return mtp::ExitCodeOf(e);
   }
   return 0;
 }

@@ -28,6 +28,7 @@
 #include "common/config.h"
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/exit_code.h"
 #include "common/files.h"
 #include "common/machine.h"
 #include "common/progress.h"
@@ -924,12 +925,6 @@ void RunSequential(const Suite& suite, const SuiteOptions& options, const SuiteP
 }
 
 // The exit code main() gives an exception (bench/cli/main.cc).
-int ExitCodeOf(const std::exception& e) {
-  if (dynamic_cast<const InputError*>(&e)) return 2;
-  if (dynamic_cast<const SystemError*>(&e)) return 3;
-  return 1;
-}
-
 // A persistent thread that runs the jobs handed to this rank, so the MPI thread stays free to
 // poll (rank 0 schedules and works at once).
 class LocalWorker {

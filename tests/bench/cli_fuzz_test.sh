@@ -170,6 +170,8 @@ train_defaults=(--data "$demos" --iterations 1 --out work/train.ckpt)
 run_table train_cmd train_defaults <<'EOF'
 # exit  the error names      the bad input
 2       precious/results     --config precious/results
+2       max-episodes         --max-episodes -3
+2       max-episodes         --max-episodes 0
 EOF
 
 # ---- env: a folder as --actions (no --steps: it would fail on the action count instead), a

@@ -1,0 +1,168 @@
+"""mtpbench from Python: the benchmark's task environments in Gymnasium's shape.
+
+    import numpy as np
+    import mtpbench
+
+    env = mtpbench.make("PushCube", obs_mode="rgb", condition="green_light")
+    obs, info = env.reset(seed=3)           # the episode `mtpbench env --task PushCube --seed 3` runs
+    while True:
+        action = np.zeros(env.action_space.shape, np.float32)
+        obs, reward, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    env.close()
+
+Observations are a dict of numpy arrays: "rgb" (128 x 128 x 3 uint8, the policy camera under the
+env's condition; obs_mode "rgb" only), "state" (the agent state the policies read: qpos, qvel,
+TCP pose and, for tasks that have one, the goal; float32), and its parts "qpos", "qvel",
+"tcp_pose" (, "goal_pos"). The reward is the task's dense reward normalised to [0, 1] (the raw
+one is info["dense_reward"]); `terminated` is success, `truncated` the task's step limit.
+Gymnasium is not a dependency: the spaces are small classes of their own with Gymnasium's
+attributes (shape, dtype, low, high, contains, sample).
+"""
+import json
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["Box", "Dict", "Env", "make", "task_names", "condition_names"]
+
+
+def task_names():
+    """The registered task names (PushCube, PokeCube, PullCube, LiftPegUpright, RollBall)."""
+    return list(_core.task_names())
+
+
+def condition_names():
+    """The visual conditions ("clean", the lights, saturation jitter, distractors, no_image)."""
+    return list(_core.condition_names())
+
+
+class Box:
+    """A box in R^n, as gymnasium.spaces.Box describes one."""
+
+    def __init__(self, low, high, shape, dtype):
+        self.shape = tuple(shape)
+        self.dtype = np.dtype(dtype)
+        self.low = np.full(self.shape, low, self.dtype)
+        self.high = np.full(self.shape, high, self.dtype)
+
+    def contains(self, x):
+        x = np.asarray(x)
+        return (x.shape == self.shape and np.can_cast(x.dtype, self.dtype)
+                and bool(np.all(x >= self.low)) and bool(np.all(x <= self.high)))
+
+    def sample(self, rng):
+        """A uniform sample (integer boxes: integers); `rng` is a numpy Generator."""
+        low = np.where(np.isfinite(self.low), self.low, -1.0)
+        high = np.where(np.isfinite(self.high), self.high, 1.0)
+        if np.issubdtype(self.dtype, np.integer):
+            return rng.integers(low, high, self.shape, endpoint=True).astype(self.dtype)
+        return rng.uniform(low, high, self.shape).astype(self.dtype)
+
+    def __repr__(self):
+        return f"Box({self.low.min()}, {self.high.max()}, {self.shape}, {self.dtype})"
+
+
+class Dict:
+    """A dict of spaces, as gymnasium.spaces.Dict."""
+
+    def __init__(self, spaces):
+        self.spaces = dict(spaces)
+
+    def __getitem__(self, key):
+        return self.spaces[key]
+
+    def keys(self):
+        return self.spaces.keys()
+
+    def contains(self, x):
+        return (isinstance(x, dict) and x.keys() == self.spaces.keys()
+                and all(s.contains(x[k]) for k, s in self.spaces.items()))
+
+    def sample(self, rng):
+        return {k: s.sample(rng) for k, s in self.spaces.items()}
+
+    def __repr__(self):
+        return "Dict(" + ", ".join(f"{k}: {s}" for k, s in self.spaces.items()) + ")"
+
+
+class Env:
+    """One task environment (tasks::Env in C++), stepped at 20 Hz."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(self, task, obs_mode="rgb", control_mode=None, condition="clean", world=None,
+                 egl_device="auto"):
+        self._env = _core.Env(task, obs_mode, control_mode or "", condition, world or "",
+                              egl_device)
+        self.task = task
+        self.obs_mode = obs_mode
+        self.condition = condition
+        self.control_mode = self._env.control_mode
+        self.max_episode_steps = self._env.max_episode_steps
+        self.render_mode = "rgb_array"
+        n = self._env.action_dim
+        # Delta-position (and joint) modes take [-1, 1] per dimension; pd_joint_pos takes
+        # joint angles (rad) and the gripper command.
+        bound = np.inf if self.control_mode == "pd_joint_pos" else 1.0
+        self.action_space = Box(-bound, bound, (n,), np.float32)
+        parts = {"state": (self._env.state_dim,), "qpos": (9,), "qvel": (9,), "tcp_pose": (7,)}
+        if self._env.state_dim == 28:
+            parts["goal_pos"] = (3,)
+        spaces = {k: Box(-np.inf, np.inf, shape, np.float32) for k, shape in parts.items()}
+        if obs_mode == "rgb":
+            spaces = {"rgb": Box(0, 255, (128, 128, 3), np.uint8), **spaces}
+        self.observation_space = Dict(spaces)
+        self._next_seed = 0
+        self._episode = 0
+        self._closed = False
+
+    def reset(self, seed=None, options=None):
+        """Starts an episode. `seed` is the env seed (the task's randomisation, the arm's reset
+        noise, distractor poses); None continues from the last one (+1, from 0). `options`:
+        {"episode": i} is the episode's index in an evaluation cell (the saturation jitter's
+        factor is drawn per episode)."""
+        self._check_open()
+        if seed is None:
+            seed = self._next_seed
+        if seed < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        self._next_seed = seed + 1
+        self._episode = int((options or {}).get("episode", 0))
+        obs = self._env.reset(int(seed), self._episode)
+        return obs, {"seed": seed, "elapsed_steps": 0}
+
+    def step(self, action):
+        """One control step. A wrong shape or a non-finite value is a ValueError naming it."""
+        self._check_open()
+        obs, reward, success, truncated, flags, dense = self._env.step(np.asarray(action))
+        info = json.loads(flags)
+        info["dense_reward"] = dense
+        info["elapsed_steps"] = self._env.elapsed_steps
+        return obs, float(reward), bool(success), bool(truncated), info
+
+    def render(self):
+        """The task's human camera (rgb_array, H x W x 3 uint8) under the env's condition."""
+        self._check_open()
+        return self._env.render()
+
+    def close(self):
+        self._env = None
+        self._closed = True
+
+    def _check_open(self):
+        if self._closed:
+            raise RuntimeError("the env is closed")
+
+
+def make(task, obs_mode="rgb", control_mode=None, num_envs=1, condition="clean", world=None,
+         egl_device="auto"):
+    """An environment of `task` ("PushCube", ...). obs_mode "rgb" (policy camera + state) or
+    "state" (no renderer); control_mode None = the task's default (pd_ee_delta_pos); condition
+    one of condition_names(); world a WorldConfig YAML file (default: the default world)."""
+    if num_envs != 1:
+        raise ValueError("num_envs: only 1 is supported (one Env per episode; a vectorised form "
+                         "is not built yet)")
+    return Env(task, obs_mode, control_mode, condition, world, egl_device)

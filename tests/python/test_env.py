@@ -1,0 +1,95 @@
+"""`import mtpbench`: the environments from Python behave as Gymnasium's env checker asks and
+step exactly as the CLI does.
+
+- spaces hold the observations reset and step return; the same seed gives the same rollout;
+- a NaN or wrongly shaped action is a ValueError naming the action; a bad task names the known;
+- one episode stepped from Python equals `mtpbench env --task --seed --actions --json`, bit for
+  bit (float32 of the CLI's doubles).
+Needs PYTHONPATH = the build's python/ folder and MTPBENCH = the binary (ctest sets both).
+"""
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import mtpbench
+
+BIN = os.environ.get("MTPBENCH", "mtpbench")
+
+
+def rollout(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    frames = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        frames.append(obs)
+    return frames
+
+
+def test_spaces_hold_the_observations_and_seeds_repeat():
+    env = mtpbench.make("PushCube", obs_mode="rgb")
+    assert env.action_space.shape == (4,) and env.action_space.dtype == np.float32
+    assert env.observation_space["rgb"].shape == (128, 128, 3)
+    rng = np.random.default_rng(0)
+    actions = [env.action_space.sample(rng) for _ in range(5)]
+    a = rollout(env, 3, actions)
+    for obs in a:
+        assert env.observation_space.contains(obs), {k: (v.shape, v.dtype) for k, v in obs.items()}
+    assert a[0]["rgb"].std() > 0  # a rendered scene
+    b = rollout(env, 3, actions)
+    for x, y in zip(a, b):
+        for k in x:
+            np.testing.assert_array_equal(x[k], y[k])
+    c = rollout(env, 4, actions)
+    assert not np.array_equal(a[0]["state"], c[0]["state"])  # another seed, another episode
+    assert env.render().ndim == 3
+    env.close()
+
+
+def test_step_returns_gymnasiums_tuple_and_truncates_at_the_limit():
+    env = mtpbench.make("PullCube", obs_mode="state")
+    assert "rgb" not in env.observation_space.keys()
+    obs, info = env.reset(seed=1)
+    assert info["seed"] == 1
+    for t in range(env.max_episode_steps):
+        obs, reward, terminated, truncated, info = env.step(np.zeros(4, np.float32))
+        assert 0.0 <= reward <= 1.0 and isinstance(terminated, bool)
+        assert info["elapsed_steps"] == t + 1 and "success" in info
+        assert truncated == (t + 1 == env.max_episode_steps)
+    # reset(seed=None) continues from the last seed
+    _, info = env.reset()
+    assert info["seed"] == 2
+
+
+def test_bad_input_is_a_value_error_naming_it():
+    env = mtpbench.make("PushCube", obs_mode="state")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="nan|NaN|finite"):
+        env.step(np.array([0.0, np.nan, 0.0, 1.0]))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match="known tasks"):
+        mtpbench.make("FlyCube")
+    with pytest.raises(ValueError, match="condition"):
+        mtpbench.make("PushCube", condition="purple_light")
+    with pytest.raises(ValueError, match="obs_mode"):
+        mtpbench.make("PushCube", obs_mode="depth")
+
+
+def test_an_episode_from_python_equals_the_cli(tmp_path):
+    rng = np.random.default_rng(7)
+    actions = rng.uniform(-1, 1, (12, 4))
+    path = tmp_path / "acts.csv"
+    path.write_text("\n".join(",".join(repr(float(v)) for v in a) for a in actions) + "\n")
+    out = subprocess.run([BIN, "env", "--task", "PushCube", "--seed", "5", "--actions", str(path),
+                          "--json"], capture_output=True, text=True, check=True,
+                         stdin=subprocess.DEVNULL).stdout
+    lines = [json.loads(line) for line in out.splitlines()]
+    assert len(lines) == 13
+    env = mtpbench.make("PushCube", obs_mode="state")
+    frames = rollout(env, 5, actions)
+    for cli, py in zip(lines, frames):
+        np.testing.assert_array_equal(np.float32(cli["qpos"]), py["qpos"])
+        np.testing.assert_array_equal(np.float32(cli["tcp_pose"]), py["tcp_pose"])
