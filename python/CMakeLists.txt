@@ -14,7 +14,7 @@ endif()
 set_target_properties(mtp_common mtp_sim mtp_render mtp_tasks
                       PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set(package_dir ${CMAKE_BINARY_DIR}/python/mtpbench)
-pybind11_add_module(mtpbench_core MODULE core.cc)
+pybind11_add_module(mtpbench_core MODULE NO_EXTRAS core.cc)  # NO_EXTRAS: no LTO, whose link warns
 set_target_properties(mtpbench_core PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_include_directories(mtpbench_core PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(mtpbench_core PRIVATE mtp_tasks mtp_render nlohmann_json::nlohmann_json)
