@@ -97,8 +97,7 @@ FolderLock::FolderLock(const std::string& dir, const std::string& what) {
     std::string holder = n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string();
     holder = holder.substr(0, holder.find_first_not_of("0123456789"));
     throw InputError(Msg(what, " '", dir, "' is in use by ",
-                         holder.empty() ? std::string("another process")
-                                        : Msg("process ", holder),
+                         holder.empty() ? std::string("another process") : Msg("process ", holder),
                          " (", path, "); wait for it to finish"));
   }
   const std::string pid = std::to_string(::getpid()) + "\n";

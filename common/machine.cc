@@ -71,8 +71,8 @@ void CheckThreads(long threads, const std::string& what) {
   const long cores = std::max(1u, std::thread::hardware_concurrency());
   if (threads < 0) throw InputError(Msg(what, " must be >= 0 (0 = the default), got ", threads));
   if (threads > kMaxThreadsPerCore * cores)
-    throw InputError(Msg(what, " ", threads, " is more than ", kMaxThreadsPerCore, " x this machine's ",
-                         cores, " cores"));
+    throw InputError(Msg(what, " ", threads, " is more than ", kMaxThreadsPerCore,
+                         " x this machine's ", cores, " cores"));
 }
 
 }  // namespace mtp

@@ -125,8 +125,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("task_names", &mtp::tasks::TaskNames, "the registered task names");
   m.def("condition_names", &mtp::tasks::ConditionNames, "the visual conditions");
   py::class_<PyEnv>(m, "Env")
-      .def(py::init<const std::string&, const std::string&, const std::string&,
-                    const std::string&, const std::string&, const std::string&>(),
+      .def(py::init<const std::string&, const std::string&, const std::string&, const std::string&,
+                    const std::string&, const std::string&>(),
            py::arg("task"), py::arg("obs_mode"), py::arg("control_mode"), py::arg("condition"),
            py::arg("world"), py::arg("egl_device"))
       .def("reset", &PyEnv::Reset, py::arg("seed"), py::arg("episode") = 0)

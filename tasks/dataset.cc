@@ -95,7 +95,6 @@ void WriteArray(hid_t parent, const std::string& name, hid_t file_type, hid_t me
     throw SystemError(Msg("HDF5: cannot write dataset '", name, "'"));
 }
 
-
 }  // namespace
 
 std::string DatasetH5Name(const std::string& control_mode) {

@@ -105,8 +105,8 @@ void RunEval(const EvalArgs& a) {
     });
     if (!a.no_progress) bar.Finish(Msg("success ", r.successes(), "/", r.episodes.size()));
     const std::string path = RecordPath(a, id);
-    eval::WriteJsonAtomic(path,
-                          eval::MakeRecord(id, config_yaml, {a.checkpoint, hash, meta.step}, a.settings, r));
+    eval::WriteJsonAtomic(
+        path, eval::MakeRecord(id, config_yaml, {a.checkpoint, hash, meta.step}, a.settings, r));
     std::printf("%s %s %s seed %llu: success %d/%d = %.3f (%.1f s, batch %d) -> %s\n",
                 a.task.c_str(), id.policy.c_str(), a.condition.c_str(),
                 static_cast<unsigned long long>(id.sampling_seed), r.successes(),

@@ -51,7 +51,8 @@ void AddFlowAccuracyCommand(CLI::App& app) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--stride", args->options.stride, "keep every stride-th step of a rollout")
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--seed", args->options.seed, "seed of the synthetic textures and the rollouts")->check(kSeedValue);
+  cmd->add_option("--seed", args->options.seed, "seed of the synthetic textures and the rollouts")
+      ->check(kSeedValue);
   cmd->add_flag("!--no-rollouts", args->options.rollouts,
                 "synthetic pairs only (no renderer needed)");
   cmd->add_option("--write-test-data", args->options.write_test_data,

@@ -199,7 +199,9 @@ void AddProfileCommand(CLI::App& app) {
   cmd->add_option("--condition", a->condition, "visual condition")->capture_default_str();
   cmd->add_option("--steps", a->steps, "control steps timed")->capture_default_str();
   cmd->add_option("--warmup", a->warmup, "control steps run before timing")->capture_default_str();
-  cmd->add_option("--seed", a->seed, "env seed of the first episode")->check(kSeedValue)->capture_default_str();
+  cmd->add_option("--seed", a->seed, "env seed of the first episode")
+      ->check(kSeedValue)
+      ->capture_default_str();
   cmd->add_option("--sampling-seed", a->sampling_seed, "policy noise seed")->capture_default_str();
   cmd->add_option("--threads", a->threads, "torch threads (0 = default)")->capture_default_str();
   cmd->add_option("--device", a->device, "cpu | cuda | cuda:N")->capture_default_str();

@@ -52,8 +52,11 @@ void RunRender(const RenderArgs& a) {
     throw InputError(Msg("--camera must be base or human, got '", a.camera, "'"));
   if (a.at_step < 0) throw InputError(Msg("--at-step must be >= 0, got ", a.at_step));
   const bool want_flow = !a.flow_gt.empty() || !a.flow_png.empty() || !a.flow_mask.empty();
-  for (const auto& [path, flag] : {std::pair{a.out, "--out"}, {a.depth, "--depth"}, {a.seg, "--seg"},
-                                   {a.flow_gt, "--flow-gt"}, {a.flow_png, "--flow-png"},
+  for (const auto& [path, flag] : {std::pair{a.out, "--out"},
+                                   {a.depth, "--depth"},
+                                   {a.seg, "--seg"},
+                                   {a.flow_gt, "--flow-gt"},
+                                   {a.flow_png, "--flow-png"},
                                    {a.flow_mask, "--flow-mask"}})
     if (!path.empty()) CheckOutputFile(path, Msg(flag, " '", path, "'"));
   RenderSession s(a.session);

@@ -12,9 +12,9 @@
 #include "bench/eval/gt_flow.h"
 #include "bench/eval/observation.h"
 #include "bench/eval/video.h"
-#include "common/machine.h"
 #include "common/config_fields.h"
 #include "common/error.h"
+#include "common/machine.h"
 #include "policy/policy.h"
 #include "policy/samplers.h"
 #include "tasks/env.h"
@@ -43,8 +43,8 @@ void EvalSettings::Validate() const {
         Msg("eval.episode_steps must be >= 0 (0 = 2 x the task's), got ", episode_steps));
   if (batch < 0) throw InputError(Msg("eval.batch must be >= 0 (0 = all episodes), got ", batch));
   if (episodes > kMaxEpisodes)
-    throw InputError(Msg("eval.episodes must be <= ", kMaxEpisodes, " (one record holds them all), got ",
-                         episodes));
+    throw InputError(Msg("eval.episodes must be <= ", kMaxEpisodes,
+                         " (one record holds them all), got ", episodes));
   if (batch > kMaxBatch)
     throw InputError(Msg("eval.batch must be <= ", kMaxBatch,
                          " (each batched episode holds its own world and frames), got ", batch));

@@ -31,8 +31,7 @@ std::string LongestPrefix(const std::string& s, const std::vector<std::string>& 
 bool ReadNumber(const std::string& s, size_t* pos, int* out) {
   const size_t start = *pos;
   long value = 0;
-  while (*pos < s.size() && std::isdigit(static_cast<unsigned char>(s[*pos])) &&
-         *pos - start < 9)
+  while (*pos < s.size() && std::isdigit(static_cast<unsigned char>(s[*pos])) && *pos - start < 9)
     value = value * 10 + (s[(*pos)++] - '0');
   *out = static_cast<int>(value);
   return *pos > start;

@@ -218,19 +218,17 @@ void FillVisionChecks(std::map<std::pair<std::string, std::string>, ResultsTable
 std::string WhyNotPlanned(const std::string& path, const CellIdentity& id,
                           const std::vector<CellIdentity>& planned) {
   const std::string name = fs::path(path).filename().string();
-  const auto it = std::find_if(planned.begin(), planned.end(), [&](const CellIdentity& p) {
-    return RecordFileName(p) == name;
-  });
+  const auto it = std::find_if(planned.begin(), planned.end(),
+                               [&](const CellIdentity& p) { return RecordFileName(p) == name; });
   if (it == planned.end()) return "its file name is not a cell of the plan";
   const auto same = [](const CellIdentity& a, const CellIdentity& b) {
-    return a.suite == b.suite && a.task == b.task && a.method == b.method &&
-           a.policy == b.policy && a.preset == b.preset && a.condition == b.condition &&
-           a.sampling_seed == b.sampling_seed;
+    return a.suite == b.suite && a.task == b.task && a.method == b.method && a.policy == b.policy &&
+           a.preset == b.preset && a.condition == b.condition && a.sampling_seed == b.sampling_seed;
   };
   if (!same(id, *it))
-    return Msg("its content is cell (suite '", id.suite, "', ", RecordFileName(id),
-               ", policy '", id.policy, "', preset '", id.preset, "'), not the planned (suite '",
-               it->suite, "', ", name, ", policy '", it->policy, "', preset '", it->preset, "')");
+    return Msg("its content is cell (suite '", id.suite, "', ", RecordFileName(id), ", policy '",
+               id.policy, "', preset '", id.preset, "'), not the planned (suite '", it->suite,
+               "', ", name, ", policy '", it->policy, "', preset '", it->preset, "')");
   return "";
 }
 

@@ -57,9 +57,9 @@ TEST_F(FilesTest, StaleTemporariesAreRemovedAndLiveOnesKept) {
   EXPECT_EQ(fs::path(TempPathFor(target)).filename().string(),
             ".r.json.tmp-" + std::to_string(::getpid()));
   Touch(fs::path(TempPathFor(target)).filename().string());  // this (running) process's
-  Touch(".r.json.tmp-4194300");                               // a PID above any live one here
-  Touch(".r.json.tmp-12x");                                   // not ours: no PID
-  Touch(".other.json.tmp-4194300");                           // another target's
+  Touch(".r.json.tmp-4194300");                              // a PID above any live one here
+  Touch(".r.json.tmp-12x");                                  // not ours: no PID
+  Touch(".other.json.tmp-4194300");                          // another target's
   EXPECT_EQ(RemoveStaleTemps(target), 1);
   EXPECT_TRUE(fs::exists(TempPathFor(target)));
   EXPECT_FALSE(fs::exists(Path(".r.json.tmp-4194300")));
