@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["Box", "Dict", "Env", "make", "task_names", "condition_names"]
+__all__ = ["Box", "Dict", "Env", "VectorEnv", "make", "task_names", "condition_names"]
 
 
 def task_names():
@@ -157,12 +157,86 @@ class Env:
             raise RuntimeError("the env is closed")
 
 
+class VectorEnv:
+    """`num_envs` environments of one task stepped in lockstep, as Gymnasium's SyncVectorEnv
+    (0.29) steps them: observations, rewards and flags stacked along a first axis of num_envs;
+    an environment whose episode ends is reset in the same step (autoreset): the returned
+    observation is its new episode's first, the last one is in info["final_observation"][i]
+    and its info in info["final_info"][i].
+
+    Seeds: reset(seed=s) starts environment i on env seed s + i (a list gives each its own);
+    an autoreset draws that environment's next seed, its last + num_envs, so no two episodes
+    of one run share a seed and a run is the same every time."""
+
+    def __init__(self, num_envs, task, obs_mode="rgb", control_mode=None, condition="clean",
+                 world=None, egl_device="auto"):
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        self.envs = [Env(task, obs_mode, control_mode, condition, world, egl_device)
+                     for _ in range(num_envs)]
+        self.num_envs = num_envs
+        self.single_observation_space = self.envs[0].observation_space
+        self.single_action_space = self.envs[0].action_space
+        a = self.single_action_space
+        self.action_space = Box(a.low.flat[0], a.high.flat[0], (num_envs, *a.shape), a.dtype)
+        self.observation_space = Dict({
+            k: Box(s.low.flat[0], s.high.flat[0], (num_envs, *s.shape), s.dtype)
+            for k, s in self.single_observation_space.spaces.items()})
+        self._seeds = [0] * num_envs
+
+    def reset(self, seed=None, options=None):
+        if seed is None:
+            seeds = [s + self.num_envs for s in self._seeds]
+        elif isinstance(seed, (list, tuple)):
+            if len(seed) != self.num_envs:
+                raise ValueError(f"seed: {len(seed)} seeds for {self.num_envs} envs")
+            seeds = list(seed)
+        else:
+            seeds = [seed + i for i in range(self.num_envs)]
+        obs = []
+        for i, (env, s) in enumerate(zip(self.envs, seeds)):
+            obs.append(env.reset(seed=s, options=options)[0])
+            self._seeds[i] = s
+        return _stack(obs), {"seed": np.array(seeds)}
+
+    def step(self, actions):
+        actions = np.asarray(actions)
+        if actions.shape != self.action_space.shape:
+            raise ValueError(f"actions have shape {actions.shape}, "
+                             f"expected {self.action_space.shape}")
+        obs, rewards, terms, truncs = [], [], [], []
+        final_obs = [None] * self.num_envs
+        final_info = [None] * self.num_envs
+        for i, env in enumerate(self.envs):
+            o, r, term, trunc, info = env.step(actions[i])
+            if term or trunc:
+                final_obs[i], final_info[i] = o, info
+                self._seeds[i] += self.num_envs
+                o = env.reset(seed=self._seeds[i])[0]
+            obs.append(o)
+            rewards.append(r)
+            terms.append(term)
+            truncs.append(trunc)
+        info = {"final_observation": np.array(final_obs, dtype=object),
+                "final_info": np.array(final_info, dtype=object),
+                "_final_observation": np.array([f is not None for f in final_obs])}
+        return (_stack(obs), np.array(rewards), np.array(terms), np.array(truncs), info)
+
+    def close(self):
+        for env in self.envs:
+            env.close()
+
+
+def _stack(observations):
+    return {k: np.stack([o[k] for o in observations]) for k in observations[0]}
+
+
 def make(task, obs_mode="rgb", control_mode=None, num_envs=1, condition="clean", world=None,
          egl_device="auto"):
-    """An environment of `task` ("PushCube", ...). obs_mode "rgb" (policy camera + state) or
-    "state" (no renderer); control_mode None = the task's default (pd_ee_delta_pos); condition
-    one of condition_names(); world a WorldConfig YAML file (default: the default world)."""
+    """An environment of `task` ("PushCube", ...); with num_envs > 1 a VectorEnv of them.
+    obs_mode "rgb" (policy camera + state) or "state" (no renderer); control_mode None = the
+    task's default (pd_ee_delta_pos); condition one of condition_names(); world a WorldConfig
+    YAML file (default: the default world)."""
     if num_envs != 1:
-        raise ValueError("num_envs: only 1 is supported (one Env per episode; a vectorised form "
-                         "is not built yet)")
+        return VectorEnv(num_envs, task, obs_mode, control_mode, condition, world, egl_device)
     return Env(task, obs_mode, control_mode, condition, world, egl_device)

@@ -93,3 +93,25 @@ def test_an_episode_from_python_equals_the_cli(tmp_path):
     for cli, py in zip(lines, frames):
         np.testing.assert_array_equal(np.float32(cli["qpos"]), py["qpos"])
         np.testing.assert_array_equal(np.float32(cli["tcp_pose"]), py["tcp_pose"])
+
+
+def test_vector_envs_stack_seed_apart_and_autoreset():
+    venv = mtpbench.make("PushCube", obs_mode="state", num_envs=3)
+    assert venv.action_space.shape == (3, 4)
+    obs, info = venv.reset(seed=10)
+    assert obs["state"].shape == (3, 25) and list(info["seed"]) == [10, 11, 12]
+    single = mtpbench.make("PushCube", obs_mode="state")
+    for i in range(3):  # sub-env i runs env seed 10 + i, as a single env does
+        np.testing.assert_array_equal(obs["state"][i], single.reset(seed=10 + i)[0]["state"])
+    zeros = np.zeros((3, 4), np.float32)
+    for _ in range(single.max_episode_steps - 1):
+        obs, rewards, terms, truncs, info = venv.step(zeros)
+        assert not truncs.any()
+    obs, rewards, terms, truncs, info = venv.step(zeros)  # the step limit: all truncate
+    assert truncs.all() and info["_final_observation"].all()
+    for i in range(3):  # the returned observation is the next episode's (seed + num_envs)
+        np.testing.assert_array_equal(obs["state"][i], single.reset(seed=13 + i)[0]["state"])
+        assert info["final_observation"][i]["state"].shape == (25,)
+        assert info["final_info"][i]["elapsed_steps"] == single.max_episode_steps
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros((2, 4)))
