@@ -26,7 +26,8 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["Box", "Dict", "Env", "VectorEnv", "make", "task_names", "condition_names"]
+__all__ = ["Box", "Dict", "Env", "VectorEnv", "evaluate", "make", "task_names",
+           "condition_names"]
 
 
 def task_names():
@@ -225,6 +226,45 @@ class VectorEnv:
     def close(self):
         for env in self.envs:
             env.close()
+
+
+def evaluate(policy_fn, task, condition="clean", episodes=50, first_env_seed=10000,
+             episode_steps=0, obs_mode="rgb", control_mode=None, world=None, egl_device="auto"):
+    """Rolls `policy_fn` out as an evaluation cell of `mtpbench eval` / a suite does: episode i
+    on env seed first_env_seed + i (demonstrations use seeds below 10000), every episode run for
+    episode_steps control steps (0: twice the task's limit, the suite default) whether or not it
+    succeeds. `policy_fn(obs) -> action` is called once per step with the observation dict; if it
+    has a `reset()` method, that is called at the start of every episode.
+
+    Returns {"successes", "success_rate", "episodes": [{index, env_seed, success_once,
+    first_success_step, success_at_end, normalized_return, steps}]}, the fields of a record's
+    episodes (success_once: success at any step; normalized_return: the mean normalised reward
+    over the steps)."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    if first_env_seed < 0:
+        raise ValueError(f"first_env_seed must be >= 0, got {first_env_seed}")
+    env = Env(task, obs_mode, control_mode, condition, world, egl_device)
+    steps = episode_steps if episode_steps > 0 else 2 * env.max_episode_steps
+    out = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=first_env_seed + i, options={"episode": i})
+        if hasattr(policy_fn, "reset"):
+            policy_fn.reset()
+        e = {"index": i, "env_seed": first_env_seed + i, "success_once": False,
+             "first_success_step": -1, "success_at_end": False, "normalized_return": 0.0,
+             "steps": steps}
+        for t in range(steps):
+            obs, reward, success, _, _ = env.step(policy_fn(obs))
+            e["normalized_return"] += reward
+            if success and not e["success_once"]:
+                e["success_once"], e["first_success_step"] = True, t + 1
+            e["success_at_end"] = success
+        e["normalized_return"] /= steps
+        out.append(e)
+    env.close()
+    successes = sum(e["success_once"] for e in out)
+    return {"successes": successes, "success_rate": successes / episodes, "episodes": out}
 
 
 def _stack(observations):

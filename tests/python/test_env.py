@@ -115,3 +115,29 @@ def test_vector_envs_stack_seed_apart_and_autoreset():
         assert info["final_info"][i]["elapsed_steps"] == single.max_episode_steps
     with pytest.raises(ValueError, match="shape"):
         venv.step(np.zeros((2, 4)))
+
+
+class StillWithGripperClosed:
+    """A policy of one fixed action that counts the episodes it was reset for."""
+
+    def __init__(self):
+        self.resets = 0
+
+    def reset(self):
+        self.resets += 1
+
+    def __call__(self, obs):
+        return np.array([0.0, 0.0, 0.0, -1.0], np.float32)
+
+
+def test_evaluate_runs_a_cell_of_the_cli_runner():
+    policy = StillWithGripperClosed()
+    a = mtpbench.evaluate(policy, "PushCube", episodes=3, episode_steps=4, obs_mode="state")
+    assert policy.resets == 3
+    assert [e["env_seed"] for e in a["episodes"]] == [10000, 10001, 10002]
+    assert all(e["steps"] == 4 and 0.0 <= e["normalized_return"] <= 1.0 for e in a["episodes"])
+    assert a["success_rate"] == a["successes"] / 3
+    b = mtpbench.evaluate(policy, "PushCube", episodes=3, episode_steps=4, obs_mode="state")
+    assert a == b  # deterministic
+    with pytest.raises(ValueError, match="episodes"):
+        mtpbench.evaluate(policy, "PushCube", episodes=0)
