@@ -26,8 +26,13 @@ YAML::Node LoadYamlFile(const std::string& path) {
 void RejectUnknownKeys(const YAML::Node& node, const std::string& where,
                        const std::set<std::string>& known) {
   if (!node || !node.IsMap()) return;
+  std::set<std::string> seen;
   for (const auto& kv : node) {
     const auto key = kv.first.as<std::string>();
+    // YAML leaves a repeated key to the reader; ours would silently keep one of the values.
+    if (!seen.insert(key).second)
+      throw InputError(Msg("config key '", where.empty() ? key : where + "." + key,
+                           "' is given twice"));
     if (!known.count(key)) {
       throw InputError(
           Msg("unknown config key '", where.empty() ? key : where + "." + key,

@@ -169,6 +169,12 @@ void ValidateSuite(Suite* s) {
                            "' (known: ", JoinNames(presets), ")"));
     if (!std::isfinite(m.figure_x))
       throw InputError(Msg("methods[", i, "].figure_x: must be a finite number"));
+    if (s->iterations > 0 && !m.overrides_yaml.empty()) {
+      const YAML::Node o = YAML::Load(m.overrides_yaml);
+      if (o.IsMap() && o["train"] && o["train"].IsMap() && o["train"]["iterations"])
+        throw InputError(Msg("methods[", i, "].overrides.train.iterations: the suite's ",
+                             "iterations: ", s->iterations, " would replace it; give one of them"));
+    }
     if (m.name.empty()) m.name = m.policy;
     if (!names.insert(m.name).second)
       throw InputError(Msg("methods[", i, "].name: '", m.name, "' is used twice"));

@@ -128,6 +128,7 @@ done <<'EOF'
 2       conditions        conditions        '[clean, clean]'
 2       world             world             precious/results
 2       figure_x          method.figure_x   .nan
+2       iterations        method.overrides  '{train: {iterations: -1}}'
 EOF
 
 # ---- suite / run: the command line, and a suite file that is a folder ----

@@ -46,6 +46,15 @@ TEST(ConfigTest, UnknownKeyIsRejectedAndListsKnownKeys) {
   EXPECT_NO_THROW(RejectUnknownKeys(YAML::Load("lr: 1\n"), "train", {"lr"}));
 }
 
+TEST(ConfigTest, ARepeatedKeyIsRejected) {
+  try {
+    RejectUnknownKeys(YAML::Load("lr: 1\nepisodes: 3\nepisodes: 4\n"), "eval", {"lr", "episodes"});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "config key 'eval.episodes' is given twice");
+  }
+}
+
 TEST(ConfigTest, RequireNamesFieldWhatAndValue) {
   try {
     Require(false, "train.batch_size", "> 0", -3);
