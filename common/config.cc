@@ -31,8 +31,8 @@ void RejectUnknownKeys(const YAML::Node& node, const std::string& where,
     const auto key = kv.first.as<std::string>();
     // YAML leaves a repeated key to the reader; ours would silently keep one of the values.
     if (!seen.insert(key).second)
-      throw InputError(Msg("config key '", where.empty() ? key : where + "." + key,
-                           "' is given twice"));
+      throw InputError(
+          Msg("config key '", where.empty() ? key : where + "." + key, "' is given twice"));
     if (!known.count(key)) {
       throw InputError(
           Msg("unknown config key '", where.empty() ? key : where + "." + key,
