@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -65,6 +66,13 @@ bool KeepLargeAllocationsInHeap() {
   const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
   const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
   return mmap_ok && trim_ok;
+}
+
+long AvailableMemoryMb() {
+  std::ifstream in("/proc/meminfo");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("MemAvailable:", 0) == 0) return std::atol(line.c_str() + 13) / 1024;
+  return 0;
 }
 
 void CheckThreads(long threads, const std::string& what) {

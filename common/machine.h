@@ -35,6 +35,9 @@ std::string LoadedBlas();
 // if glibc refused a setting (the process then runs with glibc's defaults).
 bool KeepLargeAllocationsInHeap();
 
+// The memory this machine has available now (MemAvailable of /proc/meminfo), in MB; 0 if unknown.
+long AvailableMemoryMb();
+
 // The most threads a run may ask for per core of this machine: beyond it every thread waits for
 // a core (a 1 s job measured 143 s at 1000 threads on 2 cores).
 inline constexpr int kMaxThreadsPerCore = 4;

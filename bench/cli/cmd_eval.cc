@@ -52,6 +52,7 @@ void RunEval(const EvalArgs& a) {
   ec.condition = a.condition;
   ec.Validate();
   a.settings.Validate();
+  eval::CheckBatchMemory(a.settings, a.condition);
   if (a.seeds.empty()) throw InputError("--seeds: give at least one sampling seed");
   for (size_t i = 0; i < a.seeds.size(); ++i) {
     if (a.seeds[i] < 0) throw InputError(Msg("--seeds: ", a.seeds[i], " is negative"));

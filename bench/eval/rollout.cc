@@ -81,9 +81,22 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 
 }  // namespace
 
+void CheckBatchMemory(const EvalSettings& settings, const std::string& condition,
+                      long available_mb) {
+  const int batch = ResolvedBatch(settings);
+  const double per_env_mb = condition == "static_distractors" ? 14.0 : 7.0;
+  const double need_mb = 350.0 + batch * per_env_mb;
+  if (available_mb > 0 && need_mb > available_mb)
+    throw InputError(Msg("eval.batch ", batch, " under ", condition, " needs about ",
+                         static_cast<long>(need_mb), " MB (", per_env_mb,
+                         " MB per environment), this machine has ", available_mb,
+                         " MB available: lower the batch"));
+}
+
 CellResult RunCell(policy::Policy& policy, const CellSpec& cell, const EvalSettings& settings,
                    const VideoOptions& video, const CellProgress& progress) {
   settings.Validate();
+  CheckBatchMemory(settings, cell.condition);
   tasks::EnvConfig env_config;
   env_config.task = cell.task;
   env_config.condition = cell.condition;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "common/machine.h"
+
 namespace mtp {
 class ConfigFields;
 }
@@ -49,6 +51,13 @@ inline constexpr int kMaxBatch = 1000;
 // The environments a cell of `settings` steps in lockstep: `batch` if > 0, else every episode
 // up to kMaxDefaultBatch; never more than `episodes`.
 int ResolvedBatch(const EvalSettings& settings);
+
+// What a cell of `settings` under `condition` needs in memory: the process (~350 MB: libtorch,
+// the policy) plus every environment of its batch (measured, FP cpu on PushCube: 7 MB each, 14
+// MB under static_distractors, whose environments each hold a renderer). InputError with the
+// estimate when it exceeds `available_mb` (default: what this machine has available now).
+void CheckBatchMemory(const EvalSettings& settings, const std::string& condition,
+                      long available_mb = AvailableMemoryMb());
 
 // One episode's outcome. "Normalised return" is the mean over the episode's steps of the task's
 // normalized_reward (dense reward / max reward), so it lies in [0, 1] whatever the length.

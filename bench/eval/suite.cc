@@ -199,6 +199,7 @@ void ValidateSuite(Suite* s) {
   if (s->iterations < 0) throw InputError(Msg("iterations: must be >= 0, got ", s->iterations));
   if (s->train_seed < 0) throw InputError(Msg("train_seed: must be >= 0, got ", s->train_seed));
   s->Settings().Validate();
+  for (const auto& c : s->conditions) CheckBatchMemory(s->Settings(), c);
   for (int e : s->video_episodes)
     if (e < 0 || e >= s->episodes)
       throw InputError(Msg("video_episodes: ", e, " is outside 0..", s->episodes - 1));

@@ -232,6 +232,21 @@ TEST(GtFlow, SuppliedEveryStepForPoliciesThatNeedIt) {
   EXPECT_GT(probe.max_flow[5], 0.5);  // the arm moves several pixels per step
 }
 
+TEST(CheckBatchMemory, RefusesABatchBeyondTheAvailableMemoryWithTheEstimate) {
+  EvalSettings s;
+  s.episodes = 1000;
+  s.batch = 1000;
+  EXPECT_NO_THROW(CheckBatchMemory(s, "clean", 8000));  // 350 + 1000 x 7 MB
+  try {
+    CheckBatchMemory(s, "static_distractors", 8000);  // 350 + 1000 x 14 MB
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs about 14350 MB"), std::string::npos) << e.what();
+  }
+  s.batch = 0;  // the default batch stays bounded: 100 environments
+  EXPECT_NO_THROW(CheckBatchMemory(s, "static_distractors", 2000));
+}
+
 TEST(EpisodeNoiseSeed, DependsOnBothInputs) {
   EXPECT_NE(EpisodeNoiseSeed(22, 0), EpisodeNoiseSeed(22, 1));
   EXPECT_NE(EpisodeNoiseSeed(22, 0), EpisodeNoiseSeed(42, 0));
