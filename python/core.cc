@@ -69,7 +69,6 @@ class PyEnv {
   }
 
   py::dict Reset(std::uint64_t seed, int episode) {
-    episode_ = episode;
     return ObservationDict(env_->Reset(seed, episode));
   }
 
@@ -103,7 +102,6 @@ class PyEnv {
  private:
   std::unique_ptr<sim::Renderer> renderer_;  // declared first: outlives the env
   std::unique_ptr<tasks::Env> env_;
-  int episode_ = 0;
 };
 
 }  // namespace

@@ -247,12 +247,12 @@ std::string DemosDir(const std::string& store_dir, const std::string& task, int 
 
 namespace {
 
-// A stored config's identity as the planned one is compared with: training fills the
-// dimensions in from the data, so a planned 0 ("from the data") matches any stored value.
-std::string AsPlanned(policy::PolicyConfig stored, const policy::PolicyConfig& planned) {
+// A stored config as the planned one is compared with: training fills the dimensions in from
+// the data, so a planned 0 ("from the data") matches any stored value.
+policy::PolicyConfig AsPlanned(policy::PolicyConfig stored, const policy::PolicyConfig& planned) {
   if (planned.action_dim == 0) stored.action_dim = 0;
   if (planned.state_dim == 0) stored.state_dim = 0;
-  return policy::IdentityText(stored);
+  return stored;
 }
 
 }  // namespace
@@ -284,7 +284,8 @@ std::string CheckpointPath(const std::string& store_dir, const Suite& suite,
       // Empty (cut short while written): it would read as all defaults, not as its training.
       if (text.str().empty()) continue;
       const policy::PolicyConfig stored = policy::ReadStoredConfig(text.str(), sidecar);
-      if (AsPlanned(stored, config) == identity) same.push_back(it->path().string());
+      if (policy::IdentityText(AsPlanned(stored, config)) == identity)
+        same.push_back(it->path().string());
     } catch (const InputError& e) {
       spdlog::warn("ignoring checkpoint '{}': {}", it->path().string(), e.what());
     }
@@ -459,10 +460,8 @@ struct SuiteLocks {
 // naming the first differing key) and not beyond the planned iterations. Returns its step.
 int64_t CheckedStoredSteps(const std::string& ckpt, const policy::PolicyConfig& want) {
   const policy::CheckpointMeta meta = policy::ReadCheckpointMeta(ckpt);
-  if (AsPlanned(meta.config, want) != policy::IdentityText(want)) {
-    policy::PolicyConfig stored = meta.config;
-    stored.action_dim = want.action_dim ? stored.action_dim : 0;
-    stored.state_dim = want.state_dim ? stored.state_dim : 0;
+  const policy::PolicyConfig stored = AsPlanned(meta.config, want);
+  if (policy::IdentityText(stored) != policy::IdentityText(want)) {
     policy::CheckConfigCompatible(stored, want, ckpt);  // names the key where it can
     throw InputError(Msg("checkpoint '", ckpt, "' was trained with another config than its name ",
                          "says (move it out of the store)"));
