@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "common/config.h"
 #include "common/config_fields.h"
@@ -57,6 +58,8 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(train.beta1 >= 0.0 && train.beta1 < 1.0, "train.beta1", "in [0, 1)", train.beta1);
   Require(train.beta2 >= 0.0 && train.beta2 < 1.0, "train.beta2", "in [0, 1)", train.beta2);
   Require(train.weight_decay >= 0.0, "train.weight_decay", ">= 0", train.weight_decay);
+  Require(train.autocast == "off" || train.autocast == "bf16", "train.autocast", "off or bf16",
+          train.autocast);
   Require(train.state_noise >= 0.0 && std::isfinite(train.state_noise), "train.state_noise", ">= 0",
           train.state_noise);
   Require(train.warmup_steps >= 0, "train.warmup_steps", ">= 0", train.warmup_steps);
@@ -143,6 +146,7 @@ void TrainConfig::Describe(ConfigFields* f) {
   f->Add("seed", &seed);
   f->Add("num_threads", &num_threads);
   f->Add("channels_last", &channels_last);
+  f->Add("autocast", &autocast);
   f->Add("state_noise", &state_noise);
 }
 
@@ -225,9 +229,18 @@ bool InIdentity(const PolicyConfig& config, const std::string& key) {
 }
 }  // namespace
 
+// Keys added after checkpoints were stored, at the value their absence means: left out of the
+// identity at that value, so the checkpoints made before them keep their names.
+const std::map<std::string, std::string>& AddedLaterKeys() {
+  static const std::map<std::string, std::string> kKeys = {{"train.autocast", "off"}};
+  return kKeys;
+}
+
 std::string IdentityText(const PolicyConfig& config) {
   std::string text;
   for (const auto& [key, value] : FlattenConfig(config)) {
+    const auto added = AddedLaterKeys().find(key);
+    if (added != AddedLaterKeys().end() && added->second == value) continue;
     if (InIdentity(config, key)) text += key + ": " + value + "\n";
   }
   return text;

@@ -118,6 +118,9 @@ struct TrainConfig {
   std::uint64_t seed = 42;
   int num_threads = 0;         // torch intra-op threads; 0 = all cores
   bool channels_last = false;  // NHWC images and conv weights for the encoder
+  // "off", or "bf16": the loss's forward under bf16 autocast (convolutions and matrix products in
+  // bf16, master weights, gradients and optimiser in fp32; docs/policy.md "Training throughput").
+  std::string autocast = "off";
   // Standard deviation of the Gaussian noise added to every training state, in normalised units
   // (0 = none): blurs what identifies an episode from its state alone.
   double state_noise = 0.0;

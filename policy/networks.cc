@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "policy/op_profile.h"
 
 namespace mtp::policy {
 namespace nn = torch::nn;
@@ -40,11 +41,19 @@ torch::Tensor SpatialSoftmaxImpl::forward(const torch::Tensor& features) {
   return torch::stack({ex, ey}, -1).reshape({n, 2 * k});
 }
 
+torch::Tensor GroupNormF32Impl::forward(const torch::Tensor& x) {
+  return nn::GroupNormImpl::forward(x.scalar_type() == at::kFloat ? x : x.to(at::kFloat));
+}
+
+torch::Tensor LayerNormF32Impl::forward(const torch::Tensor& x) {
+  return nn::LayerNormImpl::forward(x.scalar_type() == at::kFloat ? x : x.to(at::kFloat));
+}
+
 namespace {
 
-nn::GroupNorm GroupNorm16(int channels) {
+GroupNormF32 GroupNorm16(int channels) {
   // every BatchNorm becomes GroupNorm with channels/16 groups.
-  return nn::GroupNorm(nn::GroupNormOptions(std::max(1, channels / 16), channels));
+  return GroupNormF32(nn::GroupNormOptions(std::max(1, channels / 16), channels));
 }
 
 nn::Conv2d Conv(int in, int out, int kernel, int stride, int padding) {
@@ -73,7 +82,7 @@ class BasicBlockImpl : public nn::Module {
 
  private:
   nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, down_conv_{nullptr};
-  nn::GroupNorm norm1_{nullptr}, norm2_{nullptr}, down_norm_{nullptr};
+  GroupNormF32 norm1_{nullptr}, norm2_{nullptr}, down_norm_{nullptr};
 };
 TORCH_MODULE(BasicBlock);
 
@@ -143,7 +152,10 @@ void ImageEncoderImpl::SetChannelsLast(bool on) {
 // Conditional U-Net.
 
 namespace {
-torch::Tensor Mish(const torch::Tensor& x) { return torch::mish(x); }
+// In fp32 whatever the input (libtorch 1.13 has no bf16 CPU Mish; see GroupNormF32).
+torch::Tensor Mish(const torch::Tensor& x) {
+  return torch::mish(x.scalar_type() == at::kFloat ? x : x.to(at::kFloat));
+}
 }  // namespace
 
 Conv1dBlockImpl::Conv1dBlockImpl(int in_channels, int out_channels, int kernel_size, int n_groups) {
@@ -151,7 +163,7 @@ Conv1dBlockImpl::Conv1dBlockImpl(int in_channels, int out_channels, int kernel_s
       "conv",
       nn::Conv1d(
           nn::Conv1dOptions(in_channels, out_channels, kernel_size).padding(kernel_size / 2)));
-  norm_ = register_module("norm", nn::GroupNorm(nn::GroupNormOptions(n_groups, out_channels)));
+  norm_ = register_module("norm", GroupNormF32(nn::GroupNormOptions(n_groups, out_channels)));
 }
 
 torch::Tensor Conv1dBlockImpl::forward(const torch::Tensor& x) {
@@ -267,6 +279,7 @@ torch::Tensor ConditionalUnet1DImpl::Body(const torch::Tensor& sample, Block&& b
 
 torch::Tensor ConditionalUnet1DImpl::forward(const torch::Tensor& sample, const torch::Tensor& time,
                                              const torch::Tensor& global_cond) {
+  MTP_STAGE("unet");
   auto cond = torch::cat({TimeEmbedding(time, sample), global_cond}, 1);
   return Body(sample,
               [&](size_t i, const torch::Tensor& x) { return film_blocks_[i]->forward(x, cond); });
@@ -310,6 +323,7 @@ ObsUnetNetImpl::ObsUnetNetImpl(const PolicyConfig& config) {
 }
 
 torch::Tensor ObsUnetNetImpl::EncodeObs(const torch::Tensor& images, const torch::Tensor& state) {
+  MTP_STAGE("spatial_encoder");
   const int64_t b = images.size(0), n = images.size(1);
   auto feats = encoder_->forward(images.flatten(0, 1)).reshape({b, n, -1});
   return torch::cat({feats, state}, -1).reshape({b, -1});

@@ -59,6 +59,23 @@ class ImageEncoderImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ImageEncoder);
 
+// GroupNorm computed in fp32 whatever its input's type: libtorch 1.13 has no bf16 CPU kernel for
+// it, so under bf16 autocast (train.precision: bf16) its input is cast up; fp32 input is as is.
+class GroupNormF32Impl : public torch::nn::GroupNormImpl {
+ public:
+  using torch::nn::GroupNormImpl::GroupNormImpl;
+  torch::Tensor forward(const torch::Tensor& x);
+};
+TORCH_MODULE(GroupNormF32);
+
+// LayerNorm the same way (libtorch 1.13's CPU kernel takes no bf16 input beside fp32 weights).
+class LayerNormF32Impl : public torch::nn::LayerNormImpl {
+ public:
+  using torch::nn::LayerNormImpl::LayerNormImpl;
+  torch::Tensor forward(const torch::Tensor& x);
+};
+TORCH_MODULE(LayerNormF32);
+
 // Conv1d(k, padding k/2) -> GroupNorm(n_groups) -> Mish.
 class Conv1dBlockImpl : public torch::nn::Module {
  public:
@@ -67,7 +84,7 @@ class Conv1dBlockImpl : public torch::nn::Module {
 
  private:
   torch::nn::Conv1d conv_{nullptr};
-  torch::nn::GroupNorm norm_{nullptr};
+  GroupNormF32 norm_{nullptr};
 };
 TORCH_MODULE(Conv1dBlock);
 

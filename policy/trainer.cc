@@ -1,6 +1,7 @@
 #include "policy/trainer.h"
 
 #include <ATen/Parallel.h>
+#include <ATen/autocast_mode.h>
 #include <torch/autograd.h>
 #include <torch/cuda.h>
 #include <torch/optim/adamw.h>
@@ -17,11 +18,41 @@
 #include "common/progress.h"
 #include "policy/checkpoint.h"
 #include "policy/data.h"
+#include "policy/op_profile.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
 
 namespace mtp::policy {
 namespace {
+
+// bf16 autocast on `device` while it lives, when `on` (the weight casts it cached dropped after).
+class BfloatAutocast {
+ public:
+  BfloatAutocast(bool on, const at::Device& device) : on_(on), cuda_(device.is_cuda()) {
+    if (!on_) return;
+    if (cuda_) {
+      at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
+      at::autocast::set_enabled(true);
+    } else {
+      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+      at::autocast::set_cpu_enabled(true);
+    }
+  }
+  ~BfloatAutocast() {
+    if (!on_) return;
+    if (cuda_) {
+      at::autocast::set_enabled(false);
+    } else {
+      at::autocast::set_cpu_enabled(false);
+    }
+    at::autocast::clear_cache();
+  }
+  BfloatAutocast(const BfloatAutocast&) = delete;
+  BfloatAutocast& operator=(const BfloatAutocast&) = delete;
+
+ private:
+  bool on_, cuda_;
+};
 
 at::Device ParseDevice(const std::string& name) {
   at::Device device(at::kCPU);
@@ -109,11 +140,15 @@ torch::optim::Optimizer& TrainingStep::optimizer() { return *optimizer_; }
 TrainingStep::Result TrainingStep::Run(Batch batch, int64_t step, at::Generator& gen) {
   Result r;
   auto t = Clock::now();
-  if (train_.state_noise > 0.0)
+  if (train_.state_noise > 0.0) {
+    MTP_STAGE("state_noise");
     AddStateNoise(policy_->normalizer(), train_.state_noise, train_.seed, step, &batch.state);
+  }
   policy_->network().train();
   LossOutput out;
   try {
+    MTP_STAGE("inputs_and_loss");  // what the policy's own stages leave: casts, noise, the loss
+    BfloatAutocast autocast(train_.autocast == "bf16", policy_->device());
     out = policy_->ComputeLoss(batch, gen);
   } catch (const InputError& e) {
     throw InputError(Msg("step ", step, ": ", e.what()));
@@ -131,6 +166,7 @@ TrainingStep::Result TrainingStep::Run(Batch batch, int64_t step, at::Generator&
   t = Clock::now();
   torch::NoGradGuard no_grad;
   if (train_.grad_clip_norm > 0.0) {
+    MTP_STAGE("grad_clip");
     // torch::nn::utils::clip_grad_norm_ on the one buffer: scale by max / (norm + 1e-6) if < 1.
     r.grad_norm = flat_.grads.norm().item<double>();
     const double coef = train_.grad_clip_norm / (r.grad_norm + 1e-6);
@@ -139,11 +175,17 @@ TrainingStep::Result TrainingStep::Run(Batch batch, int64_t step, at::Generator&
   r.lr = LearningRate(train_, step);
   for (auto& group : optimizer_->param_groups())
     static_cast<torch::optim::AdamWOptions&>(group.options()).lr(r.lr);
-  optimizer_->step();
+  {
+    MTP_STAGE("optimizer");
+    optimizer_->step();
+  }
   stages_.optimizer += Since(t);
   t = Clock::now();
   const double decay = EmaDecay(train_, step);
-  ema_flat_.values.mul_(decay).add_(flat_.values, 1.0 - decay);
+  {
+    MTP_STAGE("ema");
+    ema_flat_.values.mul_(decay).add_(flat_.values, 1.0 - decay);
+  }
   stages_.ema += Since(t);
   return r;
 }

@@ -6,6 +6,8 @@
 //   mtpbench profile --checkpoint runs/mtp.ckpt --task PushCube [--steps 100] [--condition C]
 //       [--trace trace.json]
 //   mtpbench profile --policy mtp --preset quick --task PushCube     # fresh weights
+//   mtpbench profile --train --policy fp --preset cpu --task PushCube [--demos D.h5]
+//       # a training step's time, FLOPs and GFLOP/s per stage (bench/cli/profile_train.cc)
 #include <ATen/Parallel.h>
 #include <spdlog/spdlog.h>
 
@@ -16,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/cli/commands.h"
+#include "bench/cli/profile_train.h"
 #include "bench/eval/observation.h"
 #include "common/error.h"
 #include "common/files.h"
@@ -41,6 +44,9 @@ struct ProfileArgs {
   uint64_t seed = 10000;
   uint64_t sampling_seed = 42;
   int threads = 0;  // torch intra-op threads; 0 = leave the default
+  bool train = false, by_shape = false;
+  std::string demos;   // --train: batches from this dataset
+  std::string config;  // --train: YAML overrides of the preset
 };
 
 double Percentile(std::vector<double> v, double q) {
@@ -206,7 +212,35 @@ void AddProfileCommand(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "torch threads (0 = default)")->capture_default_str();
   cmd->add_option("--device", a->device, "cpu | cuda | cuda:N")->capture_default_str();
   cmd->add_option("--trace", a->trace, "write a Chrome trace-event JSON here");
-  cmd->callback([a] { RunProfile(*a); });
+  cmd->add_flag("--train", a->train,
+                "profile a training step instead: time, FLOPs and GFLOP/s per stage and pass");
+  cmd->add_option("--demos", a->demos, "with --train: batches from this dataset (.h5)")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--by-shape", a->by_shape,
+                "with --train: list convolutions and matrix products per argument shapes");
+  cmd->add_option("--config", a->config, "with --train: YAML overrides of the preset")
+      ->check(CLI::ExistingFile);
+  cmd->callback([a, steps = cmd->get_option("--steps"), warmup = cmd->get_option("--warmup")] {
+    if (!a->train) {
+      if (!a->demos.empty() || !a->config.empty() || a->by_shape)
+        throw InputError("--demos, --config and --by-shape need --train");
+      RunProfile(*a);
+      return;
+    }
+    if (!a->checkpoint.empty())
+      throw InputError("profile --train takes --policy, not --checkpoint");
+    TrainProfileArgs t;
+    t.policy = a->policy;
+    t.preset = a->preset;
+    t.task = a->task;
+    t.demos = a->demos;
+    t.config_file = a->config;
+    t.by_shape = a->by_shape;
+    t.threads = a->threads;
+    if (steps->count() > 0) t.steps = a->steps;
+    if (warmup->count() > 0) t.warmup = a->warmup;
+    RunTrainProfile(t);
+  });
 }
 
 }  // namespace mtp::cli

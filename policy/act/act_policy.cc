@@ -8,6 +8,7 @@
 #include "common/config.h"
 #include "common/error.h"
 #include "policy/inference_guard.h"
+#include "policy/op_profile.h"
 
 namespace mtp::policy {
 namespace nn = torch::nn;
@@ -112,8 +113,8 @@ ActEncoderLayerImpl::ActEncoderLayerImpl(int d_model, int heads, int ff_dim, dou
   attn_ = register_module("attn", ActAttention(d_model, heads, dropout));
   ff1_ = register_module("ff1", nn::Linear(d_model, ff_dim));
   ff2_ = register_module("ff2", nn::Linear(ff_dim, d_model));
-  norm1_ = register_module("norm1", nn::LayerNorm(nn::LayerNormOptions({d_model})));
-  norm2_ = register_module("norm2", nn::LayerNorm(nn::LayerNormOptions({d_model})));
+  norm1_ = register_module("norm1", LayerNormF32(nn::LayerNormOptions({d_model})));
+  norm2_ = register_module("norm2", LayerNormF32(nn::LayerNormOptions({d_model})));
 }
 
 at::Tensor ActEncoderLayerImpl::forward(const at::Tensor& x, const at::Tensor& pos,
@@ -130,9 +131,9 @@ ActDecoderLayerImpl::ActDecoderLayerImpl(int d_model, int heads, int ff_dim, dou
   cross_attn_ = register_module("cross_attn", ActAttention(d_model, heads, dropout));
   ff1_ = register_module("ff1", nn::Linear(d_model, ff_dim));
   ff2_ = register_module("ff2", nn::Linear(ff_dim, d_model));
-  norm1_ = register_module("norm1", nn::LayerNorm(nn::LayerNormOptions({d_model})));
-  norm2_ = register_module("norm2", nn::LayerNorm(nn::LayerNormOptions({d_model})));
-  norm3_ = register_module("norm3", nn::LayerNorm(nn::LayerNormOptions({d_model})));
+  norm1_ = register_module("norm1", LayerNormF32(nn::LayerNormOptions({d_model})));
+  norm2_ = register_module("norm2", LayerNormF32(nn::LayerNormOptions({d_model})));
+  norm3_ = register_module("norm3", LayerNormF32(nn::LayerNormOptions({d_model})));
 }
 
 at::Tensor ActDecoderLayerImpl::forward(const at::Tensor& tgt, const at::Tensor& memory,
@@ -172,7 +173,7 @@ ActNetImpl::ActNetImpl(const PolicyConfig& config)
   for (int i = 0; i < a.dec_layers; ++i) {
     decoder_->push_back(ActDecoderLayer(d, a.heads, a.ff_dim, a.dropout));
   }
-  decoder_norm_ = register_module("decoder_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
+  decoder_norm_ = register_module("decoder_norm", LayerNormF32(nn::LayerNormOptions({d})));
   {
     // DETR's Transformer._reset_parameters: Xavier-uniform for every matrix of the main
     // transformer (the CVAE encoder keeps the default initialisation, as in ACT).
@@ -195,6 +196,7 @@ ActNetImpl::ActNetImpl(const PolicyConfig& config)
 }
 
 ActImageTokens ActNetImpl::EncodeImages(const at::Tensor& images) {
+  MTP_STAGE("spatial_encoder");
   MTP_CHECK(images.dim() == 5, "ACT images must be [B, n, C, h, w], got ", images.sizes());
   const int64_t b = images.size(0), n = images.size(1);
   auto maps = input_proj_->forward(backbone_->FeatureMap(images.flatten(0, 1)));
@@ -209,6 +211,7 @@ ActImageTokens ActNetImpl::EncodeImages(const at::Tensor& images) {
 
 at::Tensor ActNetImpl::Decode(const ActImageTokens& image, const at::Tensor& state,
                               const at::Tensor& latent, at::Generator* gen) {
+  MTP_STAGE("transformer");
   const int64_t b = state.size(0);
   auto src = at::cat({latent_out_proj_->forward(latent).unsqueeze(1),
                       state_proj_->forward(state).unsqueeze(1), image.tokens},
@@ -226,6 +229,7 @@ at::Tensor ActNetImpl::Decode(const ActImageTokens& image, const at::Tensor& sta
 std::pair<at::Tensor, at::Tensor> ActNetImpl::Posterior(const at::Tensor& state,
                                                         const at::Tensor& actions,
                                                         at::Generator* gen) {
+  MTP_STAGE("cvae_encoder");
   const int64_t b = state.size(0);
   auto x =
       at::cat({cls_embed_.unsqueeze(0).expand({b, 1, d_model_}),

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "policy/networks.h"
 #include "policy/policy.h"
 
 namespace mtp::policy {
@@ -62,7 +63,7 @@ class ActEncoderLayerImpl : public torch::nn::Module {
  private:
   ActAttention attn_{nullptr};
   torch::nn::Linear ff1_{nullptr}, ff2_{nullptr};
-  torch::nn::LayerNorm norm1_{nullptr}, norm2_{nullptr};
+  LayerNormF32 norm1_{nullptr}, norm2_{nullptr};
   double dropout_ = 0.0;
 };
 TORCH_MODULE(ActEncoderLayer);
@@ -79,7 +80,7 @@ class ActDecoderLayerImpl : public torch::nn::Module {
  private:
   ActAttention self_attn_{nullptr}, cross_attn_{nullptr};
   torch::nn::Linear ff1_{nullptr}, ff2_{nullptr};
-  torch::nn::LayerNorm norm1_{nullptr}, norm2_{nullptr}, norm3_{nullptr};
+  LayerNormF32 norm1_{nullptr}, norm2_{nullptr}, norm3_{nullptr};
   double dropout_ = 0.0;
 };
 TORCH_MODULE(ActDecoderLayer);
@@ -115,7 +116,7 @@ class ActNetImpl : public torch::nn::Module {
   at::Tensor additional_pos_;  // [2, D] learned positions of the latent and state tokens
   at::Tensor query_embed_;     // [pred_horizon, D] learned decoder queries
   torch::nn::ModuleList encoder_{nullptr}, decoder_{nullptr};
-  torch::nn::LayerNorm decoder_norm_{nullptr};
+  LayerNormF32 decoder_norm_{nullptr};
   // CVAE encoder.
   at::Tensor cls_embed_;  // [1, D]
   torch::nn::Linear cvae_state_proj_{nullptr}, cvae_action_proj_{nullptr}, latent_proj_{nullptr};

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "policy/op_profile.h"
 
 namespace mtp::policy {
 namespace nn = torch::nn;
@@ -44,9 +45,9 @@ torch::Tensor MlpImpl::forward(const torch::Tensor& x) {
 }
 
 TempoBlockImpl::TempoBlockImpl(int d_model, int heads, int hidden, double dropout) {
-  norm0_ = register_module("norm0", nn::LayerNorm(nn::LayerNormOptions({d_model})));
+  norm0_ = register_module("norm0", LayerNormF32(nn::LayerNormOptions({d_model})));
   attn_ = register_module("attn", Attention(d_model, heads, dropout));
-  norm1_ = register_module("norm1", nn::LayerNorm(nn::LayerNormOptions({d_model})));
+  norm1_ = register_module("norm1", LayerNormF32(nn::LayerNormOptions({d_model})));
   mlp_ = register_module("mlp", Mlp(d_model, hidden, d_model, dropout));
 }
 
@@ -81,19 +82,19 @@ MtpNetImpl::MtpNetImpl(const PolicyConfig& c)
   if (fusion_ != "two_stream" && fusion_ != "average") {
     // ViT-style initialisation of the learned embeddings (std 0.02).
     position_ = register_parameter("position_embedding", at::randn({steps_, d}) * 0.02);
-    out_norm_ = register_module("out_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
+    out_norm_ = register_module("out_norm", LayerNormF32(nn::LayerNormOptions({d})));
   }
   if (fusion_ == "tempoformer") {
     blocks_ = register_module("blocks", nn::ModuleList());
     for (int i = 0; i < m.layers; ++i)
       blocks_->push_back(TempoBlock(d, m.heads, hidden, m.dropout));
     cls_ = register_parameter("cls_query", at::randn({1, 1, d}) * 0.02);
-    pool_norm_ = register_module("pool_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
+    pool_norm_ = register_module("pool_norm", LayerNormF32(nn::LayerNormOptions({d})));
     pool_ = register_module("pool", Attention(d, m.heads, m.dropout));
     out_mlp_ = register_module("out_mlp", Mlp(d, hidden, m.d_opt, m.dropout));
   } else if (fusion_ == "cross_attention") {
     query_proj_ = register_module("query_proj", nn::Linear(c.encoder.feature_dim, d));
-    pool_norm_ = register_module("pool_norm", nn::LayerNorm(nn::LayerNormOptions({d})));
+    pool_norm_ = register_module("pool_norm", LayerNormF32(nn::LayerNormOptions({d})));
     pool_ = register_module("pool", Attention(d, m.heads, m.dropout));
     out_mlp_ = register_module("out_mlp", Mlp(d, hidden, m.d_opt, m.dropout));
   } else if (fusion_ == "concat") {
@@ -107,12 +108,19 @@ MtpNetImpl::MtpNetImpl(const PolicyConfig& c)
   unet_ = register_module("unet", ConditionalUnet1D(c.action_dim, cond_dim_, c.unet));
 }
 
-torch::Tensor MtpNetImpl::EncodeSpatial(const torch::Tensor& images) { return spatial_(images); }
+torch::Tensor MtpNetImpl::EncodeSpatial(const torch::Tensor& images) {
+  MTP_STAGE("spatial_encoder");
+  return spatial_(images);
+}
 
-torch::Tensor MtpNetImpl::EncodeFlows(const torch::Tensor& flows) { return flow_encoder_(flows); }
+torch::Tensor MtpNetImpl::EncodeFlows(const torch::Tensor& flows) {
+  MTP_STAGE("flow_encoder");
+  return flow_encoder_(flows);
+}
 
 torch::Tensor MtpNetImpl::Condition(const torch::Tensor& spatial, const torch::Tensor& tokens,
                                     const torch::Tensor& state) {
+  MTP_STAGE("fusion");
   const int64_t b = tokens.size(0);
   MTP_CHECK(tokens.dim() == 3 && tokens.size(1) == steps_ && tokens.size(2) == d_model_,
             "flow tokens of shape ", tokens.sizes());

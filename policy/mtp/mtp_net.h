@@ -49,7 +49,7 @@ class TempoBlockImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
 
  private:
-  torch::nn::LayerNorm norm0_{nullptr}, norm1_{nullptr};
+  LayerNormF32 norm0_{nullptr}, norm1_{nullptr};
   Attention attn_{nullptr};
   Mlp mlp_{nullptr};
 };
@@ -86,7 +86,7 @@ class MtpNetImpl : public torch::nn::Module {
   torch::Tensor cls_;       // [1, 1, d_model]
   torch::Tensor weights_;   // [T]
   torch::nn::ModuleList blocks_{nullptr};
-  torch::nn::LayerNorm pool_norm_{nullptr}, out_norm_{nullptr};
+  LayerNormF32 pool_norm_{nullptr}, out_norm_{nullptr};
   torch::nn::Linear query_proj_{nullptr};  // cross_attention: f_spat -> d_model
   Attention pool_{nullptr};
   Mlp out_mlp_{nullptr};

@@ -42,4 +42,14 @@ echo "finished run" >"$tmp/done.ckpt"
 expect_error 2 "exists: pass --resume" train --policy dp --data "$tmp" --task PushCube --out "$tmp/done.ckpt"
 expect_error 2 "exclude each other" train --policy dp --data "$tmp" --task PushCube --out "$tmp/done.ckpt" --resume --force
 [ "$(cat "$tmp/done.ckpt")" = "finished run" ] || fail "an existing checkpoint was overwritten"
+# profile --train: the trainer's step per stage and pass, with FLOPs where it multiplies.
+out=$("$bin" profile --train --policy fp --preset quick --task PushCube --steps 2 --warmup 1) ||
+  fail "profile --train exited non-zero"
+for row in "| spatial_encoder | forward |" "| unet | backward |" "| optimizer | forward |" "**step**"; do
+  grep -qF "$row" <<<"$out" || fail "profile --train has no row '$row': $out"
+done
+gflop=$(grep -F "| unet | backward |" <<<"$out" | awk -F'|' '{print $6}')
+awk -v g="$gflop" 'BEGIN { exit !(g > 0) }' || fail "the U-Net's backward counts no FLOPs: $gflop"
+expect_error 2 "need --train" profile --policy fp --task PushCube --by-shape
+expect_error 2 "takes --policy, not --checkpoint" profile --train --checkpoint "$tmp/a.ckpt" --task PushCube
 echo "train CLI: ok"

@@ -122,5 +122,20 @@ TEST(ConfigTest, TheWorldIsPartOfTheIdentityAndTheDataDecidesIt) {
   }
 }
 
+// A key added after checkpoints were stored is out of the identity at the value its absence
+// means (their names stay), and in it at any other.
+TEST(ConfigTest, AKeyAddedLaterIsInTheIdentityOnlyAwayFromItsDefault) {
+  PolicyConfig c = synthetic::TinyConfig("fp");
+  EXPECT_EQ(c.train.autocast, "off");
+  EXPECT_EQ(IdentityText(c).find("train.autocast"), std::string::npos);
+  PolicyConfig bf16 = c;
+  bf16.train.autocast = "bf16";
+  EXPECT_NO_THROW(bf16.Validate());
+  EXPECT_NE(IdentityText(bf16).find("train.autocast: bf16"), std::string::npos)
+      << IdentityText(bf16);
+  bf16.train.autocast = "fp16";
+  EXPECT_THROW(bf16.Validate(), InputError);
+}
+
 }  // namespace
 }  // namespace mtp::policy

@@ -234,6 +234,34 @@ TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
   }
 }
 
+// train.autocast bf16: every trainable policy's step runs (GroupNorm and Mish take bf16 input in
+// fp32), its loss is that of fp32 within bf16's rounding but not equal to it (the casts happen),
+// and the weights, gradients and optimiser stay fp32.
+TEST_F(PolicyTrainingTest, Bf16AutocastTrainsEveryPolicyNearItsFp32Loss) {
+  auto ds = MakeDataset(2, 12);
+  for (const auto& info : RegisteredPolicies()) {
+    auto c = TinyConfig(info.name);
+    if (c.optical_flow.ground_truth()) continue;
+    SCOPED_TRACE(info.name);
+    ResolveDims(ds, &c);
+    TrainingData data(ds, c);
+    double loss[2] = {0.0, 0.0};
+    for (const int bf16 : {0, 1}) {
+      c.train.autocast = bf16 ? "bf16" : "off";
+      auto policy = MakePolicy(c, at::kCPU), ema = MakePolicy(c, at::kCPU);
+      policy->set_normalizer(data.FitNormalizer());
+      ema->set_normalizer(data.FitNormalizer());
+      TrainingStep step(policy.get(), ema.get(), c.train);
+      auto gen = MakeGenerator(5);
+      loss[bf16] = step.Run(data.RandomBatch(c.train.seed, 0, c.train.batch_size), 0, gen).loss;
+      for (const auto& w : policy->network().parameters()) ASSERT_EQ(w.scalar_type(), at::kFloat);
+    }
+    EXPECT_TRUE(std::isfinite(loss[1]));
+    EXPECT_NE(loss[0], loss[1]) << "autocast changed nothing";
+    EXPECT_NEAR(loss[1], loss[0], 0.05 * std::abs(loss[0]) + 1e-3);
+  }
+}
+
 // For every trainable registered policy: stopping and resuming gives the weights of an
 // uninterrupted run, and the log has each step once.
 TEST_F(PolicyTrainingTest, ResumeEqualsAnUninterruptedRun) {
