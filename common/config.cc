@@ -34,9 +34,8 @@ void RejectUnknownKeys(const YAML::Node& node, const std::string& where,
       throw InputError(
           Msg("config key '", where.empty() ? key : where + "." + key, "' is given twice"));
     if (!known.count(key)) {
-      throw InputError(
-          Msg("unknown config key '", where.empty() ? key : where + "." + key,
-              "' (known: ", JoinNames(std::vector<std::string>(known.begin(), known.end())), ")"));
+      throw InputError(UnknownName("config key", where.empty() ? key : where + "." + key,
+                                   std::vector<std::string>(known.begin(), known.end())));
     }
   }
 }

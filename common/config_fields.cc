@@ -122,4 +122,11 @@ std::string JoinNames(const std::vector<std::string>& names) {
   return list;
 }
 
+std::string UnknownName(const std::string& what, const std::string& name,
+                        const std::vector<std::string>& known, const std::string& where,
+                        const std::string& known_label) {
+  return (where.empty() ? "" : where + ": ") + "unknown " + what + " '" + name + "' (known" +
+         (known_label.empty() ? "" : " " + known_label) + ": " + JoinNames(known) + ")";
+}
+
 }  // namespace mtp

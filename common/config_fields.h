@@ -180,4 +180,10 @@ std::map<std::string, std::string> FlattenConfig(const C& config) {
 // "a, b, c": the known names listed in error messages.
 std::string JoinNames(const std::vector<std::string>& names);
 
+// The one message for a name that is not among the known ones:
+// "[<where>: ]unknown <what> '<name>' (known[ <known_label>]: a, b, c)".
+std::string UnknownName(const std::string& what, const std::string& name,
+                        const std::vector<std::string>& known, const std::string& where = "",
+                        const std::string& known_label = "");
+
 }  // namespace mtp

@@ -261,7 +261,7 @@ PolicyConfig ReadStoredConfig(const std::string& yaml_text, const std::string& w
 std::string PresetPath(const std::string& name) {
   const std::string path = ProjectRoot() + "/configs/presets/" + name + ".yaml";
   if (!std::filesystem::exists(path)) {
-    throw InputError(Msg("unknown preset '", name, "' (known: ", JoinNames(PresetNames()), ")"));
+    throw InputError(UnknownName("preset", name, PresetNames()));
   }
   return path;
 }

@@ -2,6 +2,7 @@
 
 #include <atomic>
 
+#include "common/config_fields.h"
 #include "common/error.h"
 
 namespace mtp::policy {
@@ -20,7 +21,7 @@ std::string InferenceGuardName(InferenceGuard guard) {
 InferenceGuard ParseInferenceGuard(const std::string& name) {
   if (name == "inference") return InferenceGuard::kInferenceMode;
   if (name == "nograd") return InferenceGuard::kNoGrad;
-  throw InputError(Msg("unknown inference guard '", name, "' (known: nograd, inference)"));
+  throw InputError(UnknownName("inference guard", name, {"nograd", "inference"}));
 }
 
 InferenceScope::InferenceScope() {

@@ -100,7 +100,7 @@ const PolicyInfo& FindPolicy(const std::string& name) {
   for (const auto& p : RegisteredPolicies()) {
     if (p.name == name) return p;
   }
-  throw InputError(Msg("unknown policy '", name, "' (known: ", JoinNames(PolicyNames()), ")"));
+  throw InputError(UnknownName("policy", name, PolicyNames()));
 }
 
 void ApplyPolicyVariant(const std::string& name, PolicyConfig* config) {

@@ -127,8 +127,7 @@ std::unique_ptr<Controller> MakeController(const std::string& mode) {
   if (mode == "pd_joint_pos") return std::make_unique<JointPos>();
   if (mode == "pd_ee_delta_pos") return std::make_unique<EeDelta>(false);
   if (mode == "pd_ee_delta_pose") return std::make_unique<EeDelta>(true);
-  throw InputError(
-      Msg("unknown control mode '", mode, "' (known: ", JoinNames(ControllerModes()), ")"));
+  throw InputError(UnknownName("control mode", mode, ControllerModes()));
 }
 
 }  // namespace mtp::sim

@@ -20,8 +20,7 @@ ActorSpec DefaultCubeSpec(const Eigen::Vector3d& position) {
 std::vector<std::string> SceneNames() { return {"default"}; }
 
 void BuildScene(const std::string& name, std::uint64_t seed, World* world) {
-  if (name != "default")
-    throw InputError(Msg("unknown scene '", name, "' (known: ", JoinNames(SceneNames()), ")"));
+  if (name != "default") throw InputError(UnknownName("scene", name, SceneNames()));
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.02);
   std::uniform_real_distribution<double> xy(-0.1, 0.1);

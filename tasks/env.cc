@@ -22,14 +22,12 @@ void EnvConfig::Validate() const {
   if (!control_mode.empty()) {
     const auto modes = sim::ControllerModes();
     if (std::find(modes.begin(), modes.end(), control_mode) == modes.end()) {
-      throw InputError(Msg("env.control_mode: unknown control mode '", control_mode,
-                           "' (known: ", JoinNames(modes), ")"));
+      throw InputError(UnknownName("control mode", control_mode, modes, "env.control_mode"));
     }
   }
   const auto conds = ConditionNames();
   if (std::find(conds.begin(), conds.end(), condition) == conds.end()) {
-    throw InputError(
-        Msg("env.condition: unknown condition '", condition, "' (known: ", JoinNames(conds), ")"));
+    throw InputError(UnknownName("condition", condition, conds, "env.condition"));
   }
   world.Validate();
 }

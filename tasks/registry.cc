@@ -40,7 +40,7 @@ std::unique_ptr<Task> MakeTask(const std::string& name) {
   if (n.size() > 3 && n.compare(n.size() - 3, 3, "-v1") == 0) n.resize(n.size() - 3);
   for (const auto& e : kTasks)
     if (n == e.name) return e.make();
-  throw InputError(Msg("unknown task '", name, "' (known tasks: ", JoinNames(TaskNames()), ")"));
+  throw InputError(UnknownName("task", name, TaskNames(), "", "tasks"));
 }
 
 }  // namespace mtp::tasks

@@ -151,8 +151,7 @@ void ValidateSuite(Suite* s) {
   const auto task_names = tasks::TaskNames();
   for (size_t i = 0; i < s->tasks.size(); ++i)
     if (!Contains(task_names, s->tasks[i]))
-      throw InputError(Msg("tasks[", i, "]: unknown task '", s->tasks[i],
-                           "' (known: ", JoinNames(task_names), ")"));
+      throw InputError(UnknownName("task", s->tasks[i], task_names, Msg("tasks[", i, "]")));
   RejectRepeats("tasks", s->tasks);
   if (s->methods.empty()) throw InputError("methods: the list is empty");
   const auto policies = policy::PolicyNames();
@@ -162,11 +161,9 @@ void ValidateSuite(Suite* s) {
     SuiteMethod& m = s->methods[i];
     if (m.policy.empty()) throw InputError(Msg("methods[", i, "].policy: missing"));
     if (!Contains(policies, m.policy))
-      throw InputError(Msg("methods[", i, "].policy: unknown policy '", m.policy,
-                           "' (known: ", JoinNames(policies), ")"));
+      throw InputError(UnknownName("policy", m.policy, policies, Msg("methods[", i, "].policy")));
     if (!Contains(presets, m.preset))
-      throw InputError(Msg("methods[", i, "].preset: unknown preset '", m.preset,
-                           "' (known: ", JoinNames(presets), ")"));
+      throw InputError(UnknownName("preset", m.preset, presets, Msg("methods[", i, "].preset")));
     if (!std::isfinite(m.figure_x))
       throw InputError(Msg("methods[", i, "].figure_x: must be a finite number"));
     if (s->iterations > 0 && !m.overrides_yaml.empty()) {
@@ -188,8 +185,8 @@ void ValidateSuite(Suite* s) {
   const auto conds = tasks::ConditionNames();
   for (size_t i = 0; i < s->conditions.size(); ++i)
     if (!Contains(conds, s->conditions[i]))
-      throw InputError(Msg("conditions[", i, "]: unknown condition '", s->conditions[i],
-                           "' (known: ", JoinNames(conds), ")"));
+      throw InputError(
+          UnknownName("condition", s->conditions[i], conds, Msg("conditions[", i, "]")));
   RejectRepeats("conditions", s->conditions);
   if (s->seeds.empty()) throw InputError("seeds: the list is empty");
   for (size_t i = 0; i < s->seeds.size(); ++i)

@@ -75,9 +75,9 @@ std::vector<int> SelectedPresets() {
     for (int p = 0; p < 3; ++p)
       if (name == kPresets[p]) index = p;
     if (index < 0)
-      throw InputError(
-          Msg("MTP_BENCH_PRESETS: unknown preset '", name, "' (known: ",
-              JoinNames(std::vector<std::string>(std::begin(kPresets), std::end(kPresets))), ")"));
+      throw InputError(UnknownName(
+          "preset", name, std::vector<std::string>(std::begin(kPresets), std::end(kPresets)),
+          "MTP_BENCH_PRESETS"));
     selected.push_back(index);
   }
   return selected;

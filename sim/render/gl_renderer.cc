@@ -199,8 +199,8 @@ int TextureId(const std::string& name, const std::string& body) {
   if (name.empty()) return 0;
   if (name == "wood") return 1;
   if (name == "ground") return 2;
-  throw InputError(Msg("body '", body, "' uses unknown texture '", name,
-                       "' (known: ", JoinNames({"\"\"", "wood", "ground"}), ")"));
+  throw InputError(
+      UnknownName("texture", name, {"\"\"", "wood", "ground"}, Msg("body '", body, "'")));
 }
 
 // (Re)allocates `m` unless it already is a continuous, unshared h x w `type` buffer: a frame the

@@ -389,7 +389,7 @@ VisualPerturbation MakePerturbation(const std::string& condition, int episode, u
                                     const PerturbationConfig& cfg) {
   const auto& known = KnownConditions();
   if (std::find(known.begin(), known.end(), condition) == known.end())
-    throw InputError(Msg("unknown condition '", condition, "' (known: ", JoinNames(known), ")"));
+    throw InputError(UnknownName("condition", condition, known));
   if (episode < 0) throw InputError(Msg("episode index must be >= 0, got ", episode));
   cfg.Validate();
   VisualPerturbation p;

@@ -104,5 +104,15 @@ TEST(ConfigFieldsTest, ExpandedYamlRoundTripsEveryField) {
   }
 }
 
+// Every "unknown X" message has one shape: where, what, the name quoted, the known list.
+TEST(ConfigFieldsTest, UnknownNamesHaveOneMessage) {
+  EXPECT_EQ(UnknownName("preset", "fast", {"quick", "cpu"}),
+            "unknown preset 'fast' (known: quick, cpu)");
+  EXPECT_EQ(UnknownName("task", "FlyCube", {"PushCube"}, "tasks[1]"),
+            "tasks[1]: unknown task 'FlyCube' (known: PushCube)");
+  EXPECT_EQ(UnknownName("task", "x", {"A", "B"}, "", "tasks"),
+            "unknown task 'x' (known tasks: A, B)");
+}
+
 }  // namespace
 }  // namespace mtp
