@@ -61,3 +61,5 @@ if(MTP_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+include(cmake/install.cmake)  # cmake --install: binary, libraries, headers, find_package(mtpbench)

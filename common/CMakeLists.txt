@@ -8,7 +8,7 @@ add_custom_target(mtp_git_info
                   COMMENT "git describe")
 add_library(mtp_common config.cc config_fields.cc files.cc machine.cc progress.cc ${git_info_cc})
 add_dependencies(mtp_common mtp_git_info)
-target_include_directories(mtp_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(mtp_common PUBLIC ${MTP_INCLUDE_DIRS})
 target_compile_definitions(mtp_common PRIVATE MTP_SOURCE_DIR="${MTP_SOURCE_DIR}")
 target_link_libraries(mtp_common PUBLIC yaml-cpp spdlog::spdlog Eigen3::Eigen ${CMAKE_DL_LIBS})
 

@@ -19,6 +19,7 @@
 #include "common/zip_check.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
+#include "policy/torchscript/torchscript_policy.h"
 
 namespace mtp::policy {
 namespace {
@@ -243,6 +244,7 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, Policy&
 }
 
 CheckpointMeta ReadCheckpointMeta(const std::string& path) {
+  if (IsTorchScriptSpec(path)) return TorchScriptMeta(path);
   InputArchive archive;
   return OpenArchive(path, &archive, /*verify=*/false);
 }
@@ -299,6 +301,7 @@ void RestoreOptimizerState(const std::string& path, torch::optim::Optimizer* opt
 
 std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& device,
                                    bool use_ema) {
+  if (IsTorchScriptSpec(path)) return LoadTorchScriptPolicy(path, device);
   InputArchive archive;
   CheckpointMeta meta = OpenArchive(path, &archive, /*verify=*/true);
   auto policy = MakePolicy(meta.config, device);

@@ -33,6 +33,10 @@ struct CheckpointMeta {
 void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, Policy& policy,
                     Policy* ema, torch::optim::Optimizer* optimizer, at::Generator* generator);
 
+// A path ending in .yaml / .yml is a TorchScript policy's spec instead
+// (policy/torchscript/torchscript_policy.h): ReadCheckpointMeta and LoadPolicy read it as they
+// read a checkpoint.
+
 // Reads the metadata; InputError naming the file if it is corrupt, truncated, not a checkpoint
 // or of another format version.
 CheckpointMeta ReadCheckpointMeta(const std::string& path);

@@ -155,6 +155,29 @@ std::string WithShapes(std::string_view name, c10::ArrayRef<const c10::IValue> i
   return out;
 }
 
+// OpFlops on the op's name as RecordFunction holds it (no string built per op).
+double FlopsOf(std::string_view name, c10::ArrayRef<const c10::IValue> in) {
+  if (name == "aten::mm") return MatmulFlops(SizesOf(in, 0), SizesOf(in, 1), 2);
+  if (name == "aten::addmm") return MatmulFlops(SizesOf(in, 1), SizesOf(in, 2), 2);
+  if (name == "aten::bmm") return MatmulFlops(SizesOf(in, 0), SizesOf(in, 1), 3);
+  if (name == "aten::baddbmm") return MatmulFlops(SizesOf(in, 1), SizesOf(in, 2), 3);
+  // convolution(input, weight, bias, stride, padding, dilation, transposed, output_padding, g)
+  if (name == "aten::convolution") {
+    const bool transposed = in.size() > 6 && in[6].isBool() && in[6].toBool();
+    return ConvFlops(in, 0, 1, 3, transposed);
+  }
+  // convolution_backward(grad_output, input, weight, bias_sizes, stride, padding, dilation,
+  //                      transposed, output_padding, groups, output_mask)
+  if (name == "aten::convolution_backward") {
+    const bool transposed = in.size() > 7 && in[7].isBool() && in[7].toBool();
+    const double forward = ConvFlops(in, 1, 2, 4, transposed);
+    if (in.size() <= 10 || !in[10].isBoolList()) return 0.0;
+    const auto mask = in[10].toBoolList();
+    return forward * ((mask.size() > 0 && mask.get(0)) + (mask.size() > 1 && mask.get(1)));
+  }
+  return 0.0;
+}
+
 std::unique_ptr<at::ObserverContext> OnStart(const at::RecordFunction& fn) {
   Shared& s = State();
   std::lock_guard<std::mutex> lock(s.mu);
@@ -175,14 +198,14 @@ std::unique_ptr<at::ObserverContext> OnStart(const at::RecordFunction& fn) {
   } else if (fn.scope() == at::RecordScope::BACKWARD_FUNCTION) {
     const auto it = s.seq_stage.find(fn.seqNr());
     f.stage = it == s.seq_stage.end() ? s.other : it->second;
+    if (it != s.seq_stage.end()) s.seq_stage.erase(it);  // one backward node per forward op
     f.pass = Pass::kBackward;
   } else if (f.pass == Pass::kForward && fn.seqNr() >= 0) {
     s.seq_stage[fn.seqNr()] = f.stage;
   }
   if (!f.scope) {
     ++s.Stage(f.stage, f.pass).ops;
-    const std::string op(name);
-    f.flop = OpFlops(op, fn.inputs());
+    f.flop = FlopsOf(name, fn.inputs());
     if (s.by_shape && f.flop > 0.0) f.name = s.Intern(WithShapes(name, fn.inputs()));
     ++s.Op(f.name).ops;
   }
@@ -211,25 +234,7 @@ void OnEnd(const at::RecordFunction& /*fn*/, at::ObserverContext* /*ctx*/) {
 }  // namespace
 
 double OpFlops(const std::string& name, c10::ArrayRef<const c10::IValue> in) {
-  if (name == "aten::mm") return MatmulFlops(SizesOf(in, 0), SizesOf(in, 1), 2);
-  if (name == "aten::addmm") return MatmulFlops(SizesOf(in, 1), SizesOf(in, 2), 2);
-  if (name == "aten::bmm") return MatmulFlops(SizesOf(in, 0), SizesOf(in, 1), 3);
-  if (name == "aten::baddbmm") return MatmulFlops(SizesOf(in, 1), SizesOf(in, 2), 3);
-  // convolution(input, weight, bias, stride, padding, dilation, transposed, output_padding, g)
-  if (name == "aten::convolution") {
-    const bool transposed = in.size() > 6 && in[6].isBool() && in[6].toBool();
-    return ConvFlops(in, 0, 1, 3, transposed);
-  }
-  // convolution_backward(grad_output, input, weight, bias_sizes, stride, padding, dilation,
-  //                      transposed, output_padding, groups, output_mask)
-  if (name == "aten::convolution_backward") {
-    const bool transposed = in.size() > 7 && in[7].isBool() && in[7].toBool();
-    const double forward = ConvFlops(in, 1, 2, 4, transposed);
-    if (in.size() <= 10 || !in[10].isBoolList()) return 0.0;
-    const auto mask = in[10].toBoolList();
-    return forward * ((mask.size() > 0 && mask.get(0)) + (mask.size() > 1 && mask.get(1)));
-  }
-  return 0.0;
+  return FlopsOf(name, in);
 }
 
 OpProfile::OpProfile(bool by_shape) {

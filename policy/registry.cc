@@ -7,6 +7,7 @@
 #include "policy/act/act_policy.h"
 #include "policy/mtp/mtp_policy.h"
 #include "policy/policy.h"
+#include "policy/torchscript/torchscript_policy.h"
 #include "policy/unet/unet_policy.h"
 
 namespace mtp::policy {
@@ -48,6 +49,12 @@ std::function<void(PolicyConfig*)> TwoStream(const char* fusion, int steps = 8,
   };
 }
 
+// A TorchScript policy is loaded from its spec (LoadPolicy), never built from a config.
+std::unique_ptr<Policy> RefuseTorchScript(const PolicyConfig&, const at::Device&) {
+  throw InputError(Msg("policy '", kTorchScriptPolicy, "' is a module trained elsewhere: ",
+                       "evaluate its spec file (mtpbench eval --checkpoint SPEC.yaml)"));
+}
+
 }  // namespace
 
 const std::vector<PolicyInfo>& RegisteredPolicies() {
@@ -86,6 +93,9 @@ const std::vector<PolicyInfo>& RegisteredPolicies() {
        TwoStream("two_stream", 8, "diffusion"), MakeMtp, kMtpChecks, true},
       {"fp_two_stream", "FP two-stream: RGB + T=8 flow features concatenated, CFM U-Net",
        TwoStream("two_stream", 8, "flow_matching"), MakeMtp, kMtpChecks, true},
+      {kTorchScriptPolicy,
+       "a TorchScript module trained elsewhere, from its spec (evaluation only)", NoChange,
+       RefuseTorchScript, nullptr, false, false},
   };
   return kPolicies;
 }

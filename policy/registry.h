@@ -30,6 +30,10 @@ struct PolicyInfo {
   // True for policies with a temporal stream: training reads the dataset's optical flow and
   // inference computes one flow per step (PolicyConfig::HasTemporalStream).
   bool temporal_stream = false;
+  // False for a kind that is only evaluated here (a TorchScript module trained elsewhere, loaded
+  // from its spec file: policy/torchscript/): `make` refuses, training and suites' trained
+  // methods refuse its name.
+  bool trainable = true;
 };
 
 // Every registered policy and variant, in display order.

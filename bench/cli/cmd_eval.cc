@@ -1,4 +1,5 @@
-// `mtpbench eval`: rolls a trained checkpoint out in a task, one cell per sampling seed.
+// `mtpbench eval`: rolls a trained checkpoint (or a TorchScript policy's spec,
+// policy/torchscript/torchscript_policy.h) out in a task, one cell per sampling seed.
 //   mtpbench eval --checkpoint CKPT --task T [--condition C] [--seeds 22,42,62] [--episodes N]
 //       [--episode-steps N] [--first-env-seed S] [--batch B] [--out RECORD.json] [--video DIR
 //       --video-episodes 0,3]
@@ -19,6 +20,7 @@
 #include "common/progress.h"
 #include "policy/checkpoint.h"
 #include "policy/policy.h"
+#include "policy/registry.h"
 #include "policy/trainer.h"
 #include "tasks/env.h"
 #include "tasks/registry.h"
@@ -64,11 +66,11 @@ void RunEval(const EvalArgs& a) {
   if (!meta.config.task.empty() && meta.config.task != a.task)
     throw InputError(Msg("--checkpoint '", a.checkpoint, "' was trained on ", meta.config.task,
                          ", not --task ", a.task));
-  if (meta.step < meta.config.train.iterations)
+  if (policy::FindPolicy(meta.config.policy).trainable && meta.step < meta.config.train.iterations)
     spdlog::warn("--checkpoint '{}' is trained to step {} of its {} (a training cut short)",
                  a.checkpoint, meta.step, meta.config.train.iterations);
   const std::string config_yaml = ToYamlText(meta.config);
-  const std::string hash = eval::HashFile(a.checkpoint);
+  const std::string hash = eval::HashPolicyFile(a.checkpoint);
   // Every record's target is checked before any rollout.
   std::vector<eval::CellIdentity> ids;
   for (int seed : a.seeds) {
@@ -123,7 +125,9 @@ void RunEval(const EvalArgs& a) {
 void AddEvalCommand(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   auto* cmd = app.add_subcommand("eval", "roll a trained policy out in a task (one cell per seed)");
-  cmd->add_option("--checkpoint", args->checkpoint, "checkpoint written by train")->required();
+  cmd->add_option("--checkpoint", args->checkpoint,
+                  "checkpoint written by train, or a TorchScript policy's spec (SPEC.yaml)")
+      ->required();
   cmd->add_option("--task", args->task, "task, e.g. PushCube")->required();
   cmd->add_option("--condition", args->condition, "visual condition of the policy camera")
       ->capture_default_str();

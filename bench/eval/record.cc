@@ -14,6 +14,7 @@
 #include "common/error.h"
 #include "common/files.h"
 #include "common/machine.h"
+#include "policy/torchscript/torchscript_policy.h"
 
 namespace mtp::eval {
 namespace fs = std::filesystem;
@@ -46,6 +47,12 @@ std::string HashFile(const std::string& path) {
       h = (h ^ static_cast<unsigned char>(buf[i])) * kFnvPrime;
   }
   return "fnv1a64:" + Hex(h);
+}
+
+std::string HashPolicyFile(const std::string& path) {
+  if (!policy::IsTorchScriptSpec(path)) return HashFile(path);
+  const std::string model = policy::TorchScriptModelPath(path, policy::ReadTorchScriptSpec(path));
+  return HashFile(path) + "+" + HashFile(model);
 }
 
 std::string UtcNow() {

@@ -34,6 +34,10 @@ struct CellIdentity {
 std::string HashText(const std::string& text);
 // FNV-1a of a file's bytes ("fnv1a64:<hex>"); InputError if missing or unreadable.
 std::string HashFile(const std::string& path);
+// What a record fingerprints a policy file by: HashFile of a checkpoint; of a TorchScript spec,
+// the spec's hash and its module's ("fnv1a64:<spec>+fnv1a64:<module>"), so editing either
+// changes it.
+std::string HashPolicyFile(const std::string& path);
 // Current UTC time as "2026-12-16T08:00:00Z".
 std::string UtcNow();
 

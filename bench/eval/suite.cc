@@ -63,6 +63,7 @@ void SuiteMethod::Describe(ConfigFields* f) {
         return overrides_yaml.empty() ? YAML::Node(YAML::NodeType::Map)
                                       : YAML::Load(overrides_yaml);
       });
+  f->Add("checkpoint", &checkpoint);
   f->Add("label", &label);
   f->Add("paper", &paper);
   f->Add("figure_x", &figure_x);
@@ -142,6 +143,37 @@ void RejectRepeats(const std::string& list, const std::vector<T>& values) {
       throw InputError(Msg(list, "[", i, "]: '", values[i], "' is given twice"));
 }
 
+// A method evaluated from a given file: the file exists (resolved against the suite's folder
+// when it is not found as given) and reads, and its task and world are the suite's.
+void ValidateFileMethod(Suite* s, SuiteMethod* m, size_t i) {
+  const std::string where = Msg("methods[", i, "].checkpoint");
+  const fs::path given(m->checkpoint);
+  if (!fs::exists(given) && given.is_relative() && !s->source.empty())
+    m->checkpoint = (fs::path(s->source).parent_path() / given).string();
+  if (!fs::is_regular_file(m->checkpoint))
+    throw InputError(Msg(where, ": '", given.string(), "' is not a file"));
+  if (!m->overrides_yaml.empty())
+    throw InputError(Msg("methods[", i, "].overrides: a method evaluated from a file takes none ",
+                         "(the file holds its config)"));
+  policy::CheckpointMeta meta;
+  try {
+    meta = policy::ReadCheckpointMeta(m->checkpoint);
+  } catch (const InputError& e) {
+    throw InputError(Msg(where, ": ", e.what()));
+  }
+  if (m->policy.empty()) m->policy = meta.config.policy;
+  if (m->policy != meta.config.policy)
+    throw InputError(Msg("methods[", i, "].policy: '", m->policy, "', but its checkpoint is a '",
+                         meta.config.policy, "' policy"));
+  for (const auto& task : s->tasks)
+    if (!meta.config.task.empty() && task != meta.config.task)
+      throw InputError(Msg(where, ": '", given.string(), "' was made for ", meta.config.task,
+                           ", and the suite's tasks include ", task));
+  if (!sim::SameWorld(meta.config.world, s->world_config))
+    throw InputError(Msg(where, ": '", given.string(), "' was made in another world than the ",
+                         "suite's (world: '", s->world, "')"));
+}
+
 void ValidateSuite(Suite* s) {
   if (s->name.empty()) throw InputError("name: missing (the suite's name, e.g. quick)");
   for (char c : s->name)
@@ -159,9 +191,13 @@ void ValidateSuite(Suite* s) {
   std::set<std::string> names;
   for (size_t i = 0; i < s->methods.size(); ++i) {
     SuiteMethod& m = s->methods[i];
+    if (!m.checkpoint.empty()) ValidateFileMethod(s, &m, i);
     if (m.policy.empty()) throw InputError(Msg("methods[", i, "].policy: missing"));
     if (!Contains(policies, m.policy))
       throw InputError(UnknownName("policy", m.policy, policies, Msg("methods[", i, "].policy")));
+    if (m.checkpoint.empty() && !policy::FindPolicy(m.policy).trainable)
+      throw InputError(Msg("methods[", i, "].policy: '", m.policy, "' is not trained by a suite: ",
+                           "give its file as checkpoint: (a TorchScript spec, SPEC.yaml)"));
     if (!Contains(presets, m.preset))
       throw InputError(UnknownName("preset", m.preset, presets, Msg("methods[", i, "].preset")));
     if (!std::isfinite(m.figure_x))
@@ -176,7 +212,7 @@ void ValidateSuite(Suite* s) {
     if (!names.insert(m.name).second)
       throw InputError(Msg("methods[", i, "].name: '", m.name, "' is used twice"));
     try {
-      MethodConfig(*s, m, s->tasks[0]);
+      if (m.checkpoint.empty()) MethodConfig(*s, m, s->tasks[0]);
     } catch (const InputError& e) {
       throw InputError(Msg("methods[", i, "] (", m.name, "): ", e.what()));
     }
@@ -214,6 +250,7 @@ Suite ReadSuite(const std::string& path) {
     throw InputError(Msg(what, ": ", e.what()));
   }
   ApplyYaml(node, &s, what);
+  s.source = path;
   try {
     if (!s.world.empty()) {
       // As given, else from the repository root (the shipped configs/world/*.yaml).
@@ -230,7 +267,6 @@ Suite ReadSuite(const std::string& path) {
   } catch (const InputError& e) {
     throw InputError(Msg(what, ": ", e.what()));
   }
-  s.source = path;
   return s;
 }
 
@@ -491,6 +527,10 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
   for (const auto& task : suite.tasks) {
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
       const SuiteMethod& m = suite.methods[mi];
+      if (!m.checkpoint.empty()) {  // evaluated as given: nothing to train
+        ckpt_of[{task, mi}] = m.checkpoint;
+        continue;
+      }
       Training t{task, CheckpointPath(store, suite, m, task), mi};
       const policy::PolicyConfig want = MethodConfig(suite, m, task);
       t.total_steps = want.train.iterations;
@@ -551,7 +591,7 @@ SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) 
             } else if (!trained) {
               why = Msg("its checkpoint '", ckpt, "' is not trained yet");
             } else {
-              if (!ckpt_hash.count(ckpt)) ckpt_hash[ckpt] = HashFile(ckpt);
+              if (!ckpt_hash.count(ckpt)) ckpt_hash[ckpt] = HashPolicyFile(ckpt);
               const auto meta = policy::ReadCheckpointMeta(ckpt);
               const std::string fp = RecordFingerprint(meta.config, ckpt_hash[ckpt], base_settings,
                                                        want_steps, want_batch);
@@ -810,7 +850,7 @@ class JobRunner {
     const policy::CheckpointMeta meta = policy::ReadCheckpointMeta(ckpt);
     config_yaml_ = ToYamlText(meta.config);
     // Records name the checkpoint relative to the store: the same on every machine.
-    ckpt_ref_ = {fs::path(ckpt).lexically_relative(plan_.store).string(), HashFile(ckpt),
+    ckpt_ref_ = {fs::path(ckpt).lexically_relative(plan_.store).string(), HashPolicyFile(ckpt),
                  meta.step};
     if (ckpt_ref_.path.empty() || ckpt_ref_.path.rfind("..", 0) == 0) ckpt_ref_.path = ckpt;
     policy_ckpt_ = ckpt;

@@ -74,6 +74,7 @@ TEST(MtpShapesTest, EveryPolicyUnderEveryPresetHasTheContractShapes) {
   at::set_num_threads(1);
   for (const std::string preset : {"quick", "cpu", "paper"}) {
     for (const auto& info : RegisteredPolicies()) {
+      if (!info.trainable) continue;  // loaded from a file (torchscript_policy_test)
       SCOPED_TRACE(preset + " " + info.name);
       ConfigLayers layers;
       layers.policy = info.name;

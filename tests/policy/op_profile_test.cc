@@ -3,7 +3,9 @@
 #include "policy/op_profile.h"
 
 #include <gtest/gtest.h>
+
 #include <torch/torch.h>
+#include <chrono>
 
 namespace mtp::policy {
 namespace {
@@ -21,17 +23,21 @@ TEST(OpProfileTest, LinearForwardAndBackwardCountTwoMultiplyAddsPerWeightUse) {
   const int64_t b = 16;
   auto x = torch::randn({b, 24});
   OpProfile profile;
+  const auto t0 = std::chrono::steady_clock::now();
   {
     MTP_STAGE("fc");
     auto y = fc(x);
     y.sum().backward();
   }
+  const double wall_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const Stages s = profile.Stages();
   // y = x W^T + b: 2 B in out; backward: only the weight's gradient (x needs none).
   EXPECT_DOUBLE_EQ(FlopOf(s, "fc", Pass::kForward), 2.0 * b * 24 * 40);
   EXPECT_DOUBLE_EQ(FlopOf(s, "fc", Pass::kBackward), 2.0 * b * 24 * 40);
   EXPECT_GT(s.at({"fc", Pass::kForward}).ops, 0);
-  EXPECT_GE(s.at({"fc", Pass::kForward}).ms, 0.0);
+  // Time is charged once: the stage's forward and backward together within the block's wall.
+  EXPECT_LE(s.at({"fc", Pass::kForward}).ms + s.at({"fc", Pass::kBackward}).ms, wall_ms);
 }
 
 TEST(OpProfileTest, StridedPaddedConvolutionCountsItsOutputAndTheGradientsAsked) {

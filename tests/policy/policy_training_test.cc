@@ -198,6 +198,7 @@ bool WeightsDiffer(Policy& a, Policy& b) {
 TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
+    if (!info.trainable) continue;
     SCOPED_TRACE(info.name);
     auto c = TinyConfig(info.name);
     c.train.iterations = 3;
@@ -240,6 +241,7 @@ TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
 TEST_F(PolicyTrainingTest, Bf16AutocastTrainsEveryPolicyNearItsFp32Loss) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
+    if (!info.trainable) continue;
     auto c = TinyConfig(info.name);
     if (c.optical_flow.ground_truth()) continue;
     SCOPED_TRACE(info.name);
@@ -267,6 +269,7 @@ TEST_F(PolicyTrainingTest, Bf16AutocastTrainsEveryPolicyNearItsFp32Loss) {
 TEST_F(PolicyTrainingTest, ResumeEqualsAnUninterruptedRun) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
+    if (!info.trainable) continue;
     SCOPED_TRACE(info.name);
     auto c = TinyConfig(info.name);
     if (c.optical_flow.ground_truth()) continue;  // needs a replayed dataset (gt_flow_replay_test)
