@@ -11,13 +11,13 @@ if(NOT pybind11_FOUND)
 endif()
 # The libraries the module links (no libtorch) are built position-independent, as a shared
 # object needs them.
-set_target_properties(mtp_common mtp_sim mtp_render mtp_tasks
+set_target_properties(mtp_common mtp_sim mtp_render mtp_tasks mtp_flow
                       PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set(package_dir ${CMAKE_BINARY_DIR}/python/mtpbench)
 pybind11_add_module(mtpbench_core MODULE NO_EXTRAS core.cc)  # NO_EXTRAS: no LTO, whose link warns
 set_target_properties(mtpbench_core PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_include_directories(mtpbench_core PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(mtpbench_core PRIVATE mtp_tasks mtp_render nlohmann_json::nlohmann_json)
+target_link_libraries(mtpbench_core PRIVATE mtp_tasks mtp_render mtp_flow nlohmann_json::nlohmann_json)
 # The pure-Python part, copied beside the extension at every build.
 add_custom_command(TARGET mtpbench_core POST_BUILD
                    COMMAND ${CMAKE_COMMAND} -E copy_if_different

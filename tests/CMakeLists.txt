@@ -12,7 +12,7 @@ set(MTP_SLOW_TESTS mtp_test act_test policy_overfit_test policy_training_test
 set(MTP_EGL_TESTS distractor_visibility_test eval_rollout_test gt_flow_replay_test gt_flow_test
     perturbation_test render_golden_test render_optimize_test renderer_test world_render_test
     cli.cli_fuzz_test cli.eval_cli_test cli.render_cli_test python.test_datasets_h5py python.test_env
-    python.test_examples python.test_torchscript
+    python.test_examples python.test_torchscript python.test_data_and_flow
     cli.suite_mpi_test smoke.bench_render)
 
 # mtp_test_labels(NAME FOLDER_LABEL OUT): the label list of test binary or script NAME.

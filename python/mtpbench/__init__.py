@@ -27,7 +27,7 @@ import numpy as np
 from . import _core
 
 __all__ = ["Box", "Dict", "Env", "VectorEnv", "evaluate", "make", "task_names",
-           "condition_names"]
+           "condition_names", "read_dataset", "optical_flow", "flow_methods"]
 
 
 def task_names():
@@ -38,6 +38,43 @@ def task_names():
 def condition_names():
     """The visual conditions ("clean", the lights, saturation jitter, distractors, no_image)."""
     return list(_core.condition_names())
+
+
+def flow_methods():
+    """The optical-flow estimators ("tvl1" OpenCV's TV-L1, "fast" ours, "dis", "farneback")."""
+    return list(_core.flow_methods())
+
+
+def optical_flow(prev, next, method="fast"):
+    """The flow from image `prev` to image `next` by `method`, exactly as `mtpbench flow` and the
+    policies compute it: an H x W x 2 float32 array (dx, dy) in pixels with
+    prev(x, y) ~ next(x + dx, y + dy). Images: H x W x 3 uint8 RGB (an observation's "rgb"),
+    H x W uint8 grey, or H x W float32 grey in [0, 255]; both of one size and type, else a
+    ValueError naming the problem."""
+    return _core.optical_flow(np.ascontiguousarray(prev), np.ascontiguousarray(next), method)
+
+
+def read_dataset(path, max_episodes=None, load_rgb=True, load_env_states=False):
+    """A demonstration dataset written by `mtpbench demos` (or by h5py in ManiSkill's layout),
+    read and checked as training reads it. `path` is the .h5 file or the folder holding it.
+
+    Returns {"info": {task, control_mode, env_id, action_dim, state_dim, height, width,
+    max_episode_steps, actor_names}, "episodes": [...], "path"}; each episode is a dict with
+    episode_id, seed, success, num_steps (T), "actions" [T, A] float32, "state" [T + 1, S]
+    float32 (qpos, qvel, tcp_pose, goal_pos where the task has one: what the policies read),
+    "success_flags" [T] bool, "rgb" [T + 1, H, W, 3] uint8 (with load_rgb), "env_states"
+    [T + 1, E] float64 (with load_env_states), and "executed_actions" for datasets made with
+    action noise (the labels are then the expert's corrections)."""
+    import glob
+    import os
+    if os.path.isdir(path):
+        found = sorted(glob.glob(os.path.join(path, "trajectory*.h5")))
+        if len(found) != 1:
+            raise ValueError(f"dataset folder '{path}' holds {len(found)} trajectory*.h5 files, "
+                             "expected one")
+        path = found[0]
+    return _core.read_dataset(path, -1 if max_episodes is None else int(max_episodes),
+                              bool(load_rgb), bool(load_env_states))
 
 
 class Box:
