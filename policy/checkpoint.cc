@@ -322,7 +322,7 @@ void CheckConfigCompatible(const PolicyConfig& stored, const PolicyConfig& reque
                            const std::string& path) {
   const auto a = FlattenConfig(stored), b = FlattenConfig(requested);
   for (const auto& [key, value] : a) {
-    if (key == "task" || SpeedOnlyKeys().count(key)) continue;
+    if (key == "task" || !InIdentity(stored, key)) continue;  // what computes nothing here
     const auto it = b.find(key);
     if (it != b.end() && it->second != value) {
       throw InputError(Msg("checkpoint '", path, "' was made with ", key, " = ", value,

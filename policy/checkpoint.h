@@ -56,8 +56,9 @@ std::unique_ptr<Policy> LoadPolicy(const std::string& path, const at::Device& de
                                    bool use_ema = true);
 
 // Throws InputError naming the checkpoint and the first key whose value differs between the
-// stored and the requested config. SpeedOnlyKeys() and the task name are ignored (a checkpoint
-// may be resumed with other thread counts, or evaluated under another task name's config).
+// stored and the requested config. Keys outside the identity (InIdentity: speed-only fields,
+// other families' blocks, unused flow settings) and the task name are ignored (a checkpoint may
+// be resumed with other thread counts, or evaluated under another task name's config).
 void CheckConfigCompatible(const PolicyConfig& stored, const PolicyConfig& requested,
                            const std::string& path);
 

@@ -215,10 +215,14 @@ const std::set<std::string>& SpeedOnlyKeys() {
   return kKeys;
 }
 
-namespace {
-// Whether a flattened key is part of IdentityText (see there).
 bool InIdentity(const PolicyConfig& config, const std::string& key) {
   if (SpeedOnlyKeys().count(key)) return false;
+  const std::string block = key.substr(0, key.find('.'));
+  const auto& family = FamilyConfigBlocks();
+  if (std::find(family.begin(), family.end(), block) != family.end()) {
+    const auto& own = FindPolicy(config.policy).config_blocks;
+    return std::find(own.begin(), own.end(), block) != own.end();
+  }
   static const std::string kFlow = "optical_flow.";
   if (key.compare(0, kFlow.size(), kFlow) != 0) return true;
   if (!config.HasTemporalStream()) return false;  // no flow input: its settings compute nothing
@@ -227,7 +231,6 @@ bool InIdentity(const PolicyConfig& config, const std::string& key) {
   // optical_flow.method, .steps, .clip_px; of the estimator blocks only the chosen method's.
   return dot == std::string::npos || rest.substr(0, dot) == config.optical_flow.method;
 }
-}  // namespace
 
 // Keys added after checkpoints were stored, at the value their absence means: left out of the
 // identity at that value, so the checkpoints made before them keep their names.

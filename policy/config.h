@@ -190,10 +190,13 @@ PolicyConfig BuildConfig(const ConfigLayers& layers);
 // Fields that change how fast a run goes, never what it computes: thread counts, inference
 // caches, how often checkpoints and log lines are written ("section.key", as FlattenConfig).
 const std::set<std::string>& SpeedOnlyKeys();
-// What a config trains and samples: "section.key: value" lines of every field but
-// SpeedOnlyKeys() and the optical-flow settings the policy does not use (all of them without a
-// temporal stream; the blocks of the estimators other than optical_flow.method with one),
-// sorted by key. Two configs with equal texts give the same weights and the same actions; a
+// Whether a flattened key ("section.key") is part of IdentityText: not a SpeedOnlyKeys() one,
+// not another policy family's config block (PolicyInfo::config_blocks: a DP config's act.* and
+// mtp.* compute nothing), and of the optical-flow settings only those the policy runs.
+bool InIdentity(const PolicyConfig& config, const std::string& key);
+// What a config trains and samples: "section.key: value" lines of every field InIdentity keeps
+// (the optical-flow settings: none without a temporal stream; with one, the blocks of the
+// estimators other than optical_flow.method are left out), sorted by key. Two configs with equal texts give the same weights and the same actions; a
 // suite's checkpoint names and the records' fingerprints hash it, so a new speed-only field, a
 // new field at a default that keeps the old behaviour, or new defaults of an estimator a policy
 // does not run leave existing checkpoints and records valid. (A new field whose default changes

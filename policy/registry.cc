@@ -49,6 +49,14 @@ std::function<void(PolicyConfig*)> TwoStream(const char* fusion, int steps = 8,
   };
 }
 
+// The blocks each family reads (grep the family's folder and policy/networks.cc for
+// `config.<block>`): the U-Net policies pick DDPM or CFM from their objective and read both
+// heads' blocks; MTP adds its own; ACT has its transformer block and the image encoder.
+const std::vector<std::string> kUnetBlocks = {"encoder", "unet", "diffusion", "flow_matching"};
+const std::vector<std::string> kMtpBlocks = {"encoder", "unet", "diffusion", "flow_matching",
+                                             "mtp"};
+const std::vector<std::string> kActBlocks = {"encoder", "act"};
+
 // A TorchScript policy is loaded from its spec (LoadPolicy), never built from a config.
 std::unique_ptr<Policy> RefuseTorchScript(const PolicyConfig&, const at::Device&) {
   throw InputError(Msg("policy '", kTorchScriptPolicy, "' is a module trained elsewhere: ",
@@ -57,45 +65,56 @@ std::unique_ptr<Policy> RefuseTorchScript(const PolicyConfig&, const at::Device&
 
 }  // namespace
 
+const std::vector<std::string>& FamilyConfigBlocks() {
+  static const std::vector<std::string> kBlocks = {"encoder",       "unet", "diffusion",
+                                                   "flow_matching", "mtp",  "act"};
+  return kBlocks;
+}
+
 const std::vector<PolicyInfo>& RegisteredPolicies() {
   // n_obs_steps of the multi-obs variants is T+1 with T = 8 flow steps.
   static const std::vector<PolicyInfo> kPolicies = {
-      {"dp", "Diffusion Policy: DDPM U-Net on 2 RGB + state steps", NoChange, kDp, kUnetChecks},
-      {"fp", "Flow Matching Policy: CFM U-Net, Euler sampling", NoChange, kFp, kUnetChecks},
+      {"dp", "Diffusion Policy: DDPM U-Net on 2 RGB + state steps", NoChange, kDp, kUnetChecks,
+       kUnetBlocks},
+      {"fp", "Flow Matching Policy: CFM U-Net, Euler sampling", NoChange, kFp, kUnetChecks,
+       kUnetBlocks},
       {"dp_single_obs", "DP ablation: n_obs_steps = 1",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kDp, kUnetChecks},
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kDp, kUnetChecks, kUnetBlocks},
       {"fp_single_obs", "FP ablation: n_obs_steps = 1",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kFp, kUnetChecks},
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kFp, kUnetChecks, kUnetBlocks},
       {"dp_multi_obs", "DP ablation: n_obs_steps = T+1 = 9 RGB frames",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kDp, kUnetChecks},
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kDp, kUnetChecks, kUnetBlocks},
       {"fp_multi_obs", "FP ablation: n_obs_steps = T+1 = 9 RGB frames",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kFp, kUnetChecks},
+       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kFp, kUnetChecks, kUnetBlocks},
       {"act", "ACT: CVAE transformer over image tokens + state, chunk 30, L1 + KL", ActHorizons,
-       MakeAct, ValidateActConfig, false},
+       MakeAct, ValidateActConfig, kActBlocks, false},
       {"mtp", "MTP: RGB + T=8 flows, TempoFormer, CFM U-Net", TwoStream("tempoformer"), MakeMtp,
-       kMtpChecks, true},
+       kMtpChecks, kMtpBlocks, true},
       {"mtp_concat", "MTP ablation: TempoFormer -> concatenated flow features + MLP",
-       TwoStream("concat"), MakeMtp, kMtpChecks, true},
+       TwoStream("concat"), MakeMtp, kMtpChecks, kMtpBlocks, true},
       {"mtp_average", "MTP ablation: TempoFormer -> learnable weighted sum of flow features",
-       TwoStream("average"), MakeMtp, kMtpChecks, true},
+       TwoStream("average"), MakeMtp, kMtpChecks, kMtpBlocks, true},
       {"mtp_cross_attention", "MTP ablation: spatial feature cross-attends over flow features",
-       TwoStream("cross_attention"), MakeMtp, kMtpChecks, true},
-      {"mtp_t2", "MTP with T=2 flow steps", TwoStream("tempoformer", 2), MakeMtp, kMtpChecks, true},
-      {"mtp_t4", "MTP with T=4 flow steps", TwoStream("tempoformer", 4), MakeMtp, kMtpChecks, true},
-      {"mtp_t6", "MTP with T=6 flow steps", TwoStream("tempoformer", 6), MakeMtp, kMtpChecks, true},
+       TwoStream("cross_attention"), MakeMtp, kMtpChecks, kMtpBlocks, true},
+      {"mtp_t2", "MTP with T=2 flow steps", TwoStream("tempoformer", 2), MakeMtp, kMtpChecks,
+       kMtpBlocks, true},
+      {"mtp_t4", "MTP with T=4 flow steps", TwoStream("tempoformer", 4), MakeMtp, kMtpChecks,
+       kMtpBlocks, true},
+      {"mtp_t6", "MTP with T=6 flow steps", TwoStream("tempoformer", 6), MakeMtp, kMtpChecks,
+       kMtpBlocks, true},
       {"mtp_gt", "MTP on the renderer's ground-truth flow (oracle; evaluation only)",
-       TwoStream("tempoformer", 8, "flow_matching", "gt"), MakeMtp, kMtpChecks, true},
+       TwoStream("tempoformer", 8, "flow_matching", "gt"), MakeMtp, kMtpChecks, kMtpBlocks, true},
       {"mtp_tvl1", "MTP on OpenCV's TV-L1 flow (the paper's estimator)",
-       TwoStream("tempoformer", 8, "flow_matching", "tvl1"), MakeMtp, kMtpChecks, true},
+       TwoStream("tempoformer", 8, "flow_matching", "tvl1"), MakeMtp, kMtpChecks, kMtpBlocks, true},
       {"mtp_dis", "MTP on OpenCV DIS flow", TwoStream("tempoformer", 8, "flow_matching", "dis"),
-       MakeMtp, kMtpChecks, true},
+       MakeMtp, kMtpChecks, kMtpBlocks, true},
       {"dp_two_stream", "DP two-stream: RGB + T=8 flow features concatenated, DDPM U-Net",
-       TwoStream("two_stream", 8, "diffusion"), MakeMtp, kMtpChecks, true},
+       TwoStream("two_stream", 8, "diffusion"), MakeMtp, kMtpChecks, kMtpBlocks, true},
       {"fp_two_stream", "FP two-stream: RGB + T=8 flow features concatenated, CFM U-Net",
-       TwoStream("two_stream", 8, "flow_matching"), MakeMtp, kMtpChecks, true},
+       TwoStream("two_stream", 8, "flow_matching"), MakeMtp, kMtpChecks, kMtpBlocks, true},
       {kTorchScriptPolicy,
        "a TorchScript module trained elsewhere, from its spec (evaluation only)", NoChange,
-       RefuseTorchScript, nullptr, false, false},
+       RefuseTorchScript, nullptr, {}, false, false},
   };
   return kPolicies;
 }

@@ -27,6 +27,10 @@ struct PolicyInfo {
   // The family's own checks of a config (InputError naming the field); PolicyConfig::Validate
   // calls it after the checks every policy shares.
   std::function<void(const PolicyConfig&)> validate;
+  // The family's own config blocks (of FamilyConfigBlocks()) that its networks, loss and sampler
+  // read; the other families' blocks are not part of its identity (policy::IdentityText), so a
+  // changed ACT default leaves every DP checkpoint's name and record valid.
+  std::vector<std::string> config_blocks;
   // True for policies with a temporal stream: training reads the dataset's optical flow and
   // inference computes one flow per step (PolicyConfig::HasTemporalStream).
   bool temporal_stream = false;
@@ -35,6 +39,10 @@ struct PolicyInfo {
   // methods refuse its name.
   bool trainable = true;
 };
+
+// The config blocks that belong to one policy family, not to every policy: encoder, unet,
+// diffusion, flow_matching, mtp, act.
+const std::vector<std::string>& FamilyConfigBlocks();
 
 // Every registered policy and variant, in display order.
 const std::vector<PolicyInfo>& RegisteredPolicies();

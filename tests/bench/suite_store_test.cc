@@ -124,6 +124,23 @@ TEST_F(SuiteStoreTest, OnlyTheFlowSettingsAPolicyUsesNameItsCheckpoint) {
   EXPECT_NE(Path(mtp), mtp_base);
 }
 
+// Another family's config blocks name no checkpoint: an ACT or MTP setting changed leaves FP's
+// checkpoint name, and a checkpoint stored under the name of an identity that still held them
+// (as every checkpoint before identities were per family) is found by its config.
+TEST_F(SuiteStoreTest, AnotherFamilysSettingsNameNoCheckpoint) {
+  const std::string base = Path(method_);
+  SuiteMethod fp = method_;
+  fp.overrides_yaml = "{act: {kl_weight: 3}, mtp: {fusion: concat}}";
+  EXPECT_EQ(Path(fp), base);
+  fp.overrides_yaml = "{unet: {kernel_size: 3}}";
+  EXPECT_NE(Path(fp), base);
+  auto c = Built("{act: {kl_weight: 3}}");
+  c.action_dim = 4;
+  c.state_dim = 28;
+  const std::string old = Plant("fp_quick_0123456789_d50_s42.ckpt", ToYamlText(c));
+  EXPECT_EQ(Path(method_), old);
+}
+
 TEST_F(SuiteStoreTest, ACheckpointNamedBeforeASpeedOnlyFieldExistedIsFoundByItsConfig) {
   const std::string canonical = Path(method_);
   // Its stored config lacks a speed-only field (as one written before that field existed) and

@@ -137,5 +137,49 @@ TEST(ConfigTest, AKeyAddedLaterIsInTheIdentityOnlyAwayFromItsDefault) {
   EXPECT_THROW(bf16.Validate(), InputError);
 }
 
+// A family's identity holds its own config blocks and the shared ones, never another family's:
+// an ACT default changed leaves every DP/FP/MTP checkpoint name valid, and the reverse. Each
+// family's own blocks do change it.
+TEST(ConfigTest, AnIdentityHoldsOnlyItsFamilysConfigBlocks) {
+  struct Case {
+    const char* policy;
+    std::vector<std::string> own, other;
+  };
+  const std::vector<Case> cases = {
+      {"dp", {"encoder", "unet", "diffusion", "flow_matching"}, {"mtp", "act"}},
+      {"fp", {"encoder", "unet", "diffusion", "flow_matching"}, {"mtp", "act"}},
+      {"mtp", {"encoder", "unet", "diffusion", "flow_matching", "mtp"}, {"act"}},
+      {"act", {"encoder", "act"}, {"unet", "diffusion", "flow_matching", "mtp"}},
+      {"torchscript", {}, {"encoder", "unet", "diffusion", "flow_matching", "mtp", "act"}}};
+  // One field of each block, changed from its default.
+  const auto change = [](const std::string& block, PolicyConfig* c) {
+    if (block == "encoder") c->encoder.feature_dim += 1;
+    if (block == "unet") c->unet.kernel_size += 2;
+    if (block == "diffusion") c->diffusion.train_steps += 1;
+    if (block == "flow_matching") c->flow_matching.n_steps += 1;
+    if (block == "mtp") c->mtp.fusion = "concat";
+    if (block == "act") c->act.kl_weight += 1.0;
+  };
+  for (const auto& k : cases) {
+    SCOPED_TRACE(k.policy);
+    PolicyConfig c;
+    ApplyPolicyVariant(k.policy, &c);
+    const std::string base = IdentityText(c);
+    for (const auto& block : k.other) {
+      PolicyConfig d = c;
+      change(block, &d);
+      EXPECT_EQ(IdentityText(d), base) << block;
+      EXPECT_EQ(base.find(block + "."), std::string::npos) << block;
+    }
+    for (const auto& block : k.own) {
+      PolicyConfig d = c;
+      change(block, &d);
+      EXPECT_NE(IdentityText(d), base) << block;
+    }
+    EXPECT_NE(base.find("train.lr: "), std::string::npos);  // the shared blocks stay
+  }
+  EXPECT_EQ(FamilyConfigBlocks().size(), 6u);
+}
+
 }  // namespace
 }  // namespace mtp::policy

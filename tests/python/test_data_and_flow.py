@@ -8,7 +8,6 @@
 
 Run by ctest (tests/CMakeLists.txt) with MTPBENCH = the built binary.
 """
-import os
 import subprocess
 
 import h5py
@@ -17,16 +16,12 @@ import pytest
 
 import mtpbench
 
-BIN = os.environ.get("MTPBENCH", "mtpbench")
-H5 = "trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+from conftest import BIN, H5, make_demos
 
 
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory):
-    out = tmp_path_factory.mktemp("demos") / "PullCube"
-    subprocess.run([BIN, "--log-level", "warn", "demos", "--task", "PullCube", "--episodes", "2",
-                    "--out", str(out)], check=True, stdin=subprocess.DEVNULL)
-    return out
+    return make_demos(tmp_path_factory, "PullCube")
 
 
 def test_read_dataset_gives_what_h5py_reads(demos):

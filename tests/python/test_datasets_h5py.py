@@ -11,7 +11,6 @@
 Run by ctest (tests/CMakeLists.txt) with MTPBENCH = the built binary.
 """
 import json
-import os
 import shutil
 import subprocess
 
@@ -19,16 +18,12 @@ import h5py
 import numpy as np
 import pytest
 
-BIN = os.environ.get("MTPBENCH", "mtpbench")
-H5 = "trajectory.rgb.pd_ee_delta_pos.bullet.h5"
+from conftest import BIN, H5, make_demos
 
 
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory):
-    out = tmp_path_factory.mktemp("demos") / "PushCube"
-    subprocess.run([BIN, "--log-level", "warn", "demos", "--task", "PushCube", "--episodes", "2",
-                    "--out", str(out)], check=True, stdin=subprocess.DEVNULL)
-    return out
+    return make_demos(tmp_path_factory, "PushCube")
 
 
 def test_ours_opens_under_maniskills_keys(demos):

@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-BIN = os.environ.get("MTPBENCH", "mtpbench")
+from conftest import BIN, make_demos
 ROOT = os.environ.get("MTP_ROOT", os.path.join(os.path.dirname(__file__), "..", ".."))
 EXAMPLE = os.path.join(ROOT, "examples", "python", "train_torchscript_policy.py")
 
@@ -35,8 +35,7 @@ def train(demos, out, seed):
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("torchscript")
-    demos = tmp / "demos"
-    mtpbench("demos", "--task", "PushCube", "--episodes", "2", "--out", str(demos))
+    demos = make_demos(tmp_path_factory, "PushCube")
     train(demos, tmp / "bc", seed=0)
     return tmp, demos
 

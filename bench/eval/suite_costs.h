@@ -1,0 +1,28 @@
+// The suite plan's cost model: seconds per evaluated episode-step and per training step of a
+// (policy, preset), measured from earlier records and training logs, else built-in defaults
+// measured on the 2-core build machine (docs/eval.md). Estimates only: nothing it says changes
+// what a suite computes.
+#pragma once
+
+#include <map>
+#include <string>
+
+namespace mtp::eval {
+
+struct CostModel {
+  static std::string Key(const std::string& policy, const std::string& preset) {
+    return policy + "/" + preset;
+  }
+  std::map<std::string, double> eval_step;   // Key -> s per episode-step of a cell
+  std::map<std::string, double> train_step;  // Key -> s per training step
+  // Seconds per control step of one episode of a cell (batch-50 defaults).
+  double EvalStep(const std::string& policy, const std::string& preset) const;
+  // Seconds per training step.
+  double TrainStep(const std::string& policy, const std::string& preset) const;
+};
+
+// The costs measured from the records under `results_root` (every results/<suite>/records/) and
+// the training logs in `store_dir`'s checkpoints.
+CostModel MeasureCosts(const std::string& results_root, const std::string& store_dir);
+
+}  // namespace mtp::eval
