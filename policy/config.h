@@ -196,11 +196,12 @@ const std::set<std::string>& SpeedOnlyKeys();
 bool InIdentity(const PolicyConfig& config, const std::string& key);
 // What a config trains and samples: "section.key: value" lines of every field InIdentity keeps
 // (the optical-flow settings: none without a temporal stream; with one, the blocks of the
-// estimators other than optical_flow.method are left out), sorted by key. Two configs with equal texts give the same weights and the same actions; a
-// suite's checkpoint names and the records' fingerprints hash it, so a new speed-only field, a
-// new field at a default that keeps the old behaviour, or new defaults of an estimator a policy
-// does not run leave existing checkpoints and records valid. (A new field whose default changes
-// the behaviour must be listed in ReadStoredConfig.)
+// estimators other than optical_flow.method are left out), sorted by key. Two configs with equal
+// texts give the same weights and the same actions; a suite's checkpoint names and the records'
+// fingerprints hash it, so a new speed-only field, a new field at a default that keeps the old
+// behaviour, or new defaults of an estimator a policy does not run leave existing checkpoints and
+// records valid. (A new field whose default changes the behaviour must be listed in
+// ReadStoredConfig.)
 std::string IdentityText(const PolicyConfig& config);
 
 // A config read back from a file a run wrote (a checkpoint, its sidecar YAML, a record). A key

@@ -113,8 +113,13 @@ const std::vector<PolicyInfo>& RegisteredPolicies() {
       {"fp_two_stream", "FP two-stream: RGB + T=8 flow features concatenated, CFM U-Net",
        TwoStream("two_stream", 8, "flow_matching"), MakeMtp, kMtpChecks, kMtpBlocks, true},
       {kTorchScriptPolicy,
-       "a TorchScript module trained elsewhere, from its spec (evaluation only)", NoChange,
-       RefuseTorchScript, nullptr, {}, false, false},
+       "a TorchScript module trained elsewhere, from its spec (evaluation only)",
+       NoChange,
+       RefuseTorchScript,
+       nullptr,
+       {},
+       false,
+       false},
   };
   return kPolicies;
 }

@@ -151,7 +151,8 @@ py::dict ReadDataset(const std::string& path, int max_episodes, bool load_rgb,
     for (py::ssize_t k = 0; k < t; ++k) flags.mutable_at(k) = e.success_flags[k];
     ep["success_flags"] = flags;
     if (!e.rgb.empty()) ep["rgb"] = Copy(e.rgb.data(), {t + 1, i.height, i.width, 3});
-    if (!e.env_states.empty()) ep["env_states"] = Copy(e.env_states.data(), {t + 1, i.env_state_dim});
+    if (!e.env_states.empty())
+      ep["env_states"] = Copy(e.env_states.data(), {t + 1, i.env_state_dim});
     episodes.append(ep);
   }
   py::dict out;
@@ -179,7 +180,8 @@ cv::Mat FlowImage(const py::array& a, const char* which) {
                        std::string(py::str(a.dtype()))));
 }
 
-// The flow from `prev` to `next` (H x W x 2 float32, px) by `method`, as `mtpbench flow` computes it.
+// The flow from `prev` to `next` (H x W x 2 float32, px) by `method`, as `mtpbench flow` computes
+// it.
 py::array_t<float> OpticalFlow(const py::array& prev, const py::array& next,
                                const std::string& method) {
   const cv::Mat a = FlowImage(prev, "prev"), b = FlowImage(next, "next");

@@ -30,9 +30,9 @@ struct SuiteMethod {
   // trained elsewhere or a TorchScript policy's spec (policy/torchscript/torchscript_policy.h),
   // as given or relative to the suite file. `policy` is then the file's (it may be left out).
   std::string checkpoint;
-  std::string label;           // row label in tables; "" = name
-  std::string paper;           // the paper's row label in its table ("" = none)
-  double figure_x = 0.0;       // x value on the suite's figure (flow steps T); 0 = not on it
+  std::string label;      // row label in tables; "" = name
+  std::string paper;      // the paper's row label in its table ("" = none)
+  double figure_x = 0.0;  // x value on the suite's figure (flow steps T); 0 = not on it
   void Describe(ConfigFields* f);
 };
 

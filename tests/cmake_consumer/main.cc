@@ -1,7 +1,7 @@
 // Links an installed mtpbench: steps a task without a renderer (mtp_tasks) and lists the
 // registered policies (mtp_policy, libtorch). Prints, per line: the version, the reward after
-// each of 5 steps holding still (gripper open) of PushCube from seed 3 (%.17g, compared with `mtpbench env`),
-// and the policy names.
+// each of 5 steps holding still (gripper open) of PushCube from seed 3 (%.17g, compared with
+// `mtpbench env`), and the policy names.
 #include <cstdio>
 
 #include "common/build_info.h"
