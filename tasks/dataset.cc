@@ -313,47 +313,35 @@ struct Reader {
 
 int ActionDim(const std::string& mode) { return sim::MakeController(mode)->action_dim(); }
 
-}  // namespace
-
-Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
-  SilenceHdf5();
-  Reader r;
-  r.path = h5_path;
-  std::error_code ec;
-  if (!fs::exists(h5_path, ec)) throw InputError(Msg("dataset '", h5_path, "': no such file"));
-  if (H5Fis_hdf5(h5_path.c_str()) <= 0) r.Fail("not an HDF5 file (truncated or corrupt)");
-  r.file = H5Id(H5Fopen(h5_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!r.file.ok()) r.Fail("cannot open as HDF5 (truncated or corrupt)");
-
-  // JSON metadata.
+// The JSON beside the file: the task, control mode, sizes and world (into d->info), checked
+// against `options`; returns the metadata and the task.
+std::unique_ptr<Task> ReadMetadata(const Reader& r, const std::string& h5_path,
+                                   const ReadOptions& options, nlohmann::json* meta, Dataset* d) {
   const std::string json_path = DatasetJsonPath(h5_path);
   std::ifstream jin(json_path);
   if (!jin) r.Fail(Msg("metadata file '", json_path, "' is missing"));
-  nlohmann::json meta;
   try {
-    jin >> meta;
+    jin >> *meta;
   } catch (const std::exception& e) {
     r.Fail(Msg("metadata '", json_path, "' is not valid JSON"));
   }
-  Dataset d;
-  d.path = h5_path;
-  DatasetInfo& info = d.info;
+  DatasetInfo& info = d->info;
   try {
-    const auto& env_info = meta.at("env_info");
+    const auto& env_info = meta->at("env_info");
     info.env_id = env_info.at("env_id").get<std::string>();
     info.max_episode_steps = env_info.at("max_episode_steps").get<int>();
     info.control_mode = env_info.at("env_kwargs").at("control_mode").get<std::string>();
-    meta.at("episodes").get<nlohmann::json::array_t>();
+    meta->at("episodes").get<nlohmann::json::array_t>();
   } catch (const std::exception& e) {
     r.Fail(Msg("metadata '", json_path,
                "' lacks env_info.env_id / max_episode_steps / "
                "env_kwargs.control_mode or episodes"));
   }
   info.world = sim::StoredWorldDefaults();
-  if (meta.contains("physics_yaml")) {
-    if (!meta["physics_yaml"].is_string())
+  if (meta->contains("physics_yaml")) {
+    if (!(*meta)["physics_yaml"].is_string())
       r.Fail(Msg("metadata '", json_path, "': physics_yaml must be a YAML string"));
-    info.world = sim::ReadStoredWorld(meta["physics_yaml"].get<std::string>(),
+    info.world = sim::ReadStoredWorld((*meta)["physics_yaml"].get<std::string>(),
                                       Msg("metadata '", json_path, "' physics_yaml"));
   }
   info.task = info.env_id;
@@ -371,101 +359,135 @@ Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
   } catch (const InputError& e) {
     r.Fail(e.what());
   }
-  const bool has_goal = task->goal_in_observation();
-  info.state_dim = 9 + 9 + 7 + (has_goal ? 3 : 0);
+  info.state_dim = 9 + 9 + 7 + (task->goal_in_observation() ? 3 : 0);
+  return task;
+}
 
+// Agent state of group `gname` (T + 1 rows): qpos, qvel, tcp_pose (, goal_pos) side by side.
+void ReadAgentState(const Reader& r, const H5Id& g, const std::string& gname, long t,
+                    const DatasetInfo& info, EpisodeData* e) {
+  struct Part {
+    const char* name;
+    int dim;
+  };
+  std::vector<Part> parts = {
+      {"obs/agent/qpos", 9}, {"obs/agent/qvel", 9}, {"obs/extra/tcp_pose", 7}};
+  if (info.state_dim == 28) parts.push_back({"obs/extra/goal_pos", 3});
+  e->state.assign((t + 1) * info.state_dim, 0.f);
+  int col = 0;
+  H5Id ds;
+  for (const auto& p : parts) {
+    r.Shape(g.get(), gname, p.name, {t + 1, p.dim}, &ds);
+    std::vector<float> buf;
+    r.Read(ds, H5T_NATIVE_FLOAT, &buf, (t + 1) * p.dim, gname + "/" + p.name);
+    for (long i = 0; i <= t; ++i)
+      for (int c = 0; c < p.dim; ++c) e->state[i * info.state_dim + col + c] = buf[i * p.dim + c];
+    col += p.dim;
+  }
+}
+
+// World states of group `gname`: every actor (13 values each, in the task's world order, which
+// the first call takes from the task into `info`) then the Panda (31).
+void ReadEnvStates(const Reader& r, const H5Id& g, const std::string& gname, long t, Task& task,
+                   DatasetInfo* info, EpisodeData* e) {
+  const std::string actors_path = gname + "/env_states/actors";
+  if (!r.Exists(r.file.get(), actors_path)) r.Fail(Msg("missing group '", actors_path, "'"));
+  H5Id ag(H5Gopen2(r.file.get(), actors_path.c_str(), H5P_DEFAULT), H5Gclose);
+  // Actor order: the task's world order (the JSON does not record it; the task does).
+  if (info->actor_names.empty()) {
+    sim::World probe_world;
+    task.Load(probe_world);
+    for (int a = 0; a < probe_world.num_actors(); ++a)
+      info->actor_names.push_back(probe_world.actor_name(a));
+    info->env_state_dim = 13 * static_cast<int>(info->actor_names.size()) + 31;
+  }
+  const int sd = info->env_state_dim;
+  e->env_states.assign((t + 1) * sd, 0.0);
+  int off = 0;
+  std::vector<double> buf;
+  H5Id ds;
+  for (const auto& name : info->actor_names) {
+    r.Shape(ag.get(), actors_path, name, {t + 1, 13}, &ds);
+    r.Read(ds, H5T_NATIVE_DOUBLE, &buf, (t + 1) * 13, actors_path + "/" + name);
+    for (long i = 0; i <= t; ++i)
+      for (int c = 0; c < 13; ++c) e->env_states[i * sd + off + c] = buf[i * 13 + c];
+    off += 13;
+  }
+  r.Shape(g.get(), gname, "env_states/articulations/panda", {t + 1, 31}, &ds);
+  r.Read(ds, H5T_NATIVE_DOUBLE, &buf, (t + 1) * 31, gname + "/env_states/articulations/panda");
+  for (long i = 0; i <= t; ++i)
+    for (int c = 0; c < 31; ++c) e->env_states[i * sd + off + c] = buf[i * 31 + c];
+}
+
+// Episode `k` of the metadata, from its group traj_<episode_id>.
+EpisodeData ReadEpisode(const Reader& r, const nlohmann::json& entry, size_t k,
+                        const ReadOptions& options, Task& task, hid_t bool_type,
+                        DatasetInfo* info) {
+  EpisodeData e;
+  try {
+    e.episode_id = entry.at("episode_id").get<int>();
+    e.seed = entry.at("episode_seed").get<std::uint64_t>();
+    e.success = entry.value("success", false);
+  } catch (const std::exception&) {
+    r.Fail(Msg("metadata episode ", k, " lacks episode_id / episode_seed"));
+  }
+  const std::string gname = "traj_" + std::to_string(e.episode_id);
+  if (!r.Exists(r.file.get(), gname)) r.Fail(Msg("missing group '", gname, "'"));
+  H5Id g(H5Gopen2(r.file.get(), gname.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!g.ok()) r.Fail(Msg("cannot open group '", gname, "' (corrupt file?)"));
+  H5Id ds;
+  auto dims = r.Shape(g.get(), gname, "actions", {-1, info->action_dim}, &ds);
+  const long t = static_cast<long>(dims[0]);
+  e.num_steps = static_cast<int>(t);
+  r.Read(ds, H5T_NATIVE_FLOAT, &e.actions, t * info->action_dim, gname + "/actions");
+  if (r.Exists(g.get(), "executed_actions")) {
+    r.Shape(g.get(), gname, "executed_actions", {t, info->action_dim}, &ds);
+    r.Read(ds, H5T_NATIVE_FLOAT, &e.executed_actions, t * info->action_dim,
+           gname + "/executed_actions");
+  }
+  r.Shape(g.get(), gname, "success", {t}, &ds);
+  std::vector<std::uint8_t> flags;
+  r.Read(ds, bool_type, &flags, t, gname + "/success");
+  e.success_flags.assign(flags.begin(), flags.end());
+  for (const char* name : {"terminated", "truncated"}) r.Shape(g.get(), gname, name, {t}, &ds);
+  ReadAgentState(r, g, gname, t, *info, &e);
+  if (options.load_rgb) {
+    dims = r.Shape(g.get(), gname, "obs/sensor_data/base_camera/rgb", {t + 1, -1, -1, 3}, &ds);
+    if (k == 0) {
+      info->height = static_cast<int>(dims[1]);
+      info->width = static_cast<int>(dims[2]);
+    } else if (dims[1] != static_cast<hsize_t>(info->height) ||
+               dims[2] != static_cast<hsize_t>(info->width)) {
+      r.Fail(Msg("'", gname, "' images are ", dims[2], "x", dims[1], ", earlier ones ", info->width,
+                 "x", info->height));
+    }
+    r.Read(ds, H5T_NATIVE_UINT8, &e.rgb, (t + 1) * dims[1] * dims[2] * 3,
+           gname + "/obs/sensor_data/base_camera/rgb");
+  }
+  if (options.load_env_states) ReadEnvStates(r, g, gname, t, task, info, &e);
+  return e;
+}
+
+}  // namespace
+
+Dataset ReadDataset(const std::string& h5_path, const ReadOptions& options) {
+  SilenceHdf5();
+  Reader r;
+  r.path = h5_path;
+  std::error_code ec;
+  if (!fs::exists(h5_path, ec)) throw InputError(Msg("dataset '", h5_path, "': no such file"));
+  if (H5Fis_hdf5(h5_path.c_str()) <= 0) r.Fail("not an HDF5 file (truncated or corrupt)");
+  r.file = H5Id(H5Fopen(h5_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!r.file.ok()) r.Fail("cannot open as HDF5 (truncated or corrupt)");
+  Dataset d;
+  d.path = h5_path;
+  nlohmann::json meta;
+  const std::unique_ptr<Task> task = ReadMetadata(r, h5_path, options, &meta, &d);
   H5Id bool_type = BoolType();
   const auto& episodes = meta["episodes"];
   for (size_t k = 0; k < episodes.size(); ++k) {
     if (options.max_episodes >= 0 && static_cast<int>(k) >= options.max_episodes) break;
-    EpisodeData e;
-    try {
-      e.episode_id = episodes[k].at("episode_id").get<int>();
-      e.seed = episodes[k].at("episode_seed").get<std::uint64_t>();
-      e.success = episodes[k].value("success", false);
-    } catch (const std::exception&) {
-      r.Fail(Msg("metadata episode ", k, " lacks episode_id / episode_seed"));
-    }
-    const std::string gname = "traj_" + std::to_string(e.episode_id);
-    if (!r.Exists(r.file.get(), gname)) r.Fail(Msg("missing group '", gname, "'"));
-    H5Id g(H5Gopen2(r.file.get(), gname.c_str(), H5P_DEFAULT), H5Gclose);
-    if (!g.ok()) r.Fail(Msg("cannot open group '", gname, "' (corrupt file?)"));
-    H5Id ds;
-    auto dims = r.Shape(g.get(), gname, "actions", {-1, info.action_dim}, &ds);
-    const long t = static_cast<long>(dims[0]);
-    e.num_steps = static_cast<int>(t);
-    r.Read(ds, H5T_NATIVE_FLOAT, &e.actions, t * info.action_dim, gname + "/actions");
-    if (r.Exists(g.get(), "executed_actions")) {
-      r.Shape(g.get(), gname, "executed_actions", {t, info.action_dim}, &ds);
-      r.Read(ds, H5T_NATIVE_FLOAT, &e.executed_actions, t * info.action_dim,
-             gname + "/executed_actions");
-    }
-    r.Shape(g.get(), gname, "success", {t}, &ds);
-    std::vector<std::uint8_t> flags;
-    r.Read(ds, bool_type.get(), &flags, t, gname + "/success");
-    e.success_flags.assign(flags.begin(), flags.end());
-    for (const char* name : {"terminated", "truncated"}) r.Shape(g.get(), gname, name, {t}, &ds);
-
-    // Agent state: qpos, qvel, tcp_pose (, goal_pos) -> [T + 1, state_dim].
-    struct Part {
-      const char* name;
-      int dim;
-    };
-    std::vector<Part> parts = {
-        {"obs/agent/qpos", 9}, {"obs/agent/qvel", 9}, {"obs/extra/tcp_pose", 7}};
-    if (has_goal) parts.push_back({"obs/extra/goal_pos", 3});
-    e.state.assign((t + 1) * info.state_dim, 0.f);
-    int col = 0;
-    for (const auto& p : parts) {
-      r.Shape(g.get(), gname, p.name, {t + 1, p.dim}, &ds);
-      std::vector<float> buf;
-      r.Read(ds, H5T_NATIVE_FLOAT, &buf, (t + 1) * p.dim, gname + "/" + p.name);
-      for (long i = 0; i <= t; ++i)
-        for (int c = 0; c < p.dim; ++c) e.state[i * info.state_dim + col + c] = buf[i * p.dim + c];
-      col += p.dim;
-    }
-    if (options.load_rgb) {
-      dims = r.Shape(g.get(), gname, "obs/sensor_data/base_camera/rgb", {t + 1, -1, -1, 3}, &ds);
-      if (k == 0) {
-        info.height = static_cast<int>(dims[1]);
-        info.width = static_cast<int>(dims[2]);
-      } else if (dims[1] != static_cast<hsize_t>(info.height) ||
-                 dims[2] != static_cast<hsize_t>(info.width)) {
-        r.Fail(Msg("'", gname, "' images are ", dims[2], "x", dims[1], ", earlier ones ",
-                   info.width, "x", info.height));
-      }
-      r.Read(ds, H5T_NATIVE_UINT8, &e.rgb, (t + 1) * dims[1] * dims[2] * 3,
-             gname + "/obs/sensor_data/base_camera/rgb");
-    }
-    if (options.load_env_states) {
-      const std::string actors_path = gname + "/env_states/actors";
-      if (!r.Exists(r.file.get(), actors_path)) r.Fail(Msg("missing group '", actors_path, "'"));
-      H5Id ag(H5Gopen2(r.file.get(), actors_path.c_str(), H5P_DEFAULT), H5Gclose);
-      // Actor order: the task's world order (the JSON does not record it; the task does).
-      if (info.actor_names.empty()) {
-        sim::World probe_world;
-        task->Load(probe_world);
-        for (int a = 0; a < probe_world.num_actors(); ++a)
-          info.actor_names.push_back(probe_world.actor_name(a));
-        info.env_state_dim = 13 * static_cast<int>(info.actor_names.size()) + 31;
-      }
-      const int sd = info.env_state_dim;
-      e.env_states.assign((t + 1) * sd, 0.0);
-      int off = 0;
-      std::vector<double> buf;
-      for (const auto& name : info.actor_names) {
-        r.Shape(ag.get(), actors_path, name, {t + 1, 13}, &ds);
-        r.Read(ds, H5T_NATIVE_DOUBLE, &buf, (t + 1) * 13, actors_path + "/" + name);
-        for (long i = 0; i <= t; ++i)
-          for (int c = 0; c < 13; ++c) e.env_states[i * sd + off + c] = buf[i * 13 + c];
-        off += 13;
-      }
-      r.Shape(g.get(), gname, "env_states/articulations/panda", {t + 1, 31}, &ds);
-      r.Read(ds, H5T_NATIVE_DOUBLE, &buf, (t + 1) * 31, gname + "/env_states/articulations/panda");
-      for (long i = 0; i <= t; ++i)
-        for (int c = 0; c < 31; ++c) e.env_states[i * sd + off + c] = buf[i * 31 + c];
-    }
-    d.episodes.push_back(std::move(e));
+    d.episodes.push_back(ReadEpisode(r, episodes[k], k, options, *task, bool_type.get(), &d.info));
   }
   return d;
 }
