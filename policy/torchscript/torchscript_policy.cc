@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <utility>
 
 #include "common/config_fields.h"
 #include "common/error.h"
@@ -108,10 +109,8 @@ std::string TorchScriptModelPath(const std::string& spec_path, const TorchScript
                              : (fs::path(spec_path).parent_path() / model).string();
 }
 
-CheckpointMeta TorchScriptMeta(const std::string& spec_path) {
-  const TorchScriptSpec spec = ReadTorchScriptSpec(spec_path);
-  CheckpointMeta meta;
-  PolicyConfig& c = meta.config;
+PolicyConfig TorchScriptConfig(const TorchScriptSpec& spec) {
+  PolicyConfig c;
   c.policy = kTorchScriptPolicy;
   c.task = spec.task;
   c.state_dim = spec.state_dim;
@@ -122,6 +121,12 @@ CheckpointMeta TorchScriptMeta(const std::string& spec_path) {
       spec.crop_size > 0 ? static_cast<double>(spec.crop_size) / spec.image_size : 1.0;
   c.obs.act_horizon = spec.act_horizon;
   c.obs.pred_horizon = spec.n_obs_steps - 1 + spec.action_horizon;
+  return c;
+}
+
+CheckpointMeta TorchScriptMeta(const std::string& spec_path) {
+  CheckpointMeta meta;
+  meta.config = TorchScriptConfig(ReadTorchScriptSpec(spec_path));
   return meta;
 }
 
@@ -131,8 +136,12 @@ std::unique_ptr<Policy> LoadTorchScriptPolicy(const std::string& spec_path,
 }
 
 TorchScriptPolicy::TorchScriptPolicy(const std::string& spec_path, const at::Device& device)
-    : Policy(TorchScriptMeta(spec_path).config, device),
-      spec_(ReadTorchScriptSpec(spec_path)),
+    : TorchScriptPolicy(ReadTorchScriptSpec(spec_path), spec_path, device) {}
+
+TorchScriptPolicy::TorchScriptPolicy(TorchScriptSpec spec, const std::string& spec_path,
+                                     const at::Device& device)
+    : Policy(TorchScriptConfig(spec), device),
+      spec_(std::move(spec)),
       model_path_(TorchScriptModelPath(spec_path, spec_)) {
   if (!fs::is_regular_file(model_path_))
     throw InputError(

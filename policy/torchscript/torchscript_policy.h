@@ -68,8 +68,9 @@ bool IsTorchScriptSpec(const std::string& path);
 TorchScriptSpec ReadTorchScriptSpec(const std::string& path);
 // The module file a spec names, resolved against the spec's folder.
 std::string TorchScriptModelPath(const std::string& spec_path, const TorchScriptSpec& spec);
-// What a checkpoint's metadata would hold: the policy config the evaluation sees (policy
-// "torchscript", the windows and sizes of the spec); step 0.
+// The policy config the evaluation sees: policy "torchscript", the spec's windows and sizes.
+PolicyConfig TorchScriptConfig(const TorchScriptSpec& spec);
+// What a checkpoint's metadata would hold: TorchScriptConfig of the spec; step 0.
 CheckpointMeta TorchScriptMeta(const std::string& spec_path);
 // The spec's module loaded on `device`; InputError naming the file if it is missing or not a
 // TorchScript archive.
@@ -90,6 +91,8 @@ class TorchScriptPolicy : public Policy {
   LossOutput ComputeLoss(const Batch& batch, at::Generator& gen) override;
 
  private:
+  // The spec read once, by the public constructor.
+  TorchScriptPolicy(TorchScriptSpec spec, const std::string& spec_path, const at::Device& device);
   std::vector<c10::IValue> Inputs(const ObsWindow& window, Generators& gens) const;
 
   TorchScriptSpec spec_;
