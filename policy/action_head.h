@@ -8,6 +8,7 @@
 #include "policy/networks.h"
 #include "policy/samplers.h"
 #include "policy/stage_timer.h"
+#include "policy/unet/unet_net.h"
 
 namespace mtp::policy {
 

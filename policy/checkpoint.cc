@@ -197,7 +197,7 @@ void SaveCheckpoint(const std::string& path, const CheckpointMeta& meta, Policy&
                     Policy* ema, torch::optim::Optimizer* optimizer, at::Generator* generator) {
   OutputArchive archive;
   archive.write("format_version", c10::IValue(kCheckpointFormatVersion));
-  archive.write("config_yaml", c10::IValue(ToYamlText(meta.config)));
+  archive.write("config_yaml", c10::IValue(StoredConfigText(meta.config)));
   archive.write("step", c10::IValue(meta.step));
   archive.write("data_seed", c10::IValue(static_cast<int64_t>(meta.data_seed)));
   OutputArchive model(archive.compilation_unit());

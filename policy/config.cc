@@ -73,11 +73,11 @@ void PolicyConfig::Validate(bool need_dims) const {
   Require(train.num_threads >= 0, "train.num_threads", ">= 0 (0 = all cores)", train.num_threads);
   if (HasTemporalStream()) optical_flow.Validate("optical_flow");
   world.Validate();
-  const auto& family_checks = FindPolicy(policy).validate;
+  const auto& family_checks = FindPolicy(policy).family->validate;
   if (family_checks) family_checks(*this);
 }
 
-bool PolicyConfig::HasTemporalStream() const { return FindPolicy(policy).temporal_stream; }
+bool PolicyConfig::HasTemporalStream() const { return FindPolicy(policy).family->temporal_stream; }
 
 void ObsConfig::Describe(ConfigFields* f) {
   f->Add("n_obs_steps", &n_obs_steps);
@@ -94,40 +94,6 @@ void EncoderConfig::Describe(ConfigFields* f) {
   f->Add("feature_dim", &feature_dim);
   f->Add("num_keypoints", &num_keypoints);
   f->Add("channels", &channels);
-}
-
-void UnetConfig::Describe(ConfigFields* f) {
-  f->Add("down_dims", &down_dims);
-  f->Add("kernel_size", &kernel_size);
-  f->Add("n_groups", &n_groups);
-  f->Add("time_embed_dim", &time_embed_dim);
-  f->Add("cache_global_film", &cache_global_film);
-}
-
-void DiffusionConfig::Describe(ConfigFields* f) {
-  f->Add("train_steps", &train_steps);
-  f->Add("sampler", &sampler);
-  f->Add("ddim_steps", &ddim_steps);
-  f->Add("ddim_eta", &ddim_eta);
-  f->Add("clip_sample", &clip_sample);
-}
-
-void FlowMatchingConfig::Describe(ConfigFields* f) {
-  f->Add("n_steps", &n_steps);
-  f->Add("time_scale", &time_scale);
-}
-
-void MtpConfig::Describe(ConfigFields* f) {
-  f->Add("fusion", &fusion);
-  f->Add("head", &head);
-  f->Add("layers", &layers);
-  f->Add("heads", &heads);
-  f->Add("d_model", &d_model);
-  f->Add("d_opt", &d_opt);
-  f->Add("mlp_ratio", &mlp_ratio);
-  f->Add("dropout", &dropout);
-  f->Add("flow_channels", &flow_channels);
-  f->Add("cache_flow_features", &cache_flow_features);
 }
 
 void TrainConfig::Describe(ConfigFields* f) {
@@ -148,20 +114,6 @@ void TrainConfig::Describe(ConfigFields* f) {
   f->Add("channels_last", &channels_last);
   f->Add("autocast", &autocast);
   f->Add("state_noise", &state_noise);
-}
-
-void ActConfig::Describe(ConfigFields* f) {
-  f->Add("d_model", &d_model);
-  f->Add("heads", &heads);
-  f->Add("ff_dim", &ff_dim);
-  f->Add("enc_layers", &enc_layers);
-  f->Add("dec_layers", &dec_layers);
-  f->Add("cvae_layers", &cvae_layers);
-  f->Add("dropout", &dropout);
-  f->Add("latent_dim", &latent_dim);
-  f->Add("kl_weight", &kl_weight);
-  f->Add("temporal_ensemble", &temporal_ensemble);
-  f->Add("ensemble_coeff", &ensemble_coeff);
 }
 
 void PolicyConfig::Describe(ConfigFields* f) {
@@ -220,7 +172,7 @@ bool InIdentity(const PolicyConfig& config, const std::string& key) {
   const std::string block = key.substr(0, key.find('.'));
   const auto& family = FamilyConfigBlocks();
   if (std::find(family.begin(), family.end(), block) != family.end()) {
-    const auto& own = FindPolicy(config.policy).config_blocks;
+    const auto& own = FindPolicy(config.policy).family->config_blocks;
     return std::find(own.begin(), own.end(), block) != own.end();
   }
   static const std::string kFlow = "optical_flow.";
@@ -247,6 +199,16 @@ std::string IdentityText(const PolicyConfig& config) {
     if (InIdentity(config, key)) text += key + ": " + value + "\n";
   }
   return text;
+}
+
+std::string StoredConfigText(const PolicyConfig& config) {
+  PolicyConfig copy = config;
+  YAML::Node node = FieldsOf(&copy).ToYaml();
+  const auto& own = FindPolicy(config.policy).family->config_blocks;
+  for (const auto& block : FamilyConfigBlocks())
+    if (std::find(own.begin(), own.end(), block) == own.end()) node.remove(block);
+  if (!config.HasTemporalStream()) node.remove("optical_flow");
+  return EmitYaml(node) + "\n";
 }
 
 PolicyConfig ReadStoredConfig(const std::string& yaml_text, const std::string& where) {

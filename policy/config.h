@@ -1,7 +1,7 @@
-// Policy and training configuration: plain
-// structs with default values, read from YAML (unknown keys rejected), checked by Validate(), and
-// written back fully expanded so that every run records exactly what it used. No torch here, so
-// the CLI and the config tests compile fast.
+// Policy and training configuration: plain structs with default values, read from YAML (unknown
+// keys rejected), checked by Validate(), and written back with every field of the blocks the
+// policy reads (StoredConfigText), so that every run records exactly what it used. No torch here,
+// so the CLI and the config tests compile fast.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "policy/act/act_config.h"
+#include "policy/mtp/mtp_config.h"
 #include "policy/optical_flow.h"
+#include "policy/sampler_config.h"
+#include "policy/unet/unet_config.h"
 #include "sim/world_config.h"
 
 namespace mtp {
@@ -44,63 +48,6 @@ struct EncoderConfig {
   void Describe(ConfigFields* f);
 };
 
-// Diffusion Policy's ConditionalUnet1D.
-struct UnetConfig {
-  std::vector<int> down_dims = {256, 512, 1024};
-  int kernel_size = 5;
-  int n_groups = 8;
-  int time_embed_dim = 128;  // diffusion_step_embed_dim of Diffusion Policy
-  // Computes the global-condition half of the FiLM projections once per chunk instead of at
-  // every sampler step (ConditionalUnet1D::PrepareCondition; same parameters and results up to
-  // float rounding, speed only).
-  bool cache_global_film = true;
-  void Describe(ConfigFields* f);
-};
-
-// DDPM/DDIM (DP).
-struct DiffusionConfig {
-  int train_steps = 100;
-  std::string sampler = "ddpm";  // "ddpm" (100 steps) | "ddim"
-  int ddim_steps = 10;
-  double ddim_eta = 0.0;
-  bool clip_sample = true;  // clip the predicted x0 to [-1, 1]
-  void Describe(ConfigFields* f);
-};
-
-// Conditional flow matching (FP, MTP).
-struct FlowMatchingConfig {
-  int n_steps = 10;          // Euler steps from t=0 (noise) to t=1
-  double time_scale = 20.0;  // t is multiplied by this before the sinusoidal embedding
-  void Describe(ConfigFields* f);
-};
-
-// MTP and the two-stream variants (policy/mtp/). The flow tokens come from
-// one image encoder with 2 input channels shared by the T flows (the encoder block's type,
-// channels and keypoints; its output width is d_model).
-struct MtpConfig {
-  // How the T flow tokens become f_opt: tempoformer (N self-attention blocks, then a learnable
-  // [CLS] query cross-attending over the tokens, then an MLP) | concat (the T tokens
-  // concatenated, then the MLP) | average (f_opt = sum_i w_i f_i, learnable w of length T) |
-  // cross_attention (f_spat as the query over the tokens, then the MLP) | two_stream (the T
-  // tokens concatenated straight into the condition: the DP/FP two-stream baselines).
-  std::string fusion = "tempoformer";
-  // The action head on concat(f_spat, f_opt, state): flow_matching (CFM, Euler sampling, as FP)
-  // | diffusion (DDPM/DDIM, as DP; the diffusion block applies).
-  std::string head = "flow_matching";
-  int layers = 2;          // TempoFormer blocks (N)
-  int heads = 8;           // attention heads (d_model must be a multiple)
-  int d_model = 64;        // flow-token width (the flow encoder's feature_dim)
-  int d_opt = 64;          // width of f_opt (d_o) after the MLP
-  double mlp_ratio = 4.0;  // hidden width of the block and pooling MLPs = mlp_ratio * d_model
-  double dropout = 0.0;    // in attention and MLPs (training only; draws libtorch's default RNG)
-  // Flow-encoder channels ("small" encoder only); [] = the encoder block's channels.
-  std::vector<int> flow_channels;
-  // Encode each new flow once when it arrives and keep the T features per episode (inference);
-  // off = encode all T flows at every chunk. Same result either way.
-  bool cache_flow_features = true;
-  void Describe(ConfigFields* f);
-};
-
 // Optimiser, schedule, EMA and the loop.
 struct TrainConfig {
   int iterations = 30000;
@@ -127,24 +74,12 @@ struct TrainConfig {
   void Describe(ConfigFields* f);
 };
 
-// ACT (docs/policy.md "ACT"): the CVAE transformer. Defaults are the paper sizes; its chunk length
-// is obs.pred_horizon (the `act` entry sets 30).
-struct ActConfig {
-  int d_model = 512;        // transformer width (hidden_dim)
-  int heads = 8;            // attention heads; d_model must be divisible by it
-  int ff_dim = 3200;        // feed-forward width
-  int enc_layers = 4;       // transformer encoder layers over [latent, state, image tokens]
-  int dec_layers = 1;       // decoder layers of learned queries (original ACT uses 1 of its 7)
-  int cvae_layers = 4;      // layers of the CVAE encoder's own transformer encoder
-  double dropout = 0.1;     // on attention weights, residual branches and the feed-forward
-  int latent_dim = 32;      // CVAE latent width
-  double kl_weight = 10.0;  // loss = L1 + kl_weight * KL
-  bool temporal_ensemble = false;  // query every step and average the overlapping chunks
-  double ensemble_coeff = 0.01;    // weight exp(-ensemble_coeff * i), i = 0 the oldest chunk
-  void Describe(ConfigFields* f);
-};
-
-// Everything a policy and its training run depend on.
+// Everything a policy and its training run depend on: the blocks every policy reads (obs, train,
+// world; encoder and optical_flow where its family reads them) and the family blocks
+// (policy/<family>/<family>_config.h, policy/sampler_config.h). Every block is present, so a
+// variant or a preset may set any of them; a policy's family (PolicyFamily::config_blocks) says
+// which it reads, and only those are validated, written (StoredConfigText) and hashed
+// (IdentityText).
 struct PolicyConfig {
   std::string policy = "dp";  // a name from PolicyNames() (policy/registry.h)
   std::string task;           // recorded for the run; "" = any
@@ -203,6 +138,12 @@ bool InIdentity(const PolicyConfig& config, const std::string& key);
 // records valid. (A new field whose default changes the behaviour must be listed in
 // ReadStoredConfig.)
 std::string IdentityText(const PolicyConfig& config);
+
+// The config as a run writes it (checkpoints, their sidecar YAML, records): every field, defaults
+// included, of the blocks every policy reads and of its family's (PolicyFamily::config_blocks);
+// the other families' blocks, and the optical-flow block of a policy without a temporal stream,
+// are left out (ReadStoredConfig gives them their defaults, which no identity holds).
+std::string StoredConfigText(const PolicyConfig& config);
 
 // A config read back from a file a run wrote (a checkpoint, its sidecar YAML, a record). A key
 // the file lacks (written before the field existed) takes the value that reproduces what that

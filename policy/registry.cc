@@ -18,14 +18,20 @@ template <UnetPolicy::Objective kObjective>
 std::unique_ptr<Policy> MakeUnet(const PolicyConfig& config, const at::Device& device) {
   return std::make_unique<UnetPolicy>(config, device, kObjective);
 }
-constexpr auto kDp = MakeUnet<UnetPolicy::Objective::kDiffusion>;
-constexpr auto kFp = MakeUnet<UnetPolicy::Objective::kFlowMatching>;
+int DiffusionSteps(const PolicyConfig& c) { return c.diffusion.ChunkSteps(); }
+int FlowSteps(const PolicyConfig& c) { return c.flow_matching.n_steps; }
+const PolicyMaker kDp{MakeUnet<UnetPolicy::Objective::kDiffusion>, DiffusionSteps};
+const PolicyMaker kFp{MakeUnet<UnetPolicy::Objective::kFlowMatching>, FlowSteps};
 void NoChange(PolicyConfig*) {}
-constexpr auto kUnetChecks = ValidateUnetConfig;
+// n_obs_steps of the ablations.
+std::function<void(PolicyConfig*)> ObsSteps(int n) {
+  return [n](PolicyConfig* c) { c->obs.n_obs_steps = n; };
+}
 
 std::unique_ptr<Policy> MakeAct(const PolicyConfig& config, const at::Device& device) {
   return std::make_unique<ActPolicy>(config, device);
 }
+const PolicyMaker kAct{MakeAct, [](const PolicyConfig&) { return 1; }};
 // ACT reads one observation step and predicts chunks of 30 (ManiSkill's ACT baseline).
 void ActHorizons(PolicyConfig* c) {
   c->obs.n_obs_steps = 1;
@@ -35,7 +41,9 @@ void ActHorizons(PolicyConfig* c) {
 std::unique_ptr<Policy> MakeMtp(const PolicyConfig& config, const at::Device& device) {
   return std::make_unique<MtpPolicy>(config, device);
 }
-constexpr auto kMtpChecks = ValidateMtpConfig;
+const PolicyMaker kMtp{MakeMtp, [](const PolicyConfig& c) {
+                         return c.mtp.head == "diffusion" ? DiffusionSteps(c) : FlowSteps(c);
+                       }};
 // The two-stream form: RGB and state of the current step, T = `steps` flows, `fusion`, `head`.
 std::function<void(PolicyConfig*)> TwoStream(const char* fusion, int steps = 8,
                                              const char* head = "flow_matching",
@@ -49,19 +57,12 @@ std::function<void(PolicyConfig*)> TwoStream(const char* fusion, int steps = 8,
   };
 }
 
-// The blocks each family reads (grep the family's folder and policy/networks.cc for
-// `config.<block>`): the U-Net policies pick DDPM or CFM from their objective and read both
-// heads' blocks; MTP adds its own; ACT has its transformer block and the image encoder.
-const std::vector<std::string> kUnetBlocks = {"encoder", "unet", "diffusion", "flow_matching"};
-const std::vector<std::string> kMtpBlocks = {"encoder", "unet", "diffusion", "flow_matching",
-                                             "mtp"};
-const std::vector<std::string> kActBlocks = {"encoder", "act"};
-
 // A TorchScript policy is loaded from its spec (LoadPolicy), never built from a config.
 std::unique_ptr<Policy> RefuseTorchScript(const PolicyConfig&, const at::Device&) {
   throw InputError(Msg("policy '", kTorchScriptPolicy, "' is a module trained elsewhere: ",
                        "evaluate its spec file (mtpbench eval --checkpoint SPEC.yaml)"));
 }
+const PolicyMaker kTorchScript{RefuseTorchScript, [](const PolicyConfig&) { return 1; }};
 
 }  // namespace
 
@@ -72,54 +73,41 @@ const std::vector<std::string>& FamilyConfigBlocks() {
 }
 
 const std::vector<PolicyInfo>& RegisteredPolicies() {
+  const PolicyFamily* unet = &UnetFamily();
+  const PolicyFamily* mtp = &MtpFamily();
   // n_obs_steps of the multi-obs variants is T+1 with T = 8 flow steps.
   static const std::vector<PolicyInfo> kPolicies = {
-      {"dp", "Diffusion Policy: DDPM U-Net on 2 RGB + state steps", NoChange, kDp, kUnetChecks,
-       kUnetBlocks},
-      {"fp", "Flow Matching Policy: CFM U-Net, Euler sampling", NoChange, kFp, kUnetChecks,
-       kUnetBlocks},
-      {"dp_single_obs", "DP ablation: n_obs_steps = 1",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kDp, kUnetChecks, kUnetBlocks},
-      {"fp_single_obs", "FP ablation: n_obs_steps = 1",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 1; }, kFp, kUnetChecks, kUnetBlocks},
-      {"dp_multi_obs", "DP ablation: n_obs_steps = T+1 = 9 RGB frames",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kDp, kUnetChecks, kUnetBlocks},
-      {"fp_multi_obs", "FP ablation: n_obs_steps = T+1 = 9 RGB frames",
-       [](PolicyConfig* c) { c->obs.n_obs_steps = 9; }, kFp, kUnetChecks, kUnetBlocks},
+      {"dp", "Diffusion Policy: DDPM U-Net on 2 RGB + state steps", NoChange, kDp, unet},
+      {"fp", "Flow Matching Policy: CFM U-Net, Euler sampling", NoChange, kFp, unet},
+      {"dp_single_obs", "DP ablation: n_obs_steps = 1", ObsSteps(1), kDp, unet},
+      {"fp_single_obs", "FP ablation: n_obs_steps = 1", ObsSteps(1), kFp, unet},
+      {"dp_multi_obs", "DP ablation: n_obs_steps = T+1 = 9 RGB frames", ObsSteps(9), kDp, unet},
+      {"fp_multi_obs", "FP ablation: n_obs_steps = T+1 = 9 RGB frames", ObsSteps(9), kFp, unet},
       {"act", "ACT: CVAE transformer over image tokens + state, chunk 30, L1 + KL", ActHorizons,
-       MakeAct, ValidateActConfig, kActBlocks, false},
-      {"mtp", "MTP: RGB + T=8 flows, TempoFormer, CFM U-Net", TwoStream("tempoformer"), MakeMtp,
-       kMtpChecks, kMtpBlocks, true},
+       kAct, &ActFamily()},
+      {"mtp", "MTP: RGB + T=8 flows, TempoFormer, CFM U-Net", TwoStream("tempoformer"), kMtp, mtp},
       {"mtp_concat", "MTP ablation: TempoFormer -> concatenated flow features + MLP",
-       TwoStream("concat"), MakeMtp, kMtpChecks, kMtpBlocks, true},
+       TwoStream("concat"), kMtp, mtp},
       {"mtp_average", "MTP ablation: TempoFormer -> learnable weighted sum of flow features",
-       TwoStream("average"), MakeMtp, kMtpChecks, kMtpBlocks, true},
+       TwoStream("average"), kMtp, mtp},
       {"mtp_cross_attention", "MTP ablation: spatial feature cross-attends over flow features",
-       TwoStream("cross_attention"), MakeMtp, kMtpChecks, kMtpBlocks, true},
-      {"mtp_t2", "MTP with T=2 flow steps", TwoStream("tempoformer", 2), MakeMtp, kMtpChecks,
-       kMtpBlocks, true},
-      {"mtp_t4", "MTP with T=4 flow steps", TwoStream("tempoformer", 4), MakeMtp, kMtpChecks,
-       kMtpBlocks, true},
-      {"mtp_t6", "MTP with T=6 flow steps", TwoStream("tempoformer", 6), MakeMtp, kMtpChecks,
-       kMtpBlocks, true},
+       TwoStream("cross_attention"), kMtp, mtp},
+      {"mtp_t2", "MTP with T=2 flow steps", TwoStream("tempoformer", 2), kMtp, mtp},
+      {"mtp_t4", "MTP with T=4 flow steps", TwoStream("tempoformer", 4), kMtp, mtp},
+      {"mtp_t6", "MTP with T=6 flow steps", TwoStream("tempoformer", 6), kMtp, mtp},
       {"mtp_gt", "MTP on the renderer's ground-truth flow (oracle; evaluation only)",
-       TwoStream("tempoformer", 8, "flow_matching", "gt"), MakeMtp, kMtpChecks, kMtpBlocks, true},
+       TwoStream("tempoformer", 8, "flow_matching", "gt"), kMtp, mtp},
       {"mtp_tvl1", "MTP on OpenCV's TV-L1 flow (the paper's estimator)",
-       TwoStream("tempoformer", 8, "flow_matching", "tvl1"), MakeMtp, kMtpChecks, kMtpBlocks, true},
+       TwoStream("tempoformer", 8, "flow_matching", "tvl1"), kMtp, mtp},
       {"mtp_dis", "MTP on OpenCV DIS flow", TwoStream("tempoformer", 8, "flow_matching", "dis"),
-       MakeMtp, kMtpChecks, kMtpBlocks, true},
+       kMtp, mtp},
       {"dp_two_stream", "DP two-stream: RGB + T=8 flow features concatenated, DDPM U-Net",
-       TwoStream("two_stream", 8, "diffusion"), MakeMtp, kMtpChecks, kMtpBlocks, true},
+       TwoStream("two_stream", 8, "diffusion"), kMtp, mtp},
       {"fp_two_stream", "FP two-stream: RGB + T=8 flow features concatenated, CFM U-Net",
-       TwoStream("two_stream", 8, "flow_matching"), MakeMtp, kMtpChecks, kMtpBlocks, true},
+       TwoStream("two_stream", 8, "flow_matching"), kMtp, mtp},
       {kTorchScriptPolicy,
-       "a TorchScript module trained elsewhere, from its spec (evaluation only)",
-       NoChange,
-       RefuseTorchScript,
-       nullptr,
-       {},
-       false,
-       false},
+       "a TorchScript module trained elsewhere, from its spec (evaluation only)", NoChange,
+       kTorchScript, &TorchScriptFamily()},
   };
   return kPolicies;
 }
@@ -149,7 +137,7 @@ std::unique_ptr<Policy> MakePolicy(const PolicyConfig& config, const at::Device&
   // seeding it here makes the initial weights a function of the config alone (exact resume and
   // reproducible runs need that). Modules are built on the CPU, then moved to `device`.
   at::manual_seed(config.train.seed);
-  return info.make(config, device);
+  return info.maker.make(config, device);
 }
 
 }  // namespace mtp::policy

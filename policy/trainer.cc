@@ -236,7 +236,7 @@ TrainSummary Train(PolicyConfig config, const tasks::Dataset& dataset,
                                               : tc.iterations;
 
   // --- Outputs.
-  WriteTextFile(options.out_path + ".config.yaml", ToYamlText(config));
+  WriteTextFile(options.out_path + ".config.yaml", StoredConfigText(config));
   const std::string log_path =
       options.log_path.empty() ? options.out_path + ".log.csv" : options.log_path;
   if (options.resume) {

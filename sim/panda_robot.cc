@@ -18,6 +18,17 @@ PandaRobot::PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
     : world_(world), dispatcher_(dispatcher), model_(std::move(model)) {
   kin_ = std::make_unique<Kinematics>(model_);
   for (const auto& w : model_.warnings) spdlog::warn("robot URDF '{}': {}", model_.source, w);
+  const std::vector<int> body_root = MergeFixedLinks();
+  std::vector<double> mass;
+  std::vector<Eigen::Vector3d> diag;
+  ComputeBodyFrames(body_root, &mass, &diag);
+  BuildMultiBody(cfg, body_root, mass, diag);
+  AddColliders(cfg, static_cast<int>(body_root.size()));
+  AddDrivesAndLimits(cfg);
+  SetBasePose(DefaultBasePose());
+}
+
+std::vector<int> PandaRobot::MergeFixedLinks() {
   const int n = static_cast<int>(model_.links.size());
   link_body_.assign(n, -1);
   link_in_root_.assign(n, Eigen::Isometry3d::Identity());
@@ -36,9 +47,16 @@ PandaRobot::PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
   }
   const int nb = static_cast<int>(body_root.size());
   MTP_CHECK(nb == 10, "expected 10 bodies, got ", nb);
+  return body_root;
+}
+
+void PandaRobot::ComputeBodyFrames(const std::vector<int>& body_root, std::vector<double>* mass,
+                                   std::vector<Eigen::Vector3d>* diag) {
+  const int n = static_cast<int>(model_.links.size());
+  const int nb = static_cast<int>(body_root.size());
   // Merged inertials in each body's root-link frame; body frame = principal frame at the COM.
-  std::vector<double> mass(nb, 0);
-  std::vector<Eigen::Vector3d> diag(nb);
+  mass->assign(nb, 0.0);
+  diag->resize(nb);
   com_frame_.assign(nb, Eigen::Isometry3d::Identity());
   for (int b = 0; b < nb; ++b) {
     double m = 0;
@@ -77,14 +95,19 @@ PandaRobot::PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
       if (rot.determinant() < 0) rot.col(2) = -rot.col(2);
       d = es.eigenvalues();
     }
-    mass[b] = m;
-    diag[b] = d.cwiseMax(1e-9);
+    (*mass)[b] = m;
+    (*diag)[b] = d.cwiseMax(1e-9);
     com_frame_[b].linear() = rot;
     com_frame_[b].translation() = c;
   }
   for (int l = 0; l < n; ++l)
     link_offset_.push_back(com_frame_[link_body_[l]].inverse() * link_in_root_[l]);
+}
 
+void PandaRobot::BuildMultiBody(const WorldConfig& cfg, const std::vector<int>& body_root,
+                                const std::vector<double>& mass,
+                                const std::vector<Eigen::Vector3d>& diag) {
+  const int nb = static_cast<int>(body_root.size());
   mb_ = std::make_unique<btMultiBody>(nb - 1, mass[0], ToBt(diag[0]), /*fixedBase=*/true,
                                       /*canSleep=*/false);
   for (int b = 1; b < nb; ++b) {
@@ -115,9 +138,11 @@ PandaRobot::PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
 
   // Map our dof order onto Bullet link indices.
   for (int d = 0; d < kDof; ++d) dof_mb_link_[d] = link_body_[model_.dof_links[d]] - 1;
+}
 
-  // Colliders: one compound per body.
-  for (int b = 0; b < nb; ++b) {
+void PandaRobot::AddColliders(const WorldConfig& cfg, int num_bodies) {
+  const int n = static_cast<int>(model_.links.size());
+  for (int b = 0; b < num_bodies; ++b) {
     auto compound = std::make_unique<btCompoundShape>();
     bool finger = false;
     for (int l = 0; l < n; ++l) {
@@ -152,8 +177,9 @@ PandaRobot::PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
     compounds_.push_back(std::move(compound));
     colliders_.push_back(std::move(col));
   }
+}
 
-  // Drives and limits.
+void PandaRobot::AddDrivesAndLimits(const WorldConfig& cfg) {
   for (int d = 0; d < kDof; ++d) {
     const int link = dof_mb_link_[d];
     const auto& lk = model_.links[model_.dof_links[d]];
@@ -170,7 +196,6 @@ PandaRobot::PandaRobot(const WorldConfig& cfg, btMultiBodyDynamicsWorld* world,
     lower_[d] = lk.lower;
     upper_[d] = lk.upper;
   }
-  SetBasePose(DefaultBasePose());
 }
 
 PandaRobot::~PandaRobot() {

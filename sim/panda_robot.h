@@ -77,6 +77,22 @@ class PandaRobot : public Robot {
   void ProjectJointLimits();
 
  private:
+  // Assigns each URDF link its body (link_body_, link_in_root_); returns each body's root link.
+  std::vector<int> MergeFixedLinks();
+  // Each body's merged mass and principal inertia diagonal, its frame (com_frame_) and the link
+  // offsets into it (link_offset_).
+  void ComputeBodyFrames(const std::vector<int>& body_root, std::vector<double>* mass,
+                         std::vector<Eigen::Vector3d>* diag);
+  // Creates the multibody (mb_) with its joints, adds it to the world and maps the dofs onto its
+  // links (dof_mb_link_).
+  void BuildMultiBody(const WorldConfig& cfg, const std::vector<int>& body_root,
+                      const std::vector<double>& mass, const std::vector<Eigen::Vector3d>& diag);
+  // A collider for each of the `num_bodies` bodies that has collision geometry: one compound
+  // of its links' shapes.
+  void AddColliders(const WorldConfig& cfg, int num_bodies);
+  // A drive per dof and a limit per limited dof (lower_, upper_).
+  void AddDrivesAndLimits(const WorldConfig& cfg);
+
   Eigen::Isometry3d LinkIso(int l) const;
   void CheckVector(const Eigen::VectorXd& v, const char* what) const;
 

@@ -13,6 +13,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/render/renderer.h"
@@ -55,15 +56,28 @@ struct NamedState {
 // Forward declaration: each task folder provides its scripted expert.
 class Expert;
 
+// A task's fixed numbers (ManiSkill's), held by the Task base.
+struct TaskInfo {
+  std::string name;  // "PushCube", "PullCube", ... (ManiSkill's env id is name + "-v1")
+  int max_episode_steps = 50;
+  double max_reward = 1.0;    // the dense reward of a success
+  sim::Camera policy_camera;  // the policy's image (ManiSkill's base_camera)
+  sim::Camera human_camera;   // videos (ManiSkill's render camera)
+  std::string default_control_mode = "pd_ee_delta_pos";
+};
+
 class Task {
  public:
+  explicit Task(TaskInfo info) : info_(std::move(info)) {}
   virtual ~Task() = default;
 
-  // "PushCube", "PullCube", ... (ManiSkill's env id is name() + "-v1").
-  virtual const std::string& name() const = 0;
+  const std::string& name() const { return info_.name; }
   std::string env_id() const { return name() + "-v1"; }
-  virtual int max_episode_steps() const = 0;
-  virtual std::string default_control_mode() const { return "pd_ee_delta_pos"; }
+  int max_episode_steps() const { return info_.max_episode_steps; }
+  const std::string& default_control_mode() const { return info_.default_control_mode; }
+  double max_reward() const { return info_.max_reward; }
+  const sim::Camera& policy_camera() const { return info_.policy_camera; }
+  const sim::Camera& human_camera() const { return info_.human_camera; }
 
   // Adds the task's actors to the world and resolves their ids (set-up time, once).
   virtual void Load(sim::World& world) = 0;
@@ -77,7 +91,6 @@ class Task {
   // ManiSkill's dense reward from the flags (Evaluate() puts every quantity it needs there);
   // success gives max_reward().
   virtual double DenseReward(const Flags& flags) const = 0;
-  virtual double max_reward() const = 0;
   double NormalizedReward(const Flags& flags) const { return DenseReward(flags) / max_reward(); }
 
   // Privileged state for experts, rewards and tests (never for learned policies).
@@ -87,15 +100,15 @@ class Task {
   // Whether goal_pos is part of the policy's agent state (PullCube, as in ManiSkill).
   virtual bool goal_in_observation() const { return false; }
 
-  virtual sim::Camera policy_camera() const = 0;
-  virtual sim::Camera human_camera() const = 0;
-
   // Per-episode task state beyond the world (e.g. a latch), for exact save/restore.
   virtual std::vector<double> EpisodeState() const { return {}; }
   virtual void SetEpisodeState(const std::vector<double>& /*state*/) {}
 
   // The task's scripted expert (its default control mode).
   virtual std::unique_ptr<Expert> MakeExpert() const = 0;
+
+ private:
+  TaskInfo info_;
 };
 
 // A closed-loop scripted expert using privileged state. Reset() starts an episode with its own

@@ -66,10 +66,11 @@ void RunEval(const EvalArgs& a) {
   if (!meta.config.task.empty() && meta.config.task != a.task)
     throw InputError(Msg("--checkpoint '", a.checkpoint, "' was trained on ", meta.config.task,
                          ", not --task ", a.task));
-  if (policy::FindPolicy(meta.config.policy).trainable && meta.step < meta.config.train.iterations)
+  if (policy::FindPolicy(meta.config.policy).family->trainable &&
+      meta.step < meta.config.train.iterations)
     spdlog::warn("--checkpoint '{}' is trained to step {} of its {} (a training cut short)",
                  a.checkpoint, meta.step, meta.config.train.iterations);
-  const std::string config_yaml = ToYamlText(meta.config);
+  const std::string config_yaml = policy::StoredConfigText(meta.config);
   const std::string hash = eval::HashPolicyFile(a.checkpoint);
   // Every record's target is checked before any rollout.
   std::vector<eval::CellIdentity> ids;
@@ -84,7 +85,9 @@ void RunEval(const EvalArgs& a) {
     CheckOutputFile(path, Msg("record '", path, "'"));
     if (fs::exists(path) && !a.force) {
       const auto rec = eval::ReadRecord(path);
-      if (rec["checkpoint"]["hash"] != hash || rec["policy_config"] != config_yaml)
+      const auto made = policy::ReadStoredConfig(rec["policy_config"].get<std::string>(), path);
+      if (rec["checkpoint"]["hash"] != hash ||
+          policy::IdentityText(made) != policy::IdentityText(meta.config))
         throw InputError(Msg("record '", path, "' exists from another checkpoint or config; ",
                              "nothing was overwritten (pass --force)"));
     }

@@ -49,10 +49,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // --help and --version print through CLI11 and exit 0; every other parse error is bad input.
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
-    std::fprintf(stderr, "error: %s (see --help)\n", e.what());
+    mtp::PrintError(std::string(e.what()) + " (see --help)");
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    mtp::PrintError(e.what());
     return mtp::ExitCodeOf(e);
   }
   return 0;

@@ -179,7 +179,7 @@ void ValidateSuite(Suite* s) {
     if (m.policy.empty()) throw InputError(Msg("methods[", i, "].policy: missing"));
     if (!Contains(policies, m.policy))
       throw InputError(UnknownName("policy", m.policy, policies, Msg("methods[", i, "].policy")));
-    if (m.checkpoint.empty() && !policy::FindPolicy(m.policy).trainable)
+    if (m.checkpoint.empty() && !policy::FindPolicy(m.policy).family->trainable)
       throw InputError(Msg("methods[", i, "].policy: '", m.policy, "' is not trained by a suite: ",
                            "give its file as checkpoint: (a TorchScript spec, SPEC.yaml)"));
     if (!Contains(presets, m.preset))

@@ -12,22 +12,24 @@
 namespace mtp::eval {
 namespace fs = std::filesystem;
 
-double CostModel::EvalStep(const std::string& policy, const std::string& preset) const {
-  auto it = eval_step.find(Key(policy, preset));
+double CostModel::EvalStep(const policy::PolicyConfig& config, const std::string& preset) const {
+  auto it = eval_step.find(Key(config.policy, preset));
   if (it != eval_step.end()) return it->second;
-  // 2-core defaults: batch-50 cells, FP/MTP 10 Euler steps, DP 100 DDPM steps.
-  const bool cpu = preset != "quick";
-  const bool ddpm = policy.rfind("dp", 0) == 0;
-  return (cpu ? 0.004 : 0.002) * (ddpm ? 6.0 : 1.0) + 0.0012;
+  // 2-core defaults of batch-50 cells: 4 ms per step with 10 network evaluations per chunk
+  // (FP, MTP: Euler steps), 24 ms with 100 (DP: DDPM), half on the quick preset; plus 1.2 ms of
+  // simulation and rendering.
+  const double scale = preset != "quick" ? 1.0 : 0.5;
+  const int steps = policy::FindPolicy(config.policy).maker.chunk_steps(config);
+  return scale * (0.0018 + 0.00022 * steps) + 0.0012;
 }
 
-double CostModel::TrainStep(const std::string& policy, const std::string& preset) const {
-  auto it = train_step.find(Key(policy, preset));
+double CostModel::TrainStep(const policy::PolicyConfig& config, const std::string& preset) const {
+  auto it = train_step.find(Key(config.policy, preset));
   if (it != train_step.end()) return it->second;
   if (preset != "quick" && preset != "cpu") return 30.0;
   // quick and cpu share their networks (batch 32, one thread): DP/FP/ACT 0.07-0.11 s, the
   // temporal-stream policies (T = 8 flows per sample through the flow encoder) ~0.3 s.
-  return policy::FindPolicy(policy).temporal_stream ? 0.3 : 0.1;
+  return config.HasTemporalStream() ? 0.3 : 0.1;
 }
 
 CostModel MeasureCosts(const std::string& results_root, const std::string& store_dir) {

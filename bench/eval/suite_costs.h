@@ -7,6 +7,8 @@
 #include <map>
 #include <string>
 
+#include "policy/config.h"
+
 namespace mtp::eval {
 
 struct CostModel {
@@ -15,10 +17,11 @@ struct CostModel {
   }
   std::map<std::string, double> eval_step;   // Key -> s per episode-step of a cell
   std::map<std::string, double> train_step;  // Key -> s per training step
-  // Seconds per control step of one episode of a cell (batch-50 defaults).
-  double EvalStep(const std::string& policy, const std::string& preset) const;
-  // Seconds per training step.
-  double TrainStep(const std::string& policy, const std::string& preset) const;
+  // Seconds per control step of one episode of a cell of `config` (the method's config on its
+  // preset; the default scales with the sampler's steps per chunk, PolicyMaker::chunk_steps).
+  double EvalStep(const policy::PolicyConfig& config, const std::string& preset) const;
+  // Seconds per training step (the default: whether the policy has a temporal stream).
+  double TrainStep(const policy::PolicyConfig& config, const std::string& preset) const;
 };
 
 // The costs measured from the records under `results_root` (every results/<suite>/records/) and

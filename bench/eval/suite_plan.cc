@@ -243,6 +243,9 @@ void BuildJobs(const Suite& suite, const CostModel& costs, SuitePlan* p) {
   for (const auto& task : suite.tasks) {
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
       const SuiteMethod& m = suite.methods[mi];
+      const policy::PolicyConfig config =
+          m.checkpoint.empty() ? MethodConfig(suite, m, task)
+                               : policy::ReadCheckpointMeta(p->ckpt_of.at({task, mi})).config;
       int train_job = -1;
       for (size_t ti = 0; ti < p->trainings.size(); ++ti) {
         const Training& t = p->trainings[ti];
@@ -253,7 +256,7 @@ void BuildJobs(const Suite& suite, const CostModel& costs, SuitePlan* p) {
         j.task = task;
         j.method = mi;
         j.index = ti;
-        j.cost = (t.total_steps - t.done_steps) * costs.TrainStep(m.policy, m.preset);
+        j.cost = (t.total_steps - t.done_steps) * costs.TrainStep(config, m.preset);
         if (demos_job.count(task)) j.deps.push_back(demos_job[task]);
         train_job = static_cast<int>(p->jobs.size());
         p->jobs.push_back(j);
@@ -267,7 +270,7 @@ void BuildJobs(const Suite& suite, const CostModel& costs, SuitePlan* p) {
         j.task = task;
         j.method = mi;
         j.index = ci;
-        j.cost = suite.episodes * EpisodeSteps(suite, task) * costs.EvalStep(m.policy, m.preset);
+        j.cost = suite.episodes * EpisodeSteps(suite, task) * costs.EvalStep(config, m.preset);
         if (train_job >= 0) j.deps.push_back(train_job);
         p->jobs.push_back(j);
         ++p->todo;

@@ -150,7 +150,7 @@ class JobRunner {
     policy_.reset();
     policy_ = policy::LoadPolicy(ckpt, at::Device(plan_.settings.device));
     const policy::CheckpointMeta meta = policy::ReadCheckpointMeta(ckpt);
-    config_yaml_ = ToYamlText(meta.config);
+    config_yaml_ = policy::StoredConfigText(meta.config);
     // Records name the checkpoint relative to the store: the same on every machine.
     ckpt_ref_ = {fs::path(ckpt).lexically_relative(plan_.store).string(), HashPolicyFile(ckpt),
                  meta.step};
@@ -365,8 +365,7 @@ void RunScheduler(const SuitePlan& p, MpiSession* mpi, LocalWorker* worker, Suit
     MTP_CHECK(job >= 0 && static_cast<size_t>(job) < n && running[rank] == job);
     if (code != 0) {
       for (int r = 1; r < mpi->size(); ++r) mpi->Send(r, kTagStop, code);
-      std::fprintf(stderr, "error: job '%s' failed on rank %d: %s\n", jobs[job].name.c_str(), rank,
-                   error.c_str());
+      PrintError(Msg("job '", jobs[job].name, "' failed on rank ", rank, ": ", error));
       StopRank(mpi, code);
     }
     running[rank] = -1;
@@ -470,9 +469,7 @@ void RunParallel(const Suite& suite, SuiteOptions options, MpiSession* mpi, Suit
   // Nobody starts before rank 0 has checked and prepared everything; if any rank failed, all stop.
   code = mpi->AllMax(code);
   if (code != 0) {
-    if (rank == 0)
-      std::fprintf(stderr, "error: %s\n",
-                   error.empty() ? "planning failed on another rank" : error.c_str());
+    if (rank == 0) PrintError(error.empty() ? "planning failed on another rank" : error);
     StopRank(mpi, code);
   }
   summary->out_dir = p.out;
@@ -488,7 +485,7 @@ void RunParallel(const Suite& suite, SuiteOptions options, MpiSession* mpi, Suit
       // Rank 0's own failure (tables, plots): the others would wait for jobs forever.
       const int c = ExitCodeOf(e);
       for (int r = 1; r < mpi->size(); ++r) mpi->Send(r, kTagStop, c);
-      std::fprintf(stderr, "error: %s\n", e.what());
+      PrintError(e.what());
       StopRank(mpi, c);
     }
     // The others wait (polling, asleep) until the tables and plots are written, not in a spinning

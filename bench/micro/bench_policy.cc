@@ -55,6 +55,7 @@
 #include "policy/policy.h"
 #include "policy/registry.h"
 #include "policy/trainer.h"
+#include "policy/unet/unet_net.h"
 
 namespace mtp::policy {
 namespace {
@@ -449,7 +450,7 @@ void Register() {
     }
     // Every registered policy and variant: a new registry entry is benchmarked without an edit.
     for (const auto& info : RegisteredPolicies()) {
-      if (!info.trainable) continue;
+      if (!info.family->trainable) continue;
       if (smoke && info.name != "dp" && info.name != "mtp" && info.name != "act") continue;
       const std::string suffix = "/" + info.name + "/" + kPresets[p];
       for (const bool per_param : {false, true}) {

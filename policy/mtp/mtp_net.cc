@@ -12,27 +12,6 @@
 namespace mtp::policy {
 namespace nn = torch::nn;
 
-AttentionImpl::AttentionImpl(int d_model, int heads, double dropout)
-    : heads_(heads), dropout_(dropout) {
-  q_ = register_module("q", nn::Linear(d_model, d_model));
-  k_ = register_module("k", nn::Linear(d_model, d_model));
-  v_ = register_module("v", nn::Linear(d_model, d_model));
-  out_ = register_module("out", nn::Linear(d_model, d_model));
-}
-
-torch::Tensor AttentionImpl::forward(const torch::Tensor& query, const torch::Tensor& context) {
-  const int64_t b = query.size(0), lq = query.size(1), lk = context.size(1), d = query.size(2);
-  const int64_t hd = d / heads_;
-  auto split = [&](const torch::Tensor& x, int64_t l) {
-    return x.view({b, l, heads_, hd}).transpose(1, 2);  // [B, h, L, hd]
-  };
-  auto q = split(q_(query), lq), k = split(k_(context), lk), v = split(v_(context), lk);
-  auto attn = at::softmax(at::matmul(q, k.transpose(-2, -1)) / std::sqrt(double(hd)), -1);
-  if (dropout_ > 0.0 && is_training()) attn = at::dropout(attn, dropout_, true);
-  auto out = at::matmul(attn, v).transpose(1, 2).reshape({b, lq, d});
-  return out_(out);
-}
-
 MlpImpl::MlpImpl(int in, int hidden, int out, double dropout) : dropout_(dropout) {
   fc0_ = register_module("fc0", nn::Linear(in, hidden));
   fc1_ = register_module("fc1", nn::Linear(hidden, out));
@@ -46,14 +25,14 @@ torch::Tensor MlpImpl::forward(const torch::Tensor& x) {
 
 TempoBlockImpl::TempoBlockImpl(int d_model, int heads, int hidden, double dropout) {
   norm0_ = register_module("norm0", LayerNormF32(nn::LayerNormOptions({d_model})));
-  attn_ = register_module("attn", Attention(d_model, heads, dropout));
+  attn_ = register_module("attn", MultiHeadAttention(AttentionOptions{d_model, heads, dropout}));
   norm1_ = register_module("norm1", LayerNormF32(nn::LayerNormOptions({d_model})));
   mlp_ = register_module("mlp", Mlp(d_model, hidden, d_model, dropout));
 }
 
 torch::Tensor TempoBlockImpl::forward(const torch::Tensor& x) {
   auto h = norm0_(x);
-  auto y = x + attn_(h, h);
+  auto y = x + attn_(h, h, h);
   return y + mlp_(norm1_(y));
 }
 
@@ -90,12 +69,12 @@ MtpNetImpl::MtpNetImpl(const PolicyConfig& c)
       blocks_->push_back(TempoBlock(d, m.heads, hidden, m.dropout));
     cls_ = register_parameter("cls_query", at::randn({1, 1, d}) * 0.02);
     pool_norm_ = register_module("pool_norm", LayerNormF32(nn::LayerNormOptions({d})));
-    pool_ = register_module("pool", Attention(d, m.heads, m.dropout));
+    pool_ = register_module("pool", MultiHeadAttention(AttentionOptions{d, m.heads, m.dropout}));
     out_mlp_ = register_module("out_mlp", Mlp(d, hidden, m.d_opt, m.dropout));
   } else if (fusion_ == "cross_attention") {
     query_proj_ = register_module("query_proj", nn::Linear(c.encoder.feature_dim, d));
     pool_norm_ = register_module("pool_norm", LayerNormF32(nn::LayerNormOptions({d})));
-    pool_ = register_module("pool", Attention(d, m.heads, m.dropout));
+    pool_ = register_module("pool", MultiHeadAttention(AttentionOptions{d, m.heads, m.dropout}));
     out_mlp_ = register_module("out_mlp", Mlp(d, hidden, m.d_opt, m.dropout));
   } else if (fusion_ == "concat") {
     out_mlp_ = register_module("out_mlp", Mlp(steps_ * d, hidden, m.d_opt, m.dropout));
@@ -134,11 +113,12 @@ torch::Tensor MtpNetImpl::Condition(const torch::Tensor& spatial, const torch::T
     if (fusion_ == "tempoformer") {
       for (const auto& block : *blocks_) x = block->as<TempoBlock>()->forward(x);
       auto kv = pool_norm_(x);
-      auto pooled = pool_(cls_.expand({b, 1, d_model_}), kv).squeeze(1) + cls_.view({1, -1});
+      auto pooled = pool_(cls_.expand({b, 1, d_model_}), kv, kv).squeeze(1) + cls_.view({1, -1});
       f_opt = out_mlp_(out_norm_(pooled));
     } else if (fusion_ == "cross_attention") {
       auto q = query_proj_(spatial).unsqueeze(1);
-      auto pooled = (pool_(q, pool_norm_(x)) + q).squeeze(1);
+      auto kv = pool_norm_(x);
+      auto pooled = (pool_(q, kv, kv) + q).squeeze(1);
       f_opt = out_mlp_(out_norm_(pooled));
     } else {  // concat
       f_opt = out_mlp_(out_norm_(x).reshape({b, -1}));

@@ -12,23 +12,9 @@
 
 #include "policy/config.h"
 #include "policy/networks.h"
+#include "policy/unet/unet_net.h"
 
 namespace mtp::policy {
-
-// Multi-head attention over [B, L, d] tokens (written out: libtorch 1.13's MultiheadAttention is
-// sequence-first and returns weights we do not need). Queries [B, Lq, d], keys/values [B, Lk, d]
-// -> [B, Lq, d].
-class AttentionImpl : public torch::nn::Module {
- public:
-  AttentionImpl(int d_model, int heads, double dropout);
-  torch::Tensor forward(const torch::Tensor& query, const torch::Tensor& context);
-
- private:
-  torch::nn::Linear q_{nullptr}, k_{nullptr}, v_{nullptr}, out_{nullptr};
-  int heads_ = 1;
-  double dropout_ = 0.0;
-};
-TORCH_MODULE(Attention);
 
 // Linear(in, hidden) -> GELU -> (dropout) -> Linear(hidden, out).
 class MlpImpl : public torch::nn::Module {
@@ -50,7 +36,7 @@ class TempoBlockImpl : public torch::nn::Module {
 
  private:
   LayerNormF32 norm0_{nullptr}, norm1_{nullptr};
-  Attention attn_{nullptr};
+  MultiHeadAttention attn_{nullptr};
   Mlp mlp_{nullptr};
 };
 TORCH_MODULE(TempoBlock);
@@ -88,7 +74,7 @@ class MtpNetImpl : public torch::nn::Module {
   torch::nn::ModuleList blocks_{nullptr};
   LayerNormF32 pool_norm_{nullptr}, out_norm_{nullptr};
   torch::nn::Linear query_proj_{nullptr};  // cross_attention: f_spat -> d_model
-  Attention pool_{nullptr};
+  MultiHeadAttention pool_{nullptr};
   Mlp out_mlp_{nullptr};
   ConditionalUnet1D unet_{nullptr};
 };

@@ -12,30 +12,6 @@
 
 namespace mtp::policy {
 
-void ValidateMtpConfig(const PolicyConfig& c) {
-  ValidateUnetConfig(c);
-  const auto& m = c.mtp;
-  Require(m.fusion == "tempoformer" || m.fusion == "concat" || m.fusion == "average" ||
-              m.fusion == "cross_attention" || m.fusion == "two_stream",
-          "mtp.fusion", "tempoformer, concat, average, cross_attention or two_stream", m.fusion);
-  Require(m.head == "flow_matching" || m.head == "diffusion", "mtp.head",
-          "'flow_matching' or 'diffusion'", m.head);
-  Require(m.layers >= 0, "mtp.layers", ">= 0", m.layers);
-  Require(m.heads >= 1, "mtp.heads", ">= 1", m.heads);
-  Require(m.d_model >= 1 && m.d_model % m.heads == 0, "mtp.d_model",
-          Msg("a positive multiple of mtp.heads = ", m.heads).c_str(), m.d_model);
-  Require(m.d_opt >= 1, "mtp.d_opt", ">= 1", m.d_opt);
-  Require(m.mlp_ratio > 0.0, "mtp.mlp_ratio", "> 0", m.mlp_ratio);
-  Require(m.dropout >= 0.0 && m.dropout < 1.0, "mtp.dropout", "in [0, 1)", m.dropout);
-  for (int ch : m.flow_channels) {
-    Require(ch >= 16 && ch % 16 == 0, "mtp.flow_channels", "multiples of 16",
-            JoinInts(m.flow_channels));
-  }
-  // The spatial stream sees the current frame only; the flows carry the history.
-  Require(c.obs.n_obs_steps == 1, "obs.n_obs_steps", "1 for the two-stream policies",
-          c.obs.n_obs_steps);
-}
-
 MtpPolicy::MtpPolicy(const PolicyConfig& config, const at::Device& device)
     : Policy(config, device) {
   net_ = MtpNet(config_);

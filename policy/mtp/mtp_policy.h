@@ -20,10 +20,6 @@
 
 namespace mtp::policy {
 
-// The MTP family's config checks (mtp, optical_flow, unet and the head's blocks; n_obs_steps 1);
-// InputError naming the field.
-void ValidateMtpConfig(const PolicyConfig& config);
-
 class MtpPolicy : public Policy {
  public:
   MtpPolicy(const PolicyConfig& config, const at::Device& device);

@@ -13,6 +13,11 @@
 namespace mtp::policy {
 namespace fs = std::filesystem;
 
+const PolicyFamily& TorchScriptFamily() {
+  static const PolicyFamily kFamily{kTorchScriptPolicy, nullptr, {}, false, false};
+  return kFamily;
+}
+
 namespace {
 
 const std::vector<std::string>& InputNames() {

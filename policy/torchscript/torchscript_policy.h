@@ -34,11 +34,14 @@
 
 #include "policy/checkpoint.h"
 #include "policy/policy.h"
+#include "policy/registry.h"
 
 namespace mtp::policy {
 
 // The name TorchScript policies carry in configs and records (a registered, untrainable kind).
 inline constexpr const char* kTorchScriptPolicy = "torchscript";
+// Its family: no config blocks (the spec file says everything), no checks, not trainable.
+const PolicyFamily& TorchScriptFamily();
 
 struct TorchScriptNormalization {
   std::vector<double> state_min, state_max, action_min, action_max;  // all empty = none

@@ -4,12 +4,9 @@
 #pragma once
 
 #include "policy/policy.h"
+#include "policy/unet/unet_net.h"
 
 namespace mtp::policy {
-
-// The U-Net family's config checks (unet, diffusion and flow_matching blocks, and the horizon
-// the U-Net can halve); InputError naming the field.
-void ValidateUnetConfig(const PolicyConfig& config);
 
 // DP and FP: the shared observation path (image encoder per step + state) and conditional U-Net,
 // trained as a DDPM noise predictor (DP) or a flow-matching velocity field (FP).

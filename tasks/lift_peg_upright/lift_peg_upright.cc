@@ -4,10 +4,9 @@
 
 namespace mtp::tasks {
 
-const std::string& LiftPegUpright::name() const {
-  static const std::string kName = "LiftPegUpright";
-  return kName;
-}
+LiftPegUpright::LiftPegUpright()
+    : Task({"LiftPegUpright", 50, 3.0, MakeCamera({0.3, 0, 0.6}, {-0.1, 0, 0.1}, 128, M_PI / 2),
+            MakeCamera({0.6, 0.7, 0.6}, {0, 0, 0.35}, 512, 1.0), "pd_ee_delta_pose"}) {}
 
 void LiftPegUpright::Load(sim::World& world) {
   sim::ActorSpec spec =
@@ -65,14 +64,6 @@ double LiftPegUpright::DenseReward(const Flags& flags) const {
 
 std::vector<NamedState> LiftPegUpright::PrivilegedState(const sim::World& world) const {
   return {{"obj_pose", PoseVector(world.ActorPose(peg_))}};
-}
-
-sim::Camera LiftPegUpright::policy_camera() const {
-  return MakeCamera({0.3, 0, 0.6}, {-0.1, 0, 0.1}, 128, M_PI / 2);
-}
-
-sim::Camera LiftPegUpright::human_camera() const {
-  return MakeCamera({0.6, 0.7, 0.6}, {0, 0, 0.35}, 512, 1.0);
 }
 
 std::unique_ptr<Expert> LiftPegUpright::MakeExpert() const {

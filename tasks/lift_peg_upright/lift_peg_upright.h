@@ -25,19 +25,14 @@ class LiftPegUpright : public Task {
   static constexpr double kHalfLength = 0.12;
   static constexpr double kHalfWidth = 0.025;
 
-  const std::string& name() const override;
-  int max_episode_steps() const override { return 50; }
-  std::string default_control_mode() const override { return "pd_ee_delta_pose"; }
+  LiftPegUpright();
   void Load(sim::World& world) override;
   void Initialize(sim::World& world, std::mt19937_64& rng) override;
   // Flags: success, is_peg_upright (Euler test), euler_z, is_vertical, vertical_angle,
   // close_to_table, peg_z, is_peg_grasped, tcp_to_peg_dist.
   Flags Evaluate(const sim::World& world) const override;
   double DenseReward(const Flags& flags) const override;
-  double max_reward() const override { return 3.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
-  sim::Camera policy_camera() const override;
-  sim::Camera human_camera() const override;
   std::unique_ptr<Expert> MakeExpert() const override;
 
   sim::ActorId peg() const { return peg_; }

@@ -4,10 +4,9 @@
 
 namespace mtp::tasks {
 
-const std::string& PokeCube::name() const {
-  static const std::string kName = "PokeCube";
-  return kName;
-}
+PokeCube::PokeCube()
+    : Task({"PokeCube", 50, 10.0, MakeCamera({0.3, 0, 0.6}, {-0.1, 0, 0.1}, 128, M_PI / 2),
+            MakeCamera({0.6, 0.7, 0.6}, {0.2, 0.2, 0.35}, 512, 1.0)}) {}
 
 void PokeCube::Load(sim::World& world) {
   cube_ = world.AddActor(BoxSpec("cube", Eigen::Vector3d::Constant(kCubeHalf), Rgb255(255, 0, 0)));
@@ -102,14 +101,6 @@ std::vector<NamedState> PokeCube::PrivilegedState(const sim::World& world) const
 
 std::optional<Eigen::Vector3d> PokeCube::Goal(const sim::World& world) const {
   return world.ActorPose(goal_).p;
-}
-
-sim::Camera PokeCube::policy_camera() const {
-  return MakeCamera({0.3, 0, 0.6}, {-0.1, 0, 0.1}, 128, M_PI / 2);
-}
-
-sim::Camera PokeCube::human_camera() const {
-  return MakeCamera({0.6, 0.7, 0.6}, {0.2, 0.2, 0.35}, 512, 1.0);
 }
 
 std::unique_ptr<Expert> PokeCube::MakeExpert() const {

@@ -30,8 +30,7 @@ class PokeCube : public Task {
   static constexpr double kPegHalfWidth = 0.025;
   static constexpr double kGoalRadius = 0.05;
 
-  const std::string& name() const override;
-  int max_episode_steps() const override { return 50; }
+  PokeCube();
   void Load(sim::World& world) override;
   void Initialize(sim::World& world, std::mt19937_64& rng) override;
   // Flags: success, is_cube_placed, is_robot_static, is_peg_grasped, is_peg_cube_close,
@@ -40,11 +39,8 @@ class PokeCube : public Task {
   // arm_qvel_norm. As ManiSkill, the head of the close/fit flags is FlagHead(), not PegHead().
   Flags Evaluate(const sim::World& world) const override;
   double DenseReward(const Flags& flags) const override;
-  double max_reward() const override { return 10.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   std::optional<Eigen::Vector3d> Goal(const sim::World& world) const override;
-  sim::Camera policy_camera() const override;
-  sim::Camera human_camera() const override;
   std::unique_ptr<Expert> MakeExpert() const override;
 
   // World position of the peg's head: the point (kPegHalfLength, 0, 0) of the peg's frame

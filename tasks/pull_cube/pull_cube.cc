@@ -4,10 +4,9 @@
 
 namespace mtp::tasks {
 
-const std::string& PullCube::name() const {
-  static const std::string kName = "PullCube";
-  return kName;
-}
+PullCube::PullCube()
+    : Task({"PullCube", 50, 3.0, MakeCamera({-0.5, 0, 0.25}, {0.2, 0, -0.5}, 128, M_PI / 2),
+            MakeCamera({0.6, 0.7, 0.6}, {0, 0, 0.35}, 512, 1.0)}) {}
 
 void PullCube::Load(sim::World& world) {
   cube_ =
@@ -52,14 +51,6 @@ std::vector<NamedState> PullCube::PrivilegedState(const sim::World& world) const
 
 std::optional<Eigen::Vector3d> PullCube::Goal(const sim::World& world) const {
   return world.ActorPose(goal_).p;
-}
-
-sim::Camera PullCube::policy_camera() const {
-  return MakeCamera({-0.5, 0, 0.25}, {0.2, 0, -0.5}, 128, M_PI / 2);
-}
-
-sim::Camera PullCube::human_camera() const {
-  return MakeCamera({0.6, 0.7, 0.6}, {0, 0, 0.35}, 512, 1.0);
 }
 
 std::unique_ptr<Expert> PullCube::MakeExpert() const {

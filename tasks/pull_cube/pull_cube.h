@@ -23,19 +23,15 @@ class PullCube : public Task {
   static constexpr double kHalfSize = 0.02;
   static constexpr double kGoalRadius = 0.1;
 
-  const std::string& name() const override;
-  int max_episode_steps() const override { return 50; }
+  PullCube();
   void Load(sim::World& world) override;
   void Initialize(sim::World& world, std::mt19937_64& rng) override;
   // Flags: success, cube_to_goal_dist, tcp_to_pull_dist, reached.
   Flags Evaluate(const sim::World& world) const override;
   double DenseReward(const Flags& flags) const override;
-  double max_reward() const override { return 3.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   std::optional<Eigen::Vector3d> Goal(const sim::World& world) const override;
   bool goal_in_observation() const override { return true; }
-  sim::Camera policy_camera() const override;
-  sim::Camera human_camera() const override;
   std::unique_ptr<Expert> MakeExpert() const override;
 
   sim::ActorId cube() const { return cube_; }

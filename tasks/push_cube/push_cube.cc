@@ -4,10 +4,9 @@
 
 namespace mtp::tasks {
 
-const std::string& PushCube::name() const {
-  static const std::string kName = "PushCube";
-  return kName;
-}
+PushCube::PushCube()
+    : Task({"PushCube", 50, 4.0, MakeCamera({0.3, 0, 0.6}, {-0.1, 0, 0.1}, 128, M_PI / 2),
+            MakeCamera({0.6, 0.7, 0.6}, {0, 0, 0.35}, 512, 1.0)}) {}
 
 void PushCube::Load(sim::World& world) {
   cube_ =
@@ -60,14 +59,6 @@ std::vector<NamedState> PushCube::PrivilegedState(const sim::World& world) const
 
 std::optional<Eigen::Vector3d> PushCube::Goal(const sim::World& world) const {
   return world.ActorPose(goal_).p;
-}
-
-sim::Camera PushCube::policy_camera() const {
-  return MakeCamera({0.3, 0, 0.6}, {-0.1, 0, 0.1}, 128, M_PI / 2);
-}
-
-sim::Camera PushCube::human_camera() const {
-  return MakeCamera({0.6, 0.7, 0.6}, {0, 0, 0.35}, 512, 1.0);
 }
 
 std::unique_ptr<Expert> PushCube::MakeExpert() const {

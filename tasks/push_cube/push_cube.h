@@ -23,18 +23,14 @@ class PushCube : public Task {
   static constexpr double kHalfSize = 0.02;
   static constexpr double kGoalRadius = 0.1;
 
-  const std::string& name() const override;
-  int max_episode_steps() const override { return 50; }
+  PushCube();
   void Load(sim::World& world) override;
   void Initialize(sim::World& world, std::mt19937_64& rng) override;
   // Flags: success, cube_to_goal_dist, cube_z, tcp_to_push_dist, reached, placed, on_table.
   Flags Evaluate(const sim::World& world) const override;
   double DenseReward(const Flags& flags) const override;
-  double max_reward() const override { return 4.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   std::optional<Eigen::Vector3d> Goal(const sim::World& world) const override;
-  sim::Camera policy_camera() const override;
-  sim::Camera human_camera() const override;
   std::unique_ptr<Expert> MakeExpert() const override;
 
   sim::ActorId cube() const { return cube_; }

@@ -5,10 +5,9 @@
 
 namespace mtp::tasks {
 
-const std::string& RollBall::name() const {
-  static const std::string kName = "RollBall";
-  return kName;
-}
+RollBall::RollBall()
+    : Task({"RollBall", 80, 30.0, MakeCamera({-0.1, 0.9, 0.3}, {0, 0, 0}, 128, M_PI / 2),
+            MakeCamera({-0.6, 1.3, 0.8}, {0, 0.13, 0}, 512, 1.0)}) {}
 
 sim::Pose RollBall::Base() {
   sim::Pose p;
@@ -90,14 +89,6 @@ void RollBall::SetEpisodeState(const std::vector<double>& state) {
   if (state.size() != 1)
     throw InputError(Msg("RollBall episode state must have 1 value, got ", state.size()));
   reached_ = state[0] != 0.0;
-}
-
-sim::Camera RollBall::policy_camera() const {
-  return MakeCamera({-0.1, 0.9, 0.3}, {0, 0, 0}, 128, M_PI / 2);
-}
-
-sim::Camera RollBall::human_camera() const {
-  return MakeCamera({-0.6, 1.3, 0.8}, {0, 0.13, 0}, 512, 1.0);
 }
 
 std::unique_ptr<Expert> RollBall::MakeExpert() const {

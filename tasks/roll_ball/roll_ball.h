@@ -23,8 +23,7 @@ class RollBall : public Task {
   static constexpr double kRadius = 0.035;
   static constexpr double kGoalRadius = 0.1;
 
-  const std::string& name() const override;
-  int max_episode_steps() const override { return 80; }
+  RollBall();
   void Load(sim::World& world) override;
   void Initialize(sim::World& world, std::mt19937_64& rng) override;
   // Flags: success, ball_to_goal_dist, tcp_to_hit_dist, reached (latched since the episode
@@ -32,11 +31,8 @@ class RollBall : public Task {
   Flags Evaluate(const sim::World& world) const override;
   void Update(const sim::World& world, const Flags& flags) override;
   double DenseReward(const Flags& flags) const override;
-  double max_reward() const override { return 30.0; }
   std::vector<NamedState> PrivilegedState(const sim::World& world) const override;
   std::optional<Eigen::Vector3d> Goal(const sim::World& world) const override;
-  sim::Camera policy_camera() const override;
-  sim::Camera human_camera() const override;
   std::vector<double> EpisodeState() const override { return {reached_ ? 1.0 : 0.0}; }
   void SetEpisodeState(const std::vector<double>& state) override;
   std::unique_ptr<Expert> MakeExpert() const override;

@@ -15,6 +15,7 @@
 #include "policy/config.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::eval {
 namespace {
@@ -23,9 +24,8 @@ namespace fs = std::filesystem;
 class RolloutTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    ckpt_ =
-        (fs::temp_directory_path() / ("mtp_rollout_test_" + std::to_string(::getpid()) + ".ckpt"))
-            .string();
+    tmp_ = new test::TempDir("rollout_test");
+    ckpt_ = tmp_->Path("fp.ckpt");
     policy::ConfigLayers layers;
     layers.policy = "fp";
     layers.preset = "quick";
@@ -44,7 +44,7 @@ class RolloutTest : public ::testing::Test {
     meta.config = c;
     policy::SaveCheckpoint(ckpt_, meta, *p, p.get(), nullptr, nullptr);
   }
-  static void TearDownTestSuite() { fs::remove(ckpt_); }
+  static void TearDownTestSuite() { delete tmp_; }
 
   static CellResult Run(std::uint64_t seed, int batch, const std::string& condition = "clean") {
     auto p = policy::LoadPolicy(ckpt_, at::kCPU);
@@ -55,8 +55,10 @@ class RolloutTest : public ::testing::Test {
     s.threads = 1;
     return RunCell(*p, {"PushCube", condition, seed}, s);
   }
+  static test::TempDir* tmp_;
   static std::string ckpt_;
 };
+test::TempDir* RolloutTest::tmp_ = nullptr;
 std::string RolloutTest::ckpt_;
 
 // The default batch is every episode of a cell, but never more than kMaxDefaultBatch (a cell of

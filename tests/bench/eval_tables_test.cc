@@ -13,6 +13,7 @@
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "sim/world_config.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::eval {
 namespace {
@@ -46,8 +47,6 @@ TEST(Wilson, MatchesHandComputedValues) {
 class TablesTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mtp_tables_test_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
     fs::create_directories(dir_ / "records");
     // Method A (paper label DP) and B on PullCube + PushCube, seeds 22/42/62; B's PullCube seed 62
     // has no record; method C is planned but has none.
@@ -75,7 +74,6 @@ class TablesTest : public ::testing::Test {
         << "# test\ntable,condition,method,LiftPegUpright,PokeCube,PullCube,"
            "PushCube,RollBall,mean\nI,clean,DP,0.645,0.643,0.783,0.751,0.143,0.593\n";
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   static CellIdentity Id(const std::string& m, int index, const std::string& task, int seed,
                          const std::string& condition = "clean") {
@@ -129,7 +127,8 @@ class TablesTest : public ::testing::Test {
     ss << in.rdbuf();
     return ss.str();
   }
-  fs::path dir_;
+  test::TempDir tmp_{"tables_test"};
+  const fs::path& dir_ = tmp_.path();
   std::string paper_;
 };
 

@@ -16,6 +16,7 @@
 #include "sim/render/renderer.h"
 #include "tasks/dataset_reader.h"
 #include "tasks/demos.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::eval {
 namespace {
@@ -24,21 +25,22 @@ namespace fs = std::filesystem;
 class GtFlowTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ =
-        (fs::temp_directory_path() / ("mtp_gt_flow_test_" + std::to_string(::getpid()))).string();
+    tmp_ = new test::TempDir("gt_flow_test");
     sim::RendererConfig rc;
     const auto renderer = sim::Renderer::Create(rc);
     tasks::DemoConfig dc;
     dc.task = "PushCube";
     dc.episodes = 2;
-    dc.out_dir = dir_;
+    dc.out_dir = tmp_->Path("demos");
     h5_ = tasks::GenerateDemos(dc, renderer.get()).h5_path;
   }
-  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static void TearDownTestSuite() { delete tmp_; }
   static tasks::Dataset Read() { return tasks::ReadDataset(h5_); }
-  static std::string dir_, h5_;
+  static test::TempDir* tmp_;
+  static std::string h5_;
 };
-std::string GtFlowTest::dir_, GtFlowTest::h5_;
+test::TempDir* GtFlowTest::tmp_ = nullptr;
+std::string GtFlowTest::h5_;
 
 cv::Mat Gray(const tasks::EpisodeData& ep, int t, int h, int w) {
   cv::Mat rgb(h, w, CV_8UC3, const_cast<uint8_t*>(ep.frame(t, h, w))), g, f;

@@ -8,16 +8,46 @@
 
 #include "bench/eval/store_names.h"
 #include "bench/eval/suite.h"
+#include "bench/eval/suite_costs.h"
 #include "common/config.h"
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "policy/config.h"
 #include "policy/registry.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::eval {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The plan's default costs come from what a config computes, not from its name: a chunk costs
+// by the sampler's network evaluations (DDPM's 100, DDIM's ddim_steps, CFM's Euler steps), a
+// training step by whether the policy reads optical flow; measured costs win.
+TEST(CostModelTest, DefaultCostsFollowTheConfigNotThePolicyName) {
+  const auto config = [](const std::string& name) {
+    policy::PolicyConfig c;
+    policy::ApplyPolicyVariant(name, &c);
+    return c;
+  };
+  const CostModel m;
+  const double dp = m.EvalStep(config("dp"), "cpu"), fp = m.EvalStep(config("fp"), "cpu");
+  EXPECT_GT(dp, 4.0 * fp);
+  // MTP's family with a diffusion head samples as DP does; its flow-matching head as FP.
+  EXPECT_DOUBLE_EQ(m.EvalStep(config("dp_two_stream"), "cpu"), dp);
+  EXPECT_DOUBLE_EQ(m.EvalStep(config("mtp_dis"), "cpu"), fp);
+  auto ddim = config("dp");
+  ddim.diffusion.sampler = "ddim";
+  ddim.diffusion.ddim_steps = ddim.flow_matching.n_steps;
+  EXPECT_DOUBLE_EQ(m.EvalStep(ddim, "cpu"), fp);
+  EXPECT_LT(m.EvalStep(config("fp"), "quick"), fp);
+  EXPECT_GT(m.TrainStep(config("fp_two_stream"), "cpu"), m.TrainStep(config("dp"), "cpu"));
+  CostModel measured;
+  measured.eval_step[CostModel::Key("dp", "cpu")] = 0.5;
+  measured.train_step[CostModel::Key("dp", "cpu")] = 2.0;
+  EXPECT_EQ(measured.EvalStep(config("dp"), "cpu"), 0.5);
+  EXPECT_EQ(measured.TrainStep(config("dp"), "cpu"), 2.0);
+}
 
 // Every registered policy and preset, hashes that look like the separators ("d..."), and the
 // log and sidecar names: parsed back to what wrote them.
@@ -49,15 +79,12 @@ TEST(CheckpointNameTest, EveryRegisteredNameRoundTrips) {
 class SuiteStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    store_ = (fs::temp_directory_path() / ("mtp_suite_store_" + std::to_string(getpid()))).string();
-    fs::remove_all(store_);
     suite_.name = "store_test";
     suite_.tasks = {"PushCube"};
     method_.name = method_.policy = "fp";
     method_.preset = "quick";
     suite_.methods = {method_};
   }
-  void TearDown() override { fs::remove_all(store_); }
 
   // The config CheckpointPath builds for `method_` (the suite's layering and training seed).
   policy::PolicyConfig Built(const std::string& overrides = "") const {
@@ -82,7 +109,8 @@ class SuiteStoreTest : public ::testing::Test {
     return CheckpointPath(store_, suite_, m, "PushCube");
   }
 
-  std::string store_;
+  test::TempDir tmp_{"suite_store"};
+  const std::string store_ = tmp_.Path("store");
   Suite suite_;
   SuiteMethod method_;
 };
@@ -249,8 +277,8 @@ TEST_F(SuiteStoreTest, TheWorldNamesCheckpointsAndDemosAndOldFilesAreOfTheSimple
 
 // A suite's `world:` is read when the suite is: a missing file is a one-line error naming it.
 TEST(SuiteWorldTest, ASuiteReadsItsWorldAndRejectsAMissingOne) {
-  const fs::path dir = fs::temp_directory_path() / ("mtp_suite_world_" + std::to_string(getpid()));
-  fs::create_directories(dir);
+  const test::TempDir tmp("suite_world");
+  const fs::path& dir = tmp.path();
   const std::string body =
       "name: w\ntasks: [PushCube]\nmethods: [{policy: fp, preset: quick}]\nworld: ";
   std::ofstream(dir / "grip.yaml") << body << "configs/world/maniskill_grip.yaml\n";
@@ -263,7 +291,6 @@ TEST(SuiteWorldTest, ASuiteReadsItsWorldAndRejectsAMissingOne) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("no_such.yaml"), std::string::npos) << e.what();
   }
-  fs::remove_all(dir);
 }
 
 }  // namespace

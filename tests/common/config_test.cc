@@ -1,4 +1,5 @@
 #include "common/config.h"
+#include "tests/temp_dir.h"
 
 #include <gtest/gtest.h>
 
@@ -66,10 +67,10 @@ TEST(ConfigTest, RequireNamesFieldWhatAndValue) {
 
 TEST(ConfigTest, MissingAndMalformedFilesAreInputErrors) {
   EXPECT_THROW(LoadYamlFile("/nonexistent/dir/x.yaml"), InputError);
-  const std::string path = testing::TempDir() + "/bad.yaml";
+  const test::TempDir tmp("config_test");
+  const std::string path = tmp.Path("bad.yaml");
   std::ofstream(path) << "a: [1, 2\n";
   EXPECT_THROW(LoadYamlFile(path), InputError);
-  std::remove(path.c_str());
 }
 
 TEST(ConfigTest, AssetPathHonoursMtpRoot) {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "tests/temp_dir.h"
 
 namespace mtp {
 namespace {
@@ -18,15 +19,9 @@ namespace fs = std::filesystem;
 
 class FilesTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("mtp_files_test_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string Path(const std::string& name) const { return tmp_.Path(name); }
   void Touch(const std::string& name) const { std::ofstream(Path(name)) << "x"; }
-  fs::path dir_;
+  test::TempDir tmp_{"files_test"};
 };
 
 // Runs `body` in a child process; returns its exit status (0 = body returned normally).

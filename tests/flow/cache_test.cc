@@ -8,6 +8,7 @@
 
 #include "common/error.h"
 #include "flow/synthetic.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::flow {
 namespace {
@@ -35,7 +36,8 @@ Episodes MakeEpisodes(int n, int frames, int size) {
 }
 
 std::string Dataset(const std::string& name) {
-  return testing::TempDir() + "/flowcache_" + std::to_string(::getpid()) + "_" + name + ".h5";
+  static const test::TempDir dir("flow_cache", false);
+  return dir.Path(name + ".h5");
 }
 
 TEST(FlowCacheTest, ComputesInParallelMatchingSerialFlows) {

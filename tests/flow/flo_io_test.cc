@@ -8,12 +8,14 @@
 #include <random>
 
 #include "common/error.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::flow {
 namespace {
 
 std::string TempPath(const std::string& name) {
-  return testing::TempDir() + "/flo_io_" + std::to_string(::getpid()) + "_" + name;
+  static const test::TempDir dir("flo_io", false);
+  return dir.Path(name);
 }
 
 TEST(FloIoTest, RoundTripIsExact) {

@@ -115,27 +115,11 @@ TEST(ActTest, OutputShapesUnderEveryPreset) {
 }
 
 TEST_F(ActTrainingTest, OverfitsOneDemonstration) {
-  auto ds = MakeDataset(1, 24);
   auto c = TinyConfig("act");
-  c.train.iterations = 400;
-  c.train.batch_size = 32;
-  c.train.lr = 2e-3;
   // Memorising one demonstration: dropout would only add noise to the target (the resume test
   // trains with dropout).
   c.act.dropout = 0.0;
-  c.train.warmup_steps = 20;
-  c.train.log_every = 20;
-  const auto summary = Train(c, ds, Options("act.ckpt"));
-  std::printf("act: loss %.4f -> %.4f\n", summary.first_loss, summary.last_loss);
-  EXPECT_GT(summary.first_loss, 10.0 * summary.last_loss)
-      << summary.first_loss << " -> " << summary.last_loss;
-  auto policy = LoadPolicy(Path("act.ckpt"), at::kCPU);
-  ResolveDims(ds, &c);
-  TrainingData data(ds, c);
-  const double err = ChunkError(*policy, ds, data);
-  const double raw = ChunkError(*LoadPolicy(Path("act.ckpt"), at::kCPU, false), ds, data);
-  std::printf("act: chunk error %.4f (EMA), %.4f (raw weights)\n", err, raw);
-  EXPECT_LT(err, 0.1);
+  ExpectOverfitsOneDemonstration(c, 400, 2e-3, *this, "act.ckpt");
 }
 
 TEST(ActTest, ZeroLatentInferenceIsDeterministicAndDrawsNothing) {
@@ -143,8 +127,7 @@ TEST(ActTest, ZeroLatentInferenceIsDeterministicAndDrawsNothing) {
   auto c = TinyConfig("act");
   ResolveDims(ds, &c);
   TrainingData data(ds, c);
-  auto policy = MakePolicy(c, at::kCPU);
-  policy->set_normalizer(data.FitNormalizer());
+  auto policy = FittedPolicy(c, data);
   policy->network().train();  // dropout must be off at inference whatever the module's mode
   auto window = Window(ds, 3);
   Generators g1{MakeGenerator(1)}, g2{MakeGenerator(2)};
@@ -191,8 +174,7 @@ TEST(ActTest, KlTermIsZeroWhenThePosteriorIsThePrior) {
   auto c = TinyConfig("act");
   ResolveDims(ds, &c);
   TrainingData data(ds, c);
-  auto policy = MakePolicy(c, at::kCPU);
-  policy->set_normalizer(data.FitNormalizer());
+  auto policy = FittedPolicy(c, data);
   auto& act = static_cast<ActPolicy&>(*policy);
   auto gen = MakeGenerator(4);
   auto batch = data.RandomBatch(1, 0, 8);
@@ -238,8 +220,7 @@ TEST(ActTest, TemporalEnsemblingInSelectActionsAveragesEveryStepsChunk) {
   c.obs.act_horizon = 1;
   ResolveDims(ds, &c);
   TrainingData data(ds, c);
-  auto policy = MakePolicy(c, at::kCPU);
-  policy->set_normalizer(data.FitNormalizer());
+  auto policy = FittedPolicy(c, data);
   Generators gens{MakeGenerator(1)};
   std::vector<at::Tensor> chunks;
   for (int t = 0; t < 3; ++t) chunks.push_back(policy->PredictChunk(Window(ds, t), gens)[0]);

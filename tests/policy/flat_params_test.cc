@@ -17,6 +17,7 @@
 #include "policy/samplers.h"
 #include "policy/trainer.h"
 #include "tests/policy/synthetic.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::policy {
 namespace {
@@ -118,7 +119,8 @@ TEST(FlatParameters, APerParameterOptimiserStateResumesIntoTheFlatOne) {
     out.loss.backward();
     opt.step();
   }
-  const std::string path = ::testing::TempDir() + "/per_param_state.ckpt";
+  const test::TempDir tmp("flat_params");
+  const std::string path = tmp.Path("per_param_state.ckpt");
   SaveCheckpoint(path, {c, 2, 42}, *a, nullptr, &opt, &gen);
   std::vector<at::Tensor> m;
   for (const auto& p : params) {
@@ -137,7 +139,6 @@ TEST(FlatParameters, APerParameterOptimiserStateResumesIntoTheFlatOne) {
       *flat.optimizer().state().at(c10::guts::to_string(fp.unsafeGetTensorImpl())));
   EXPECT_EQ(st.step(), 2);
   EXPECT_TRUE(at::equal(st.exp_avg(), at::cat(m)));
-  std::remove(path.c_str());
 }
 
 }  // namespace

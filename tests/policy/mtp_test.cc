@@ -21,7 +21,7 @@ namespace {
 using namespace synthetic;  // NOLINT
 using MtpTest = TempDirTest;
 
-bool IsTwoStream(const PolicyInfo& p) { return p.temporal_stream; }
+bool IsTwoStream(const PolicyInfo& p) { return p.family->temporal_stream; }
 
 TEST(MtpConfigTest, VariantsSetTheirValuesAndTheBlocksRoundTrip) {
   ConfigLayers layers;
@@ -74,7 +74,7 @@ TEST(MtpShapesTest, EveryPolicyUnderEveryPresetHasTheContractShapes) {
   at::set_num_threads(1);
   for (const std::string preset : {"quick", "cpu", "paper"}) {
     for (const auto& info : RegisteredPolicies()) {
-      if (!info.trainable) continue;  // loaded from a file (torchscript_policy_test)
+      if (!info.family->trainable) continue;  // loaded from a file (torchscript_policy_test)
       SCOPED_TRACE(preset + " " + info.name);
       ConfigLayers layers;
       layers.policy = info.name;
@@ -147,23 +147,7 @@ TEST(MtpNetTest, GradientsReachAverageWeightsClsQueryAndPositionEmbedding) {
 }
 
 TEST_F(MtpTest, MtpOverfitsOneDemonstration) {
-  auto ds = MakeDataset(1, 24);
-  auto c = TinyConfig("mtp");
-  c.train.iterations = 450;
-  c.train.batch_size = 32;
-  c.train.lr = 3e-3;
-  c.train.warmup_steps = 20;
-  c.train.log_every = 20;
-  const auto summary = Train(c, ds, Options("mtp.ckpt"));
-  EXPECT_GT(summary.first_loss, 10.0 * summary.last_loss)
-      << summary.first_loss << " -> " << summary.last_loss;
-  auto policy = LoadPolicy(Path("mtp.ckpt"), at::kCPU);
-  ResolveDims(ds, &c);
-  TrainingData data(ds, c);
-  const double err = ChunkError(*policy, ds, data);
-  std::printf("mtp: loss %.4f -> %.4f, chunk error %.4f\n", summary.first_loss, summary.last_loss,
-              err);
-  EXPECT_LT(err, 0.1);
+  ExpectOverfitsOneDemonstration(TinyConfig("mtp"), 450, 3e-3, *this, "mtp.ckpt");
 }
 
 // Closed loop over more than T steps: caching the flow features gives the same actions as

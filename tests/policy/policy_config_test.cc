@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <set>
+
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "policy/config.h"
@@ -179,6 +182,40 @@ TEST(ConfigTest, AnIdentityHoldsOnlyItsFamilysConfigBlocks) {
     EXPECT_NE(base.find("train.lr: "), std::string::npos);  // the shared blocks stay
   }
   EXPECT_EQ(FamilyConfigBlocks().size(), 6u);
+}
+
+// What a run writes holds the shared blocks and its family's, no other family's (and no flow
+// settings without a temporal stream), and reads back to the same identity for every registered
+// policy; a record of the time every block was written reads as the same config.
+TEST(ConfigTest, AStoredConfigHoldsOnlyTheBlocksItsPolicyReads) {
+  const auto top_keys = [](const std::string& text) {
+    std::set<std::string> keys;
+    for (const auto& kv : YAML::Load(text)) keys.insert(kv.first.as<std::string>());
+    return keys;
+  };
+  for (const auto& name : PolicyNames()) {
+    SCOPED_TRACE(name);
+    PolicyConfig c;
+    ApplyPolicyVariant(name, &c);
+    c.train.lr = 3e-4;  // a value off its default survives the round trip
+    const std::string text = StoredConfigText(c);
+    const auto keys = top_keys(text);
+    const auto& own = FindPolicy(name).family->config_blocks;
+    for (const auto& block : FamilyConfigBlocks()) {
+      const bool owned = std::find(own.begin(), own.end(), block) != own.end();
+      EXPECT_EQ(keys.count(block), owned ? 1u : 0u) << block;
+    }
+    EXPECT_EQ(keys.count("optical_flow"), c.HasTemporalStream() ? 1u : 0u);
+    for (const char* shared : {"policy", "obs", "train", "world"})
+      EXPECT_EQ(keys.count(shared), 1u);
+    const PolicyConfig back = ReadStoredConfig(text, "stored");
+    EXPECT_EQ(IdentityText(back), IdentityText(c));
+    EXPECT_EQ(back.train.lr, 3e-4);
+    EXPECT_EQ(IdentityText(ReadStoredConfig(ToYamlText(c), "every block")), IdentityText(c));
+  }
+  PolicyConfig dp;
+  ApplyPolicyVariant("dp", &dp);
+  EXPECT_EQ(StoredConfigText(dp).find("kl_weight"), std::string::npos);
 }
 
 }  // namespace

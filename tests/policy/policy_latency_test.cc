@@ -12,6 +12,7 @@
 #include "policy/inference_guard.h"
 #include "policy/networks.h"
 #include "policy/registry.h"
+#include "policy/unet/unet_net.h"
 #include "tests/policy/synthetic.h"
 
 namespace mtp::policy {

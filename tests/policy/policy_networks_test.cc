@@ -10,6 +10,7 @@
 #include "policy/config.h"
 #include "policy/networks.h"
 #include "policy/samplers.h"
+#include "policy/unet/unet_net.h"
 
 namespace mtp::policy {
 namespace {

@@ -116,8 +116,7 @@ TEST(PolicyContractTest, SelectActionQueuesTheExecutedSliceOfOneChunk) {
     c.diffusion.sampler = "ddim";
     ResolveDims(ds, &c);
     TrainingData data(ds, c);
-    auto policy = MakePolicy(c, at::kCPU);
-    policy->set_normalizer(data.FitNormalizer());
+    auto policy = FittedPolicy(c, data);
     const int n_obs = c.obs.n_obs_steps;
     auto frame = at::from_blob(ds.episodes[0].rgb.data(), {kHW, kHW, 3}, at::kByte);
     auto state = at::from_blob(ds.episodes[0].state.data(), {kS}, at::kFloat);
@@ -146,8 +145,7 @@ TEST(PolicyContractTest, NanInABatchIsAnInputError) {
   auto c = TinyConfig("fp");
   ResolveDims(ds, &c);
   TrainingData data(ds, c);
-  auto policy = MakePolicy(c, at::kCPU);
-  policy->set_normalizer(data.FitNormalizer());
+  auto policy = FittedPolicy(c, data);
   auto gen = MakeGenerator(1);
   auto batch = data.RandomBatch(1, 0, 4);
   EXPECT_NO_THROW(policy->ComputeLoss(batch, gen));
@@ -198,7 +196,7 @@ bool WeightsDiffer(Policy& a, Policy& b) {
 TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
-    if (!info.trainable) continue;
+    if (!info.family->trainable) continue;
     SCOPED_TRACE(info.name);
     auto c = TinyConfig(info.name);
     c.train.iterations = 3;
@@ -241,7 +239,7 @@ TEST_F(PolicyTrainingTest, CheckpointRoundTripGivesTheSamePredictionsToTheBit) {
 TEST_F(PolicyTrainingTest, Bf16AutocastTrainsEveryPolicyNearItsFp32Loss) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
-    if (!info.trainable) continue;
+    if (!info.family->trainable) continue;
     auto c = TinyConfig(info.name);
     if (c.optical_flow.ground_truth()) continue;
     SCOPED_TRACE(info.name);
@@ -269,7 +267,7 @@ TEST_F(PolicyTrainingTest, Bf16AutocastTrainsEveryPolicyNearItsFp32Loss) {
 TEST_F(PolicyTrainingTest, ResumeEqualsAnUninterruptedRun) {
   auto ds = MakeDataset(2, 12);
   for (const auto& info : RegisteredPolicies()) {
-    if (!info.trainable) continue;
+    if (!info.family->trainable) continue;
     SCOPED_TRACE(info.name);
     auto c = TinyConfig(info.name);
     if (c.optical_flow.ground_truth()) continue;  // needs a replayed dataset (gt_flow_replay_test)

@@ -10,10 +10,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "policy/checkpoint.h"
 #include "policy/data.h"
 #include "policy/policy.h"
 #include "policy/registry.h"
 #include "policy/trainer.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::policy::synthetic {
 
@@ -102,21 +104,17 @@ inline PolicyConfig TinyConfig(const std::string& policy) {
 
 class TempDirTest : public ::testing::Test {
  public:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("mtp_policy_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string Path(const std::string& name) const { return tmp_.Path(name); }
   TrainOptions Options(const std::string& name) const {
     TrainOptions o;
     o.out_path = Path(name);
     o.progress = false;
     return o;
   }
-  std::filesystem::path dir_;
+  const std::filesystem::path& dir() const { return tmp_.path(); }
+
+ private:
+  test::TempDir tmp_{"policy_test"};
 };
 
 inline std::string ReadAll(const std::string& path) {
@@ -154,6 +152,40 @@ inline double ChunkError(Policy& policy, const tasks::Dataset& ds, const Trainin
   auto truth = truth_batch.action;
   const auto& n = policy.normalizer();
   return (n.NormalizeAction(pred) - n.NormalizeAction(truth)).abs().mean().item<double>();
+}
+
+// An untrained policy of `config` (its dimensions taken from `data`'s dataset) whose normaliser
+// is fitted to `data`.
+inline std::unique_ptr<Policy> FittedPolicy(const PolicyConfig& config, const TrainingData& data) {
+  auto policy = MakePolicy(config, at::kCPU);
+  policy->set_normalizer(data.FitNormalizer());
+  return policy;
+}
+
+// The overfit recipe: `c` on one 24-step demonstration for `iterations` steps at learning rate
+// `lr` (batch 32, 20 warm-up steps), trained into `dir`'s `file`. The loss must fall 10x and the
+// EMA weights, loaded back from the checkpoint, must reproduce the demonstration's chunks (mean
+// error < 0.1 in normalised units). Returns the trained config, dimensions resolved.
+inline PolicyConfig ExpectOverfitsOneDemonstration(PolicyConfig c, int iterations, double lr,
+                                                   const TempDirTest& dir,
+                                                   const std::string& file) {
+  auto ds = MakeDataset(1, 24);
+  c.train.iterations = iterations;
+  c.train.batch_size = 32;
+  c.train.lr = lr;
+  c.train.warmup_steps = 20;
+  c.train.log_every = 20;
+  const auto summary = Train(c, ds, dir.Options(file));
+  EXPECT_GT(summary.first_loss, 10.0 * summary.last_loss)
+      << summary.first_loss << " -> " << summary.last_loss;
+  auto policy = LoadPolicy(dir.Path(file), at::kCPU);
+  ResolveDims(ds, &c);
+  TrainingData data(ds, c);
+  const double err = ChunkError(*policy, ds, data);
+  std::printf("%s: loss %.4f -> %.4f, chunk error %.4f\n", c.policy.c_str(), summary.first_loss,
+              summary.last_loss, err);
+  EXPECT_LT(err, 0.1);
+  return c;
 }
 
 // A random raw observation window (frames at image_size) for `c`, with flows if it needs them.

@@ -71,7 +71,7 @@ TEST_F(TorchScriptTest, ASpecReadsAsACheckpointOfAnUntrainableRegisteredKind) {
   EXPECT_EQ(meta.config.obs.n_obs_steps, 2);
   EXPECT_EQ(meta.config.obs.pred_horizon, 1 + kHorizon);
   EXPECT_EQ(meta.config.obs.CropSize(), 16);
-  EXPECT_FALSE(FindPolicy(kTorchScriptPolicy).trainable);
+  EXPECT_FALSE(FindPolicy(kTorchScriptPolicy).family->trainable);
   EXPECT_THROW(MakePolicy(meta.config, at::kCPU), InputError);
   auto policy = LoadPolicy(echo.spec, at::kCPU);
   Batch batch;

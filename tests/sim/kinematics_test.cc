@@ -12,6 +12,7 @@
 
 #include "common/config.h"
 #include "sim/world.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::sim {
 namespace {
@@ -101,7 +102,8 @@ TEST(Kinematics, IkReachesAPoseWithin100Iterations) {
 // missing meshes dropped with a warning.
 TEST(Kinematics, LoadsOfficialStyleUrdfWithPackageMeshes) {
   namespace fs = std::filesystem;
-  const fs::path root = fs::path(::testing::TempDir()) / "official";
+  const test::TempDir tmp("kinematics_test");
+  const fs::path root = tmp.path() / "official";
   fs::create_directories(root / "franka_description" / "robots");
   fs::create_directories(root / "franka_description" / "meshes" / "collision");
   {

@@ -9,6 +9,7 @@
 #include "common/error.h"
 #include "sim/controller.h"
 #include "sim/world.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::sim {
 namespace {
@@ -370,7 +371,8 @@ TEST(Physics, BadInputIsRejected) {
 }
 
 TEST(Physics, MalformedUrdfNamesTheFile) {
-  const std::string path = ::testing::TempDir() + "/broken.urdf";
+  const test::TempDir tmp("physics_test");
+  const std::string path = tmp.Path("broken.urdf");
   {
     FILE* f = std::fopen(path.c_str(), "w");
     std::fputs("<robot name=\"x\"><link name=\"a\"/><joint name=\"j\" type=\"revolute\">", f);

@@ -14,6 +14,7 @@
 #include "common/config_fields.h"
 #include "common/error.h"
 #include "tasks/demos.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::tasks {
 namespace {
@@ -22,16 +23,6 @@ namespace fs = std::filesystem;
 
 class DatasetTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("mtp_dataset_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // Writes `n` expert episodes of `task` from seeds seed_start, seed_start + 1, ... (images: a
   // deterministic pattern, no renderer).
   std::string Write(const std::string& task, int n, std::vector<EpisodeRecord>* records,
@@ -64,7 +55,8 @@ class DatasetTest : public ::testing::Test {
     return writer.Finish({{"source_type", "test"}});
   }
 
-  fs::path dir_;
+  test::TempDir tmp_{"dataset_test"};
+  const fs::path& dir_ = tmp_.path();
 };
 
 TEST_F(DatasetTest, RoundTripKeepsEverything) {

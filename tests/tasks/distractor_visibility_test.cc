@@ -14,6 +14,7 @@
 #include "sim/render/renderer.h"
 #include "tasks/env.h"
 #include "tasks/registry.h"
+#include "tests/sim/render/shared_renderer.h"
 
 namespace mtp::tasks {
 namespace {
@@ -21,13 +22,6 @@ namespace {
 constexpr std::uint64_t kFirstSeed = 10000;  // the evaluation's first env seed
 constexpr double kMinMeanChanged = 0.03;     // of the image, mean over seeds
 constexpr double kMinEachShown = 0.003;      // of the image, every distractor on every seed
-
-// Two renderers for the whole binary (EGL contexts are slow to create): each Env uploads its
-// own scene, so the clean and the perturbed Env cannot share one.
-sim::Renderer& SharedRenderer(int i) {
-  static std::unique_ptr<sim::Renderer> r[2] = {sim::Renderer::Create(), sim::Renderer::Create()};
-  return *r[i];
-}
 
 struct Visibility {
   double mean_changed = 0;  // share of pixels that differ from the clean frame, mean over seeds
@@ -43,7 +37,8 @@ Visibility Measure(const std::string& task, std::uint64_t first, int n) {
   EnvConfig clean_cfg, dist_cfg;
   clean_cfg.task = dist_cfg.task = task;
   dist_cfg.condition = "static_distractors";
-  Env clean(clean_cfg, &SharedRenderer(0)), dist(dist_cfg, &SharedRenderer(1));
+  // Each Env uploads its own scene, so the clean and the perturbed one cannot share a renderer.
+  Env clean(clean_cfg, &sim::SharedRenderer(0)), dist(dist_cfg, &sim::SharedRenderer(1));
   int scene_max_id = 0;  // distractors take the ids above the world scene's largest
   for (const sim::SceneBody& b : clean.rendered_scene().bodies)
     scene_max_id = std::max(scene_max_id, b.segmentation_id);

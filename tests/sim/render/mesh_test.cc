@@ -11,6 +11,7 @@
 
 #include "common/error.h"
 #include "tests/sim/render/example_scene.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::sim {
 namespace {
@@ -120,9 +121,8 @@ std::string Base64(const std::vector<float>& v) {
 }
 
 TEST(Mesh, LoadsStlAndGltfWithBaseColour) {
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("mtp_mesh_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  const test::TempDir tmp("mesh_test");
+  const std::filesystem::path& dir = tmp.path();
   {  // ASCII STL tetrahedron, scaled by the shape size when built
     std::ofstream f(dir / "tet.stl");
     f << "solid t\n";
@@ -160,7 +160,6 @@ TEST(Mesh, LoadsStlAndGltfWithBaseColour) {
   EXPECT_NEAR(g.colors[0].y(), 0.1f, 1e-5f);
   EXPECT_NEAR(g.colors[0].z(), 0.2f, 1e-5f);
   EXPECT_FALSE(g.cullable);  // a single open triangle
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -27,6 +27,7 @@
 #include "tasks/env.h"
 #include "tasks/registry.h"
 #include "tests/sim/render/example_scene.h"
+#include "tests/sim/render/shared_renderer.h"
 
 namespace mtp::sim {
 namespace {
@@ -105,11 +106,6 @@ const std::vector<Golden> kGolden = {
 bool PrintTable() {
   const char* p = std::getenv("MTP_RENDER_GOLDEN_PRINT");
   return p != nullptr && *p != '\0' && std::string(p) != "0";
-}
-
-Renderer& SharedRenderer() {
-  static std::unique_ptr<Renderer> r = Renderer::Create();
-  return *r;
 }
 
 // The lights a condition renders with (only the *_light conditions change them).
