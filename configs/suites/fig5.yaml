@@ -12,7 +12,7 @@ methods:
   - {policy: act, preset: cpu, label: ACT}
   - {policy: dp, preset: cpu, label: DP}
   - {policy: fp, preset: cpu, label: FP}
-conditions: [clean]
+conditions: [clean, no_image]
 seeds: [22, 42, 62]
 episodes: 50
 demos: 50

@@ -1,7 +1,7 @@
 # Beyond the paper: MTP trained and evaluated with each optical-flow method (OpenCV TV-L1, the
 # project's fast TV-L1 (MTP's default) and DIS) and with the renderer's exact flow (mtp_gt: the
 # demonstrations are replayed through the renderer for training, the rollout renders it every
-# step); cpu preset, clean and the green light.
+# step); cpu preset, clean, no_image (the vision check) and the green light.
 name: flow_methods
 title: optical-flow method of MTP
 tasks: [LiftPegUpright, PokeCube, PullCube, PushCube, RollBall]
@@ -10,7 +10,7 @@ methods:
   - {policy: mtp, preset: cpu, label: MTP fast}
   - {policy: mtp_dis, preset: cpu, label: MTP dis}
   - {policy: mtp_gt, preset: cpu, label: MTP ground truth}
-conditions: [clean, green_light]
+conditions: [clean, no_image, green_light]
 seeds: [22, 42, 62]
 episodes: 50
 demos: 50

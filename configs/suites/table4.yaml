@@ -11,7 +11,7 @@ methods:
   - {policy: fp_single_obs, preset: cpu, label: FP single-obs-step, paper: FP single-obs-step}
   - {policy: fp_multi_obs, preset: cpu, label: FP multi-obs-steps, paper: FP multi-obs-steps}
   - {policy: fp_two_stream, preset: cpu, label: FP two-stream, paper: FP two-stream}
-conditions: [clean]
+conditions: [clean, no_image]
 seeds: [22, 42, 62]
 episodes: 50
 demos: 50

@@ -9,7 +9,7 @@ methods:
   - {policy: mtp_average, preset: cpu, label: MTP TempoFormer->average, paper: MTP TempoFormer->average}
   - {policy: mtp_cross_attention, preset: cpu, label: MTP cross-attention fusion, paper: MTP cross-attention fusion}
   - {policy: mtp, preset: cpu, label: MTP, paper: MTP}
-conditions: [clean]
+conditions: [clean, no_image]
 seeds: [22, 42, 62]
 episodes: 50
 demos: 50
