@@ -8,7 +8,8 @@ include(GoogleTest)
 # `ctest --preset release -LE egl` runs what works without a renderer.
 set(MTP_SLOW_TESTS mtp_test act_test policy_overfit_test policy_training_test
     policy_samplers_test cli.env_cli_test cli.eval_cli_test cli.render_cli_test
-    cli.suite_mpi_test cli.tasks_cli_test cli.train_cli_test cli.cmake_consumer_test)
+    cli.suite_mpi_test cli.tasks_cli_test cli.train_cli_test cli.cmake_consumer_test
+    cli.committed_results_test)
 set(MTP_EGL_TESTS distractor_visibility_test eval_rollout_test gt_flow_replay_test gt_flow_test
     perturbation_test render_golden_test render_optimize_test renderer_test world_render_test
     cli.cli_fuzz_test cli.eval_cli_test cli.render_cli_test python.test_datasets_h5py python.test_env
