@@ -108,11 +108,14 @@ class JobRunner {
     dc.force = true;
     std::error_code ec;
     fs::remove_all(dc.out_dir, ec);
-    ProgressBar bar("demos " + task, suite_.demos);
-    const auto st = tasks::GenerateDemos(dc, renderer_.get(),
-                                         [&](int kept, int /*tried*/) { bar.Update(kept); });
-    bar.Finish(Msg(st.kept, "/", st.tried, " kept"));
+    std::unique_ptr<ProgressBar> bar;
+    if (options_.progress) bar = std::make_unique<ProgressBar>("demos " + task, suite_.demos);
+    const auto st = tasks::GenerateDemos(dc, renderer_.get(), [&](int kept, int /*tried*/) {
+      if (bar) bar->Update(kept);
+    });
+    if (bar) bar->Finish(Msg(st.kept, "/", st.tried, " kept"));
     fs::rename(dc.out_dir, dir);
+    spdlog::info("demos {} -> {}: {} kept of {} tried", task, dir, st.kept, st.tried);
   }
 
   void ReleaseRenderer() { renderer_.reset(); }
@@ -238,7 +241,7 @@ void RunSequential(const Suite& suite, const SuiteOptions& options, const SuiteP
       return k < jobs.size() && jobs[k].kind == SuiteJob::Kind::kCell && jobs[k].task == job.task &&
              jobs[k].method == job.method;
     };
-    if (!bar) {
+    if (!bar && options.progress) {
       runner.EnsurePolicy(job);
       long pair_steps = 0;
       for (size_t k = ji; same_pair(k); ++k)
@@ -251,6 +254,7 @@ void RunSequential(const Suite& suite, const SuiteOptions& options, const SuiteP
       episodes_done = 0;
     }
     const CellResult r = runner.RunCellJob(job, [&](long done, long, int succ) {
+      if (!bar) return;
       bar->Update(steps_before + done,
                   Msg("cells ", cells_done, "/", p.todo, ", success ", successes + succ, "/",
                       episodes_done + (done > 0 ? suite.episodes : 0)));
@@ -261,8 +265,9 @@ void RunSequential(const Suite& suite, const SuiteOptions& options, const SuiteP
     ++cells_done;
     ++summary->cells_run;
     if (!same_pair(ji + 1)) {
-      bar->Finish(
-          Msg("cells ", cells_done, "/", p.todo, ", success ", successes, "/", episodes_done));
+      if (bar)
+        bar->Finish(
+            Msg("cells ", cells_done, "/", p.todo, ", success ", successes, "/", episodes_done));
       bar.reset();
       WriteTables(p.out);
     }

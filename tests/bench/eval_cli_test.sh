@@ -60,6 +60,10 @@ expect_error 2 "no plan.json and no records" tables --results "$tmp/empty"
 n=$(ls "$tmp/a/tiny/records" | wc -l)
 [ "$n" -eq 6 ] || fail "expected 6 records, got $n"
 [ -s "$tmp/a/tiny/tables.md" ] || fail "no tables.md"
+# --no-progress: no bar (demos, training, evaluation), the log lines instead
+! grep -qE "\[[#.]{10,}\]" "$tmp/a.log" || { cat "$tmp/a.log"; fail "--no-progress printed a progress bar"; }
+grep -q "\] demos PushCube -> " "$tmp/a.log" || { cat "$tmp/a.log"; fail "no log line for the demos"; }
+[ "$(grep -c "\] cell PushCube fp " "$tmp/a.log")" -eq 6 ] || { cat "$tmp/a.log"; fail "want one log line per cell"; }
 "$bin" suite "$tmp/ok.yaml" --out "$tmp/a/tiny" --plan >"$tmp/plan.log" 2>&1 || fail "plan failed"
 grep -q "evaluate  0 of 6 cells" "$tmp/plan.log" || { cat "$tmp/plan.log"; fail "plan of a finished suite is not empty"; }
 
