@@ -15,21 +15,27 @@ namespace fs = std::filesystem;
 double CostModel::EvalStep(const policy::PolicyConfig& config, const std::string& preset) const {
   auto it = eval_step.find(Key(config.policy, preset));
   if (it != eval_step.end()) return it->second;
-  // 2-core defaults of batch-50 cells: 4 ms per step with 10 network evaluations per chunk
-  // (FP, MTP: Euler steps), 24 ms with 100 (DP: DDPM), half on the quick preset; plus 1.2 ms of
-  // simulation and rendering.
-  const double scale = preset != "quick" ? 1.0 : 0.5;
+  // Fitted to the cpu-preset records of Tables I-III and V (batch-50 cells, two ranks on the 2
+  // cores): 1.5 ms per episode-step for physics, rendering and the encoders, 0.045 ms per network
+  // evaluation of a chunk (FP's 10 Euler steps 2.0 ms measured, DP's 100 DDPM steps 6.1 ms, ACT's
+  // one pass 1.7 ms), 0.9 ms more for the flow a temporal stream computes each step (MTP 2.5 ms);
+  // the quick preset's smaller frames about 0.6 of that (DP 3.6 ms, MTP 1.7 ms).
+  const double scale = preset != "quick" ? 1.0 : 0.6;
   const int steps = policy::FindPolicy(config.policy).maker.chunk_steps(config);
-  return scale * (0.0018 + 0.00022 * steps) + 0.0012;
+  return scale * (0.0015 + 0.000045 * steps + (config.HasTemporalStream() ? 0.0009 : 0.0));
 }
 
 double CostModel::TrainStep(const policy::PolicyConfig& config, const std::string& preset) const {
   auto it = train_step.find(Key(config.policy, preset));
   if (it != train_step.end()) return it->second;
   if (preset != "quick" && preset != "cpu") return 30.0;
-  // quick and cpu share their networks (batch 32, one thread): DP/FP/ACT 0.07-0.11 s, the
-  // temporal-stream policies (T = 8 flows per sample through the flow encoder) ~0.3 s.
-  return config.HasTemporalStream() ? 0.3 : 0.1;
+  // quick and cpu share their networks (batch 32, one thread each of two ranks): fitted to the
+  // cpu-preset training logs, 29 ms plus 17 ms per RGB frame and 12 ms per optical flow a sample
+  // puts through an encoder (FP single-obs 46 ms, DP/FP 63 ms, MTP 141 ms measured); ACT's
+  // transformer 107 ms.
+  if (policy::FindPolicy(config.policy).family->name == "act") return 0.107;
+  const int flows = config.HasTemporalStream() ? config.optical_flow.steps : 0;
+  return 0.029 + 0.017 * config.obs.n_obs_steps + 0.012 * flows;
 }
 
 CostModel MeasureCosts(const std::string& results_root, const std::string& store_dir) {

@@ -18,9 +18,10 @@ struct CostModel {
   std::map<std::string, double> eval_step;   // Key -> s per episode-step of a cell
   std::map<std::string, double> train_step;  // Key -> s per training step
   // Seconds per control step of one episode of a cell of `config` (the method's config on its
-  // preset; the default scales with the sampler's steps per chunk, PolicyMaker::chunk_steps).
+  // preset; the default scales with the sampler's steps per chunk, PolicyMaker::chunk_steps, and
+  // adds the per-step flow of a temporal stream).
   double EvalStep(const policy::PolicyConfig& config, const std::string& preset) const;
-  // Seconds per training step (the default: whether the policy has a temporal stream).
+  // Seconds per training step (the default: the RGB frames and flows a sample encodes).
   double TrainStep(const policy::PolicyConfig& config, const std::string& preset) const;
 };
 

@@ -22,8 +22,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // The plan's default costs come from what a config computes, not from its name: a chunk costs
-// by the sampler's network evaluations (DDPM's 100, DDIM's ddim_steps, CFM's Euler steps), a
-// training step by whether the policy reads optical flow; measured costs win.
+// by the sampler's network evaluations (DDPM's 100, DDIM's ddim_steps, CFM's Euler steps) plus
+// the flow a temporal stream computes, a training step by the frames and flows a sample
+// encodes; measured costs win.
 TEST(CostModelTest, DefaultCostsFollowTheConfigNotThePolicyName) {
   const auto config = [](const std::string& name) {
     policy::PolicyConfig c;
@@ -32,16 +33,24 @@ TEST(CostModelTest, DefaultCostsFollowTheConfigNotThePolicyName) {
   };
   const CostModel m;
   const double dp = m.EvalStep(config("dp"), "cpu"), fp = m.EvalStep(config("fp"), "cpu");
-  EXPECT_GT(dp, 4.0 * fp);
-  // MTP's family with a diffusion head samples as DP does; its flow-matching head as FP.
-  EXPECT_DOUBLE_EQ(m.EvalStep(config("dp_two_stream"), "cpu"), dp);
-  EXPECT_DOUBLE_EQ(m.EvalStep(config("mtp_dis"), "cpu"), fp);
+  EXPECT_GT(dp, 2.5 * fp);  // 100 DDPM evaluations against 10 Euler steps
+  // MTP's family with a diffusion head samples as DP does, its flow-matching head as FP, each
+  // with the same per-step flow on top.
+  const double flow = m.EvalStep(config("mtp_dis"), "cpu") - fp;
+  EXPECT_GT(flow, 0.0);
+  EXPECT_DOUBLE_EQ(m.EvalStep(config("dp_two_stream"), "cpu") - dp, flow);
   auto ddim = config("dp");
   ddim.diffusion.sampler = "ddim";
   ddim.diffusion.ddim_steps = ddim.flow_matching.n_steps;
   EXPECT_DOUBLE_EQ(m.EvalStep(ddim, "cpu"), fp);
   EXPECT_LT(m.EvalStep(config("fp"), "quick"), fp);
   EXPECT_GT(m.TrainStep(config("fp_two_stream"), "cpu"), m.TrainStep(config("dp"), "cpu"));
+  // A training step grows with the frames and flows each sample encodes.
+  EXPECT_LT(m.TrainStep(config("fp_single_obs"), "cpu"), m.TrainStep(config("fp"), "cpu"));
+  EXPECT_GT(m.TrainStep(config("fp_multi_obs"), "cpu"), m.TrainStep(config("fp"), "cpu"));
+  EXPECT_LT(m.TrainStep(config("mtp_t2"), "cpu"), m.TrainStep(config("mtp_t6"), "cpu"));
+  EXPECT_LT(m.TrainStep(config("mtp_t6"), "cpu"), m.TrainStep(config("mtp"), "cpu"));
+  EXPECT_DOUBLE_EQ(m.TrainStep(config("mtp_concat"), "cpu"), m.TrainStep(config("mtp"), "cpu"));
   CostModel measured;
   measured.eval_step[CostModel::Key("dp", "cpu")] = 0.5;
   measured.train_step[CostModel::Key("dp", "cpu")] = 2.0;
