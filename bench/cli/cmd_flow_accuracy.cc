@@ -1,14 +1,15 @@
 // `mtpbench flow-accuracy`: end-point error and time of every flow method on synthetic and
-// rendered rollout pairs (bench/eval/flow_accuracy.h), written to results/flow_accuracy.md.
+// rendered rollout pairs (bench/eval/flow_accuracy.h), written to results/flow_accuracy.md and
+// its per-method summary to results/flow_accuracy.csv.
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <sstream>
 
 #include "bench/cli/commands.h"
 #include "bench/eval/flow_accuracy.h"
+#include "bench/eval/record.h"
 #include "common/error.h"
 #include "flow/estimator.h"
 
@@ -23,11 +24,11 @@ struct Args {
 void Run(const Args& args, const std::string& command) {
   const eval::FlowAccuracyResult result = eval::RunFlowAccuracy(args.options);
   const std::string md = eval::FlowAccuracyMarkdown(result, args.options, command);
-  std::ofstream f(args.out);
-  if (!f) throw SystemError(Msg("cannot write '", args.out, "'"));
-  f << md;
+  const std::string csv = eval::FlowAccuracySummaryPath(args.out);
+  eval::WriteTextAtomic(args.out, md);
+  eval::WriteTextAtomic(csv, eval::FlowAccuracySummaryCsv(eval::SummarizeFlowAccuracy(result)));
   std::printf("%s", md.c_str());
-  spdlog::info("flow-accuracy: wrote {}", args.out);
+  spdlog::info("flow-accuracy: wrote {} and {}", args.out, csv);
 }
 
 }  // namespace
@@ -37,10 +38,13 @@ void AddFlowAccuracyCommand(CLI::App& app) {
       "flow-accuracy", "EPE and time of every flow method on synthetic and rollout pairs");
   auto args = std::make_shared<Args>();
   args->options.methods = flow::FlowMethods();
-  cmd->add_option("--out", args->out, "markdown report to write");
+  cmd->add_option("--out", args->out,
+                  "markdown report to write (its summary CSV goes beside it, extension .csv)");
   cmd->add_option("--methods", args->options.methods, "methods to evaluate")
       ->check(CLI::IsMember(flow::FlowMethods()));
-  cmd->add_option("--size", args->options.size, "synthetic image side, px")
+  cmd->add_option("--size", args->options.size,
+                  "side of every pair, px (rollout frames resized to it as a policy with this "
+                  "obs.image_size sees them)")
       ->check(CLI::Range(16, 1024));
   cmd->add_option("--seeds", args->options.seeds, "synthetic textures per motion")
       ->check(CLI::Range(1, 100));

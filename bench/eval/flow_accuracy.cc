@@ -1,5 +1,6 @@
 #include "bench/eval/flow_accuracy.h"
 
+#include <ATen/ATen.h>
 #include <spdlog/spdlog.h>
 #include <sys/utsname.h>
 
@@ -20,6 +21,8 @@
 #include "flow/estimator.h"
 #include "flow/flo_io.h"
 #include "flow/synthetic.h"
+#include "policy/data.h"
+#include "policy/flow_input.h"
 #include "sim/render/gt_flow.h"
 #include "sim/render/renderer.h"
 #include "tasks/demos.h"
@@ -34,6 +37,7 @@ struct Pair {
   std::string group;  // "synthetic" or the task name
   std::string name;
   cv::Mat prev, next, truth, valid;
+  FlowPairScore gt;  // rollout pairs: the renderer's exact flow (EPE 0) and its time
 };
 
 // CPU time of the whole process (all threads, so OpenCV's workers count), ms.
@@ -65,14 +69,43 @@ std::vector<Pair> SyntheticPairs(const FlowAccuracyOptions& a) {
   for (const flow::MotionSpec& m : flow::StandardMotions())
     for (int s = 0; s < a.seeds; ++s) {
       flow::FlowPair p = flow::MakeSyntheticPair(m, a.size, a.seed * 1000 + 17 + s);
-      pairs.push_back(
-          {"synthetic", m.name + " seed " + std::to_string(s), p.prev, p.next, p.truth, p.valid});
+      pairs.push_back({"synthetic",
+                       m.name + " seed " + std::to_string(s),
+                       p.prev,
+                       p.next,
+                       p.truth,
+                       p.valid,
+                       {}});
     }
   return pairs;
 }
 
+// A rollout frame (CV_8UC3 at the camera's size) as a policy with obs.image_size = size sees it:
+// policy::ResizeFrames' area filter.
+cv::Mat PolicyFrame(const cv::Mat& rgb, int size) {
+  if (rgb.rows == size && rgb.cols == size) return rgb.clone();
+  const cv::Mat c = rgb.isContinuous() ? rgb : rgb.clone();
+  const at::Tensor chw = at::from_blob(c.data, {c.rows, c.cols, 3}, at::kByte).permute({2, 0, 1});
+  return policy::ChwFrameToMat(policy::ResizeFrames(chw.unsqueeze(0).contiguous(), size)[0]);
+}
+
+// The renderer's flow at the policies' side (policy::ResizeGroundTruthFlow); a pixel is valid
+// where its whole area is.
+sim::GtFlow PolicyGtFlow(const sim::GtFlow& gt, int size) {
+  if (gt.flow.rows == size && gt.flow.cols == size) return gt;
+  const cv::Mat f = gt.flow.isContinuous() ? gt.flow : gt.flow.clone();
+  sim::GtFlow out;
+  out.flow =
+      policy::ResizeGroundTruthFlow(at::from_blob(f.data, {f.rows, f.cols, 2}, at::kFloat), size);
+  cv::Mat area;
+  cv::resize(gt.valid, area, cv::Size(size, size), 0, 0, cv::INTER_AREA);
+  out.valid = area == 255;
+  return out;
+}
+
 // Runs each task's scripted expert from one seed and keeps every `stride`-th consecutive frame
-// pair (from step stride / 2 on) with the renderer's ground-truth flow, up to pairs_per_task.
+// pair (from step stride / 2 on) with the renderer's ground-truth flow, up to pairs_per_task,
+// at side a.size; the truth is rendered `repeat` times and the fastest counts.
 std::vector<Pair> RolloutPairs(const FlowAccuracyOptions& a, std::string* device) {
   std::vector<Pair> pairs;
   auto renderer = sim::Renderer::Create();
@@ -94,11 +127,27 @@ std::vector<Pair> RolloutPairs(const FlowAccuracyOptions& a, std::string* device
         tasks::StepResult r = expert.Step();
         if (t % a.stride == a.stride / 2) {
           env.world().ScenePosesInto(&poses1);
-          const sim::GtFlow gt =
-              sim::RenderGtFlow(*renderer, env.world().scene(), poses0, poses1, camera);
-          pairs.push_back({task,
-                           task + " seed " + std::to_string(seed) + " step " + std::to_string(t),
-                           obs.rgb.clone(), r.obs.rgb.clone(), gt.flow, gt.valid});
+          Pair p{task,
+                 task + " seed " + std::to_string(seed) + " step " + std::to_string(t),
+                 PolicyFrame(obs.rgb, a.size),
+                 PolicyFrame(r.obs.rgb, a.size),
+                 {},
+                 {},
+                 {}};
+          p.gt.ms = p.gt.cpu_ms = INFINITY;
+          for (int rep = 0; rep < a.repeat; ++rep) {
+            const double c0 = ProcessCpuMs();
+            const auto t0 = std::chrono::steady_clock::now();
+            const sim::GtFlow gt = PolicyGtFlow(
+                sim::RenderGtFlow(*renderer, env.world().scene(), poses0, poses1, camera), a.size);
+            p.gt.ms = std::min(p.gt.ms, std::chrono::duration<double, std::milli>(
+                                            std::chrono::steady_clock::now() - t0)
+                                            .count());
+            p.gt.cpu_ms = std::min(p.gt.cpu_ms, ProcessCpuMs() - c0);
+            p.truth = gt.flow;
+            p.valid = gt.valid;
+          }
+          pairs.push_back(p);
           ++in_episode;
         }
         obs = r.obs;
@@ -195,7 +244,11 @@ FlowAccuracyResult RunFlowAccuracy(const FlowAccuracyOptions& options) {
     }
     spdlog::info("flow-accuracy: {} done", m);
   }
-  for (const Pair& p : pairs) out.pairs.push_back({p.group, p.name});
+  for (const Pair& p : pairs) {
+    out.pairs.push_back({p.group, p.name});
+    if (p.group != "synthetic") out.gt.push_back(p.gt);
+  }
+  out.size = a.size;
   return out;
 }
 
@@ -253,7 +306,8 @@ std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAcc
     md << ", " << collect(methods[0], "", true, &FlowPairScore::ms).size()
        << " rollout pairs (scripted experts, " << a.episodes << " episodes per task from seed "
        << a.seed * 1000 + 1 << ", every " << a.stride << "th step, up to " << a.pairs_per_episode
-       << " per episode; renderer: " << device << ")";
+       << " per episode; frames and truth at " << a.size
+       << " px as a policy with that obs.image_size sees them; renderer: " << device << ")";
   md << "\n";
   if (!rollout_note.empty()) md << "- " << rollout_note << "\n";
   {
@@ -274,15 +328,16 @@ std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAcc
     return v;
   };
   const double tvl1_ms = has_tvl1 ? Median(all_of("tvl1", &FlowPairScore::ms)) : NAN;
-  for (const std::string& m : methods) {
-    const double med = Median(all_of(m, &FlowPairScore::ms));
-    md << "| " << m << " | " << F(Mean(collect(m, "synthetic", false, &FlowPairScore::epe_valid)))
-       << " | "
-       << (have_rollouts ? F(Mean(collect(m, "", true, &FlowPairScore::epe_valid))) : "n/a")
-       << " | " << (have_rollouts ? F(Mean(collect(m, "", true, &FlowPairScore::epe_all))) : "n/a")
-       << " | " << F(med, 2) << " | " << F(Median(all_of(m, &FlowPairScore::cpu_ms)), 2) << " | "
-       << (has_tvl1 ? F(tvl1_ms / med, 1) + "x" : "n/a") << " |\n";
+  for (const FlowMethodSummary& s : SummarizeFlowAccuracy(result)) {
+    md << "| " << (s.method == "gt" ? "gt (the renderer's exact flow)" : s.method) << " | "
+       << F(s.synthetic_epe_valid) << " | " << F(s.rollout_epe_valid) << " | "
+       << F(s.rollout_epe_all) << " | " << F(s.wall_ms, 2) << " | " << F(s.cpu_ms, 2) << " | "
+       << (has_tvl1 ? F(tvl1_ms / s.wall_ms, 1) + "x" : "n/a") << " |\n";
   }
+  if (!result.gt.empty())
+    md << "\ngt is the ground truth itself (EPE 0 by construction), timed as rendering it (depth "
+          "and segmentation of both frames) and resizing it to "
+       << a.size << " px: what the `gt` flow method (mtp_gt) costs a rollout step.\n";
   if (has_tvl1 && results.count("fast")) {
     const std::string basis = have_rollouts ? "rollout" : "synthetic";
     const double ref = have_rollouts
@@ -296,10 +351,10 @@ std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAcc
                                Median(all_of("fast", &FlowPairScore::cpu_ms));
     // What this report measures: wall clock per pair with tvl1 on OpenCV's threads (all
     // cores) and fast on one, so the bound is by wall clock, not thread for thread.
-    md << "\n**Target**: fast >= 40x faster than tvl1 by wall clock at 128 px (tvl1 on "
+    md << "\n**Target**: fast >= 40x faster than tvl1 by wall clock (set at 128 px; tvl1 on "
           "OpenCV's threads, fast on one) with an EPE no worse than tvl1's on the rollout "
-          "pairs. Measured here: "
-       << F(speedup, 1) << "x faster by wall clock (" << F(cpu_speedup, 1)
+          "pairs. Measured here at "
+       << a.size << " px: " << F(speedup, 1) << "x faster by wall clock (" << F(cpu_speedup, 1)
        << "x less CPU time), EPE ratio " << F(our / ref, 3) << " on the " << basis
        << " pairs (valid pixels) -> " << ((speedup >= 40 && our <= ref) ? "**met**" : "**not met**")
        << ".\n";
@@ -344,6 +399,113 @@ std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAcc
   md << "\nReproduce: `" << command << "` (Release build).\n";
 
   return md.str();
+}
+
+// ---- The per-method summary and its CSV ----------------------------------------------------
+
+std::vector<FlowMethodSummary> SummarizeFlowAccuracy(const FlowAccuracyResult& r) {
+  std::vector<FlowMethodSummary> out;
+  for (const std::string& m : r.methods) {
+    const std::vector<FlowPairScore>& scores = r.scores.at(m);
+    std::vector<double> synthetic, rollout_valid, rollout_all, ms, cpu;
+    for (std::size_t i = 0; i < r.pairs.size() && i < scores.size(); ++i) {
+      const FlowPairScore& s = scores[i];
+      if (r.pairs[i].group == "synthetic") {
+        synthetic.push_back(s.epe_valid);
+      } else {
+        rollout_valid.push_back(s.epe_valid);
+        rollout_all.push_back(s.epe_all);
+      }
+      ms.push_back(s.ms);
+      cpu.push_back(s.cpu_ms);
+    }
+    out.push_back({m, r.size, Mean(synthetic), Mean(rollout_valid), Mean(rollout_all), Median(ms),
+                   Median(cpu)});
+  }
+  if (!r.gt.empty()) {
+    std::vector<double> ms, cpu;
+    for (const FlowPairScore& s : r.gt) {
+      ms.push_back(s.ms);
+      cpu.push_back(s.cpu_ms);
+    }
+    out.push_back({"gt", r.size, NAN, 0.0, 0.0, Median(ms), Median(cpu)});
+  }
+  return out;
+}
+
+namespace {
+const char kSummaryHeader[] =
+    "method,size,synthetic_epe_valid,rollout_epe_valid,rollout_epe_all,wall_ms,cpu_ms";
+
+std::string CsvValue(double v) { return std::isfinite(v) ? F(v, 4) : ""; }
+}  // namespace
+
+std::string FlowAccuracySummaryCsv(const std::vector<FlowMethodSummary>& rows) {
+  std::ostringstream os;
+  os << kSummaryHeader << "\n";
+  for (const FlowMethodSummary& s : rows)
+    os << s.method << "," << s.size << "," << CsvValue(s.synthetic_epe_valid) << ","
+       << CsvValue(s.rollout_epe_valid) << "," << CsvValue(s.rollout_epe_all) << ","
+       << CsvValue(s.wall_ms) << "," << CsvValue(s.cpu_ms) << "\n";
+  return os.str();
+}
+
+std::map<std::string, FlowMethodSummary> ReadFlowAccuracySummary(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(Msg("flow-accuracy summary '", path, "' cannot be read"));
+  std::map<std::string, FlowMethodSummary> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (n == 1) {
+      if (line != kSummaryHeader)
+        throw InputError(Msg("flow-accuracy summary '", path, "' line 1: expected the header '",
+                             kSummaryHeader, "'"));
+      continue;
+    }
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (!line.empty() && line.back() == ',') f.push_back("");
+    FlowMethodSummary s;
+    auto number = [&](const std::string& text) {
+      if (text.empty()) return static_cast<double>(NAN);
+      std::size_t used = 0;
+      double v = NAN;
+      try {
+        v = std::stod(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != text.size() || !std::isfinite(v))
+        throw InputError(
+            Msg("flow-accuracy summary '", path, "' line ", n, ": '", text, "' is not a number"));
+      return v;
+    };
+    if (f.size() != 7 || f[0].empty())
+      throw InputError(Msg("flow-accuracy summary '", path, "' line ", n,
+                           ": expected 7 fields, got ", f.size()));
+    s.method = f[0];
+    const double size = number(f[1]);
+    if (!(size >= 1) || size != std::floor(size))
+      throw InputError(Msg("flow-accuracy summary '", path, "' line ", n, ": size '", f[1],
+                           "' is not a positive whole number"));
+    s.size = static_cast<int>(size);
+    s.synthetic_epe_valid = number(f[2]);
+    s.rollout_epe_valid = number(f[3]);
+    s.rollout_epe_all = number(f[4]);
+    s.wall_ms = number(f[5]);
+    s.cpu_ms = number(f[6]);
+    out[s.method] = s;
+  }
+  if (n == 0) throw InputError(Msg("flow-accuracy summary '", path, "' is empty"));
+  return out;
+}
+
+std::string FlowAccuracySummaryPath(const std::string& report) {
+  return std::filesystem::path(report).replace_extension(".csv").string();
 }
 
 }  // namespace mtp::eval

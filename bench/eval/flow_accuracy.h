@@ -1,10 +1,14 @@
 // The flow-accuracy suite: end-point error and time of flow methods on
 //   (1) synthetic textured motions with exact analytic ground truth (flow/synthetic.h), and
 //   (2) consecutive frame pairs of scripted-expert rollouts of the five tasks, with the
-//       renderer's ground-truth flow (sim/render/gt_flow.h),
-// and its Markdown report (`mtpbench flow-accuracy`, results/flow_accuracy.md).
+//       renderer's ground-truth flow (sim/render/gt_flow.h), at the side a policy with
+//       obs.image_size = size sees them,
+// its Markdown report (`mtpbench flow-accuracy`, results/flow_accuracy.md) and the per-method
+// summary CSV beside it, which the results tables read for a table whose rows differ in their
+// optical-flow method (bench/eval/tables.h).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -14,9 +18,13 @@ namespace mtp::eval {
 
 struct FlowAccuracyOptions {
   std::vector<std::string> methods;  // flow::FlowMethods() names; empty = all of them
-  int size = 128;                    // synthetic image side, px
-  int seeds = 2;                     // synthetic textures per motion
-  int episodes = 2;                  // expert episodes per task (seeds seed*1000+1, +2, ...)
+  // Side of every pair, px: synthetic textures are drawn at it; rollout frames (rendered at the
+  // policy camera's 128) and their ground truth are resized to it as the policies' flow input
+  // is (policy::ResizeFrames, policy::ResizeGroundTruthFlow; the valid mask keeps a pixel whose
+  // whole area is valid).
+  int size = 128;
+  int seeds = 2;     // synthetic textures per motion
+  int episodes = 2;  // expert episodes per task (seeds seed*1000+1, +2, ...)
   int pairs_per_episode = 10;
   int stride = 4;  // keep every stride-th step of a rollout (from step stride / 2 on)
   std::uint64_t seed = 0;
@@ -44,7 +52,12 @@ struct FlowAccuracyResult {
   std::vector<std::string> methods;  // as evaluated (options.methods, or all)
   std::vector<FlowAccuracyPair> pairs;
   std::map<std::string, std::vector<FlowPairScore>> scores;  // method -> one per pair
-  std::string device;                                        // renderer ("" without rollouts)
+  // The renderer's exact flow, one per rollout pair (after the synthetic ones): EPE 0 by
+  // construction, the time of rendering and resizing it (what the gt flow method costs a
+  // rollout step).
+  std::vector<FlowPairScore> gt;
+  int size = 0;              // of the pairs (FlowAccuracyOptions::size)
+  std::string device;        // renderer ("" without rollouts)
   std::string rollout_note;  // why rollout pairs were skipped ("" if they were not)
 };
 
@@ -58,5 +71,26 @@ FlowAccuracyResult RunFlowAccuracy(const FlowAccuracyOptions& options);
 // per-task tables.
 std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result,
                                  const FlowAccuracyOptions& options, const std::string& command);
+
+// ---- The per-method summary and its CSV ----------------------------------------------------
+
+// One method over a run: the report's summary row. NaN: not measured (no rollout pairs; gt has
+// no synthetic pairs and no estimator run).
+struct FlowMethodSummary {
+  std::string method;  // a flow::FlowMethods() name, or "gt" (the renderer's exact flow)
+  int size = 0;        // side of the pairs, px
+  double synthetic_epe_valid = NAN, rollout_epe_valid = NAN, rollout_epe_all = NAN;  // px, mean
+  double wall_ms = NAN, cpu_ms = NAN;  // median per pair (all pairs; gt: its rollout pairs)
+};
+// One per evaluated method in order, then "gt" when the run has rollout pairs.
+std::vector<FlowMethodSummary> SummarizeFlowAccuracy(const FlowAccuracyResult& result);
+// Columns method,size,synthetic_epe_valid,rollout_epe_valid,rollout_epe_all,wall_ms,cpu_ms (an
+// unmeasured value empty).
+std::string FlowAccuracySummaryCsv(const std::vector<FlowMethodSummary>& rows);
+// Parses what FlowAccuracySummaryCsv wrote, by method. InputError naming the file and line for
+// a malformed line or a file that cannot be read.
+std::map<std::string, FlowMethodSummary> ReadFlowAccuracySummary(const std::string& path);
+// Where a report's summary goes: `report` with its extension replaced by .csv.
+std::string FlowAccuracySummaryPath(const std::string& report);
 
 }  // namespace mtp::eval

@@ -328,11 +328,16 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
     const auto& p = j.at("provenance");
     AddUnique(&t.commits, p.value("commit", std::string("unknown")));
     AddUnique(&t.presets, id.preset);
-    if (j.contains("policy_config"))
-      AddUnique(&t.worlds,
-                sim::WorldLabel(policy::ReadStoredConfig(j.at("policy_config").get<std::string>(),
-                                                         Msg("record '", path, "'"))
-                                    .world));
+    if (j.contains("policy_config")) {
+      const policy::PolicyConfig config = policy::ReadStoredConfig(
+          j.at("policy_config").get<std::string>(), Msg("record '", path, "'"));
+      AddUnique(&t.worlds, sim::WorldLabel(config.world));
+      if (config.HasTemporalStream()) {
+        TableRow& row = row_of(t, id);
+        row.flow_method = config.optical_flow.method;
+        row.image_size = config.obs.image_size;
+      }
+    }
     AddUnique(&t.machines,
               Msg(p.value("host", std::string("?")), " (", p.value("cpu", std::string("?")), ", ",
                   p.value("cores", 0), " cores, BLAS ", p.value("blas", std::string("?")), ")"));
@@ -510,7 +515,68 @@ std::string DifferencesMarkdown(const ResultsTable& t) {
 
 }  // namespace
 
-std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper) {
+std::vector<std::string> TableFlowMethods(const ResultsTable& t) {
+  std::vector<std::string> methods;
+  for (const auto& r : t.rows)
+    if (!r.flow_method.empty()) AddUnique(&methods, r.flow_method);
+  return methods.size() >= 2 ? methods : std::vector<std::string>{};
+}
+
+FlowAccuracyInput DefaultFlowAccuracy(int image_size) {
+  FlowAccuracyInput in;
+  in.shown_path = Msg("results/flow_accuracy_", image_size, "px.csv");
+  const std::string path = ProjectRoot() + "/" + in.shown_path;
+  if (fs::is_regular_file(path)) in.methods = ReadFlowAccuracySummary(path);
+  return in;
+}
+
+namespace {
+
+int TableImageSize(const ResultsTable& t) {
+  for (const auto& r : t.rows)
+    if (r.image_size > 0) return r.image_size;
+  return 0;
+}
+
+// Each flow row's estimator beside its success: does a better or faster flow move success?
+std::string FlowMarkdown(const ResultsTable& t, const FlowAccuracyInput& flow) {
+  if (TableFlowMethods(t).empty()) return "";
+  const int size = TableImageSize(t);
+  std::ostringstream os;
+  os << "Optical flow against success: each row's flow method at the policies' " << size
+     << " px frames, from `" << flow.shown_path
+     << "` (`mtpbench flow-accuracy`): mean end-point error against the renderer's exact flow "
+        "on the scripted experts' rollout pairs (valid pixels) and on the synthetic motions, "
+        "median wall time per frame pair, and the row's mean success over tasks above.\n\n";
+  if (flow.methods.empty()) {
+    os << "No flow-accuracy summary at `" << flow.shown_path << "`: `mtpbench flow-accuracy --size "
+       << size << " --out results/flow_accuracy_" << size << "px.md` writes it.\n\n";
+    return os.str();
+  }
+  os << "| method | flow | rollout EPE valid (px) | synthetic EPE valid (px) | wall ms / frame "
+        "pair "
+        "| mean success |\n|---|---|---|---|---|---|\n";
+  for (const auto& r : t.rows) {
+    if (r.flow_method.empty()) continue;
+    auto it = flow.methods.find(r.flow_method);
+    const bool known = it != flow.methods.end() && it->second.size == r.image_size;
+    auto value = [&](double FlowMethodSummary::*field, int digits) {
+      return known && std::isfinite(it->second.*field) ? Fixed(it->second.*field, digits) : "n/a";
+    };
+    os << "| " << r.label << " | " << r.flow_method << " | "
+       << value(&FlowMethodSummary::rollout_epe_valid, 3) << " | "
+       << value(&FlowMethodSummary::synthetic_epe_valid, 3) << " | "
+       << value(&FlowMethodSummary::wall_ms, 2) << " | " << CellText(r.Mean(t.tasks), false)
+       << " |\n";
+  }
+  os << "\n";
+  return os.str();
+}
+
+}  // namespace
+
+std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper,
+                          const FlowAccuracyInput& flow) {
   std::ostringstream os;
   os << "## " << (t.id.empty() ? "Suite " + t.suite : "Table " + t.id) << ": " << t.condition;
   if (!t.title.empty()) os << " (" << t.title << ")";
@@ -586,7 +652,7 @@ std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper) {
   if (any_missing) os << "\"missing\": no record yet for that cell.\n";
   if (any_blind) os << "† blind by the vision check below.\n";
   if (any_partial || any_missing || any_blind) os << "\n";
-  os << VisionMarkdown(t) << DifferencesMarkdown(t);
+  os << FlowMarkdown(t, flow) << VisionMarkdown(t) << DifferencesMarkdown(t);
   os << "Provenance: commit " << (t.commits.empty() ? "-" : JoinList(t.commits)) << "; preset "
      << (t.presets.empty() ? "-" : JoinList(t.presets))
      << (t.worlds.empty() || t.worlds == std::vector<std::string>{"default"}
@@ -668,8 +734,11 @@ void WriteIfChanged(const std::string& path, const std::string& text) {
 }
 }  // namespace
 
-int WriteTables(const std::string& dir, const std::string& paper_csv) {
+int WriteTables(const std::string& dir, const std::string& paper_csv,
+                const std::string& flow_accuracy_csv) {
   const auto tables = LoadTables(dir);
+  if (!flow_accuracy_csv.empty() && !fs::is_regular_file(flow_accuracy_csv))
+    throw InputError(Msg("--flow-accuracy '", flow_accuracy_csv, "' is not a file"));
   // A named paper table must exist (its rows would silently vanish); the default may be absent.
   if (!paper_csv.empty() && !fs::is_regular_file(paper_csv))
     throw InputError(Msg("--paper '", paper_csv, "' is not a file"));
@@ -680,7 +749,13 @@ int WriteTables(const std::string& dir, const std::string& paper_csv) {
       "\n\nGenerated by `mtpbench tables` from the records in records/ (one per task, method, "
       "condition and sampling seed).\n\n";
   for (const auto& t : tables) {
-    const std::string md = TableMarkdown(t, paper);
+    FlowAccuracyInput flow;
+    if (!TableFlowMethods(t).empty()) {
+      flow = flow_accuracy_csv.empty()
+                 ? DefaultFlowAccuracy(TableImageSize(t))
+                 : FlowAccuracyInput{flow_accuracy_csv, ReadFlowAccuracySummary(flow_accuracy_csv)};
+    }
+    const std::string md = TableMarkdown(t, paper, flow);
     const fs::path base = fs::path(dir) / "tables" / t.FileStem();
     WriteIfChanged(base.string() + ".md", md);
     WriteIfChanged(base.string() + ".csv", TableCsv(t));

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/eval/flow_accuracy.h"
 #include "bench/eval/paired.h"
 
 namespace mtp::eval {
@@ -61,6 +62,10 @@ struct TableRow {
   std::string method, label, paper;
   int index = 0;
   double figure_x = 0.0;
+  // A temporal-stream row's optical-flow method and the side it computes flow at (its records'
+  // optical_flow.method and obs.image_size); "" and 0 for a row without flow.
+  std::string flow_method;
+  int image_size = 0;
   std::map<std::string, TaskCell> cells;  // task -> outcomes
   // Mean over tasks: per seed, the mean over the tasks' rates (all tasks needed).
   CellStats Mean(const std::vector<std::string>& tasks) const;
@@ -95,14 +100,33 @@ std::string DefaultPaperTablePath();
 // Reads DIR/plan.json (optional) and DIR/records/*.json, and fills every cell's vision check
 // from the folder's clean and no_image cells. InputError naming a bad record.
 std::vector<ResultsTable> LoadTables(const std::string& results_dir);
-std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper);
+
+// What a table whose rows read two or more optical-flow methods shows beside their success: the
+// flow-accuracy summary (bench/eval/flow_accuracy.h) at the rows' image size. `shown_path` is
+// the file as the table names it; `methods` empty when it is absent.
+struct FlowAccuracyInput {
+  std::string shown_path;
+  std::map<std::string, FlowMethodSummary> methods;
+};
+// The rows' flow methods, when they are two or more (else empty).
+std::vector<std::string> TableFlowMethods(const ResultsTable& t);
+// The flow-accuracy summary a table at `image_size` px reads by default:
+// results/flow_accuracy_<image_size>px.csv under ProjectRoot() (`mtpbench flow-accuracy --size N
+// --out results/flow_accuracy_<N>px.md` writes it); its shown path is the relative one.
+FlowAccuracyInput DefaultFlowAccuracy(int image_size);
+
+std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper,
+                          const FlowAccuracyInput& flow = {});
 // Columns of the paper's CSV: table,condition,method,<5 tasks>,mean (our means; empty = missing).
 std::string TableCsv(const ResultsTable& t);
 // Long form: one line per (method, task|mean) with mean, std, Wilson bounds, seeds, episodes.
 std::string TableDetailCsv(const ResultsTable& t);
 
 // Writes DIR/tables/<stem>.md, .csv, _detail.csv for every table and DIR/tables.md (all of them);
-// returns the number of tables. Files whose content is unchanged are not rewritten.
-int WriteTables(const std::string& results_dir, const std::string& paper_csv = "");
+// returns the number of tables. Files whose content is unchanged are not rewritten. A table with
+// rows of different flow methods reads `flow_accuracy_csv`, else DefaultFlowAccuracy() (a named
+// file must exist and parse: InputError).
+int WriteTables(const std::string& results_dir, const std::string& paper_csv = "",
+                const std::string& flow_accuracy_csv = "");
 
 }  // namespace mtp::eval

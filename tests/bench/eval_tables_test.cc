@@ -314,6 +314,43 @@ TEST_F(TablesTest, RecordsThePlanDoesNotNameAreLeftOut) {
   EXPECT_FALSE(t.rows[2].Mean(t.tasks).present);
 }
 
+// A table whose rows differ in their optical-flow method shows each method's EPE and time from
+// the flow-accuracy summary beside the row's success, only for a summary at the rows' image
+// size; without a summary it says how to make one; a table of one flow method has no section.
+TEST_F(TablesTest, FlowMethodsShowTheirAccuracyBesideSuccess) {
+  const fs::path md = dir_ / "tables" / "table_I_clean.md";
+  WriteTables(dir_.string(), paper_);
+  EXPECT_EQ(Read(md).find("Optical flow against success"), std::string::npos);
+  const auto mtp = [](const std::string& method) {
+    return "policy: mtp\nobs:\n  image_size: 48\noptical_flow:\n  method: " + method + "\n" +
+           WorldYaml(sim::WorldConfig{});
+  };
+  for (const char* task : {"PushCube", "PullCube"})
+    for (int seed : {22, 42, 62}) {
+      AddRecord("A", 0, task, seed, 30, mtp("tvl1"));
+      AddRecord("B", 1, task, seed, 20, mtp("dis"));
+    }
+  const std::string csv = (dir_ / "flow.csv").string();
+  std::vector<FlowMethodSummary> rows(2);
+  rows[0] = {"tvl1", 48, 0.095, 0.063, 0.078, 40.03, 28.05};
+  rows[1] = {"dis", 128, 0.059, 0.061, 0.083, 0.53, 0.53};  // another image size
+  std::ofstream(csv) << FlowAccuracySummaryCsv(rows);
+  WriteTables(dir_.string(), paper_, csv);
+  const std::string text = Read(md);
+  EXPECT_NE(text.find("| A | tvl1 | 0.063 | 0.095 | 40.03 | 0.600 ± 0.000 ["), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("| B | dis | n/a | n/a | n/a | 0.400 ± 0.000 ["), std::string::npos) << text;
+
+  const auto tables = LoadTables(dir_.string());
+  ASSERT_EQ(TableFlowMethods(tables[0]), (std::vector<std::string>{"tvl1", "dis"}));
+  const std::string absent = TableMarkdown(tables[0], {}, FlowAccuracyInput{"none.csv", {}});
+  EXPECT_NE(absent.find("No flow-accuracy summary at `none.csv`: `mtpbench flow-accuracy --size "
+                        "48 --out results/flow_accuracy_48px.md` writes it."),
+            std::string::npos)
+      << absent;
+  EXPECT_THROW(WriteTables(dir_.string(), paper_, (dir_ / "missing.csv").string()), InputError);
+}
+
 TEST_F(TablesTest, BadRecordIsNamed) {
   std::ofstream(dir_ / "records" / "broken.json") << "{not json";
   try {

@@ -1,14 +1,17 @@
-// The flow-accuracy suite as a library (what `mtpbench flow-accuracy` runs): synthetic pairs
-// only, so no renderer is needed; the result holds one score per method and pair, an exact
-// translation is recovered, and the report has its sections and one row per motion.
+// The flow-accuracy suite as a library (what `mtpbench flow-accuracy` runs): on synthetic pairs
+// the result holds one score per method and pair, an exact translation is recovered, the report
+// has its sections and one row per motion, and the summary CSV round-trips; rollout pairs at a
+// policy's size match their resized truth.
 #include "bench/eval/flow_accuracy.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "common/error.h"
 #include "flow/synthetic.h"
+#include "tests/temp_dir.h"
 
 namespace mtp::eval {
 namespace {
@@ -67,6 +70,59 @@ TEST(FlowAccuracy, UnknownMethodIsAnInputError) {
   FlowAccuracyOptions o = SmallOptions();
   o.methods = {"fast", "nope"};
   EXPECT_THROW(RunFlowAccuracy(o), InputError);
+}
+
+// The summary CSV reads back as written (4 decimals; an unmeasured value stays unmeasured), and
+// a malformed line is an InputError naming the file and the line.
+TEST(FlowAccuracy, SummaryCsvRoundTripsAndNamesABadLine) {
+  const FlowAccuracyResult r = RunFlowAccuracy(SmallOptions());
+  const std::vector<FlowMethodSummary> rows = SummarizeFlowAccuracy(r);
+  ASSERT_EQ(rows.size(), 2u);  // no rollout pairs: no gt row
+  test::TempDir dir("flow_summary");
+  const std::string path = (dir.path() / "summary.csv").string();
+  std::ofstream(path) << FlowAccuracySummaryCsv(rows);
+  const auto back = ReadFlowAccuracySummary(path);
+  ASSERT_EQ(back.size(), 2u);
+  for (const FlowMethodSummary& s : rows) {
+    const FlowMethodSummary& b = back.at(s.method);
+    EXPECT_EQ(b.size, 64);
+    EXPECT_TRUE(std::isfinite(s.synthetic_epe_valid));
+    EXPECT_NEAR(b.synthetic_epe_valid, s.synthetic_epe_valid, 5e-5);
+    EXPECT_NEAR(b.wall_ms, s.wall_ms, 5e-5);
+    EXPECT_TRUE(std::isnan(s.rollout_epe_valid));
+    EXPECT_TRUE(std::isnan(b.rollout_epe_valid));
+  }
+  std::ofstream(path) << FlowAccuracySummaryCsv({}) << "fast,48,0.1,abc,0.1,1,1\n";
+  try {
+    ReadFlowAccuracySummary(path);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path), std::string::npos) << what;
+    EXPECT_NE(what.find("line 2: 'abc' is not a number"), std::string::npos) << what;
+  }
+  EXPECT_THROW(ReadFlowAccuracySummary((dir.path() / "none.csv").string()), InputError);
+}
+
+// Rollout pairs at a policy's 48 px: frames and the renderer's truth are resized together, so
+// the fast flow stays within a fraction of a pixel of it; the truth's own row costs its render.
+TEST(FlowAccuracy, RolloutPairsAtThePolicySizeMatchTheirTruth) {
+  FlowAccuracyOptions o = SmallOptions();
+  o.methods = {"fast"};
+  o.size = 48;
+  o.episodes = 1;
+  o.pairs_per_episode = 1;
+  o.rollouts = true;
+  const FlowAccuracyResult r = RunFlowAccuracy(o);
+  ASSERT_TRUE(r.rollout_note.empty()) << r.rollout_note;
+  EXPECT_EQ(r.gt.size(), 5u);  // one pair per task
+  const std::vector<FlowMethodSummary> rows = SummarizeFlowAccuracy(r);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].method, "gt");
+  EXPECT_EQ(rows[1].rollout_epe_valid, 0.0);
+  EXPECT_GT(rows[1].wall_ms, 0.0);
+  EXPECT_EQ(rows[0].size, 48);
+  EXPECT_LT(rows[0].rollout_epe_valid, 0.3);
 }
 
 }  // namespace
