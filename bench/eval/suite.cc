@@ -81,6 +81,7 @@ void Suite::Describe(ConfigFields* f) {
   f->Add("train_seed", &train_seed);
   f->Add("iterations", &iterations);
   f->Add("video_episodes", &video_episodes);
+  f->Add("differences", &differences);
   f->Add("world", &world);
 }
 
@@ -200,6 +201,16 @@ void ValidateSuite(Suite* s) {
     } catch (const InputError& e) {
       throw InputError(Msg("methods[", i, "] (", m.name, "): ", e.what()));
     }
+  }
+  for (size_t i = 0; i < s->differences.size(); ++i) {
+    const auto& d = s->differences[i];
+    if (d.size() != 2 || d[0] == d[1])
+      throw InputError(Msg("differences[", i, "]: expected [a, b], two different method names ",
+                           "(a's success minus b's)"));
+    for (const auto& n : d)
+      if (!names.count(n))
+        throw InputError(
+            UnknownName("method", n, {names.begin(), names.end()}, Msg("differences[", i, "]")));
   }
   if (s->conditions.empty()) throw InputError("conditions: the list is empty");
   const auto conds = tasks::ConditionNames();

@@ -54,6 +54,9 @@ struct Suite {
   int train_seed = 42;              // train.seed of every checkpoint
   int iterations = 0;               // > 0 overrides every preset's train.iterations
   std::vector<int> video_episodes;  // episodes of every cell written as MP4 (none by default)
+  // Paired differences the tables show, each [a, b] by method name: a's success minus b's per
+  // task and over the mean, with bootstrap intervals; none: the best mean minus every other.
+  std::vector<std::vector<std::string>> differences;
   // World settings (a YAML of sim::WorldConfig fields, e.g. configs/world/maniskill_grip.yaml,
   // relative to the working folder or the repository root); "" = the default world. The
   // demonstrations are made, and every policy is trained and evaluated, in it.

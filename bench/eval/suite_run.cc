@@ -63,6 +63,7 @@ void PrepareOutputs(const Suite& suite, const SuitePlan& p) {
                                                              {"title", suite.title},
                                                              {"tasks", suite.tasks},
                                                              {"conditions", suite.conditions},
+                                                             {"differences", suite.differences},
                                                              {"cells", plan}});
 }
 

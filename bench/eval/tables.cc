@@ -238,6 +238,7 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
   std::vector<CellIdentity> planned;
   std::string suite_name, title;
   std::vector<std::string> condition_order;
+  std::vector<std::pair<std::string, std::string>> differences;
   const fs::path plan_path = fs::path(dir) / "plan.json";
   if (fs::exists(plan_path)) {
     std::ifstream in(plan_path);
@@ -247,6 +248,8 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
       suite_name = plan.value("suite", "");
       title = plan.value("title", "");
       condition_order = plan.value("conditions", std::vector<std::string>{});
+      for (const auto& d : plan.value("differences", std::vector<std::vector<std::string>>{}))
+        if (d.size() == 2) differences.emplace_back(d[0], d[1]);
       for (const auto& c : plan.at("cells")) planned.push_back(CellIdentityFromJson(c));
     } catch (const std::exception& e) {
       throw InputError(Msg("'", plan_path.string(), "' is not a valid plan (", e.what(), ")"));
@@ -278,6 +281,7 @@ std::vector<ResultsTable> LoadTables(const std::string& dir) {
       t.condition = id.condition;
       t.suite = id.suite.empty() ? suite_name : id.suite;
       t.title = title;
+      t.differences = differences;
       it = tables.emplace(key, t).first;
       order.push_back(key);
     }
@@ -467,48 +471,87 @@ std::string VisionMarkdown(const ResultsTable& t) {
   return os.str();
 }
 
-// The row with the best mean over tasks minus every other row, paired over env seeds.
+// One line of the paired differences: a's success minus b's per task and over the tasks' mean.
+void DifferenceLine(const ResultsTable& t, const TableRow& a, const TableRow& b,
+                    std::ostringstream& os) {
+  os << "| " << a.label << " − " << b.label << " |";
+  std::vector<std::pair<const EpisodeOutcomes*, const EpisodeOutcomes*>> pairs;
+  for (const auto& task : t.tasks) {
+    auto ia = a.cells.find(task), ib = b.cells.find(task);
+    if (ia == a.cells.end() || ib == b.cells.end()) {
+      os << " - |";
+      continue;
+    }
+    pairs.push_back({&ia->second.outcomes, &ib->second.outcomes});
+    os << " " << DifferenceText(PairedSuccessDifference(ia->second.outcomes, ib->second.outcomes))
+       << " |";
+  }
+  os << " " << (pairs.size() == t.tasks.size() ? DifferenceText(PairedMeanDifference(pairs)) : "-")
+     << " |\n";
+}
+
+const TableRow* RowOf(const ResultsTable& t, const std::string& method) {
+  for (const auto& r : t.rows)
+    if (r.method == method) return &r;
+  return nullptr;
+}
+
+// The differences the suite names (plan.json's `differences`), else the row with the best mean
+// minus every other row; the best by the tasks every row has complete while some are missing.
 std::string DifferencesMarkdown(const ResultsTable& t) {
   if (t.rows.size() < 2) return "";
-  size_t best = 0;
-  double best_mean = -1.0;
-  for (size_t i = 0; i < t.rows.size(); ++i) {
-    const CellStats m = t.rows[i].Mean(t.tasks);
-    if (m.present && m.mean > best_mean) {
-      best_mean = m.mean;
-      best = i;
+  std::vector<std::pair<const TableRow*, const TableRow*>> lines;
+  std::string intro;
+  if (!t.differences.empty()) {
+    for (const auto& [a, b] : t.differences) {
+      const TableRow *ra = RowOf(t, a), *rb = RowOf(t, b);
+      if (ra && rb) lines.push_back({ra, rb});
     }
+    intro = "Differences the suite names";
+  } else {
+    std::vector<const TableRow*> rows;  // those with a record
+    for (const auto& r : t.rows) {
+      bool any = false;
+      for (const auto& [task, cell] : r.cells) any = any || Summarize(cell).present;
+      if (any) rows.push_back(&r);
+    }
+    std::vector<std::string> common;
+    for (const auto& task : t.tasks) {
+      bool all = true;
+      for (const TableRow* r : rows) {
+        auto it = r->cells.find(task);
+        all = all && it != r->cells.end() && Summarize(it->second).complete;
+      }
+      if (all) common.push_back(task);
+    }
+    if (rows.size() < 2 || common.empty()) return "";
+    const TableRow* best = nullptr;
+    double best_mean = -1.0;
+    for (const TableRow* r : rows) {
+      const CellStats m = r->Mean(common);
+      if (m.present && m.mean > best_mean) {
+        best_mean = m.mean;
+        best = r;
+      }
+    }
+    for (const TableRow* r : rows)
+      if (r != best) lines.push_back({best, r});
+    intro = best->label +
+            (common.size() == t.tasks.size() ? " (best mean)"
+                                             : " (best mean over " + JoinList(common) + ")") +
+            " minus each other method";
   }
-  const TableRow& a = t.rows[best];
+  if (lines.empty()) return "";
   std::ostringstream os;
   os << "### Paired differences\n\n"
-     << a.label
-     << " (best mean) minus each other method: success difference over the env seeds both ran "
-        "(per env seed the mean over sampling seeds) [95% paired bootstrap interval over env "
-        "seeds, 2000 resamples].\n\n| difference |";
+     << intro
+     << ": success difference over the env seeds both ran (per env seed the mean over sampling "
+        "seeds) [95% paired bootstrap interval over env seeds, 2000 resamples].\n\n| difference |";
   for (const auto& task : t.tasks) os << " " << task << " |";
   os << " mean |\n|---|";
   for (size_t i = 0; i <= t.tasks.size(); ++i) os << "---|";
   os << "\n";
-  for (size_t i = 0; i < t.rows.size(); ++i) {
-    if (i == best) continue;
-    const TableRow& b = t.rows[i];
-    os << "| " << a.label << " − " << b.label << " |";
-    std::vector<std::pair<const EpisodeOutcomes*, const EpisodeOutcomes*>> pairs;
-    for (const auto& task : t.tasks) {
-      auto ia = a.cells.find(task), ib = b.cells.find(task);
-      if (ia == a.cells.end() || ib == b.cells.end()) {
-        os << " - |";
-        continue;
-      }
-      pairs.push_back({&ia->second.outcomes, &ib->second.outcomes});
-      os << " " << DifferenceText(PairedSuccessDifference(ia->second.outcomes, ib->second.outcomes))
-         << " |";
-    }
-    os << " "
-       << (pairs.size() == t.tasks.size() ? DifferenceText(PairedMeanDifference(pairs)) : "-")
-       << " |\n";
-  }
+  for (const auto& [a, b] : lines) DifferenceLine(t, *a, *b, os);
   os << "\n";
   return os.str();
 }

@@ -9,6 +9,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/eval/flow_accuracy.h"
@@ -77,6 +78,9 @@ struct ResultsTable {
   std::string suite, title;
   std::vector<std::string> tasks;  // columns, TableTaskOrder() order
   std::vector<TableRow> rows;      // by method index
+  // The paired differences to show, (a, b) method names: a's success minus b's (plan.json's
+  // `differences`, the suite's); empty: the best mean minus every other row.
+  std::vector<std::pair<std::string, std::string>> differences;
   // Provenance over the contributing records.
   std::vector<std::string> commits, presets, machines;
   std::vector<std::string> worlds;  // sim::WorldLabel of the records' worlds

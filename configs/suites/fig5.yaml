@@ -17,3 +17,6 @@ seeds: [22, 42, 62]
 episodes: 50
 demos: 50
 train_seed: 42
+# Paired differences in the tables: T = 8 minus each shorter history, and minus FP (Table I's best
+# baseline).
+differences: [[mtp, mtp_t2], [mtp, mtp_t4], [mtp, mtp_t6], [mtp, fp]]

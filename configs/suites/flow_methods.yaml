@@ -15,3 +15,5 @@ seeds: [22, 42, 62]
 episodes: 50
 demos: 50
 train_seed: 42
+# Paired differences in the tables: each flow against the paper's estimator, OpenCV TV-L1.
+differences: [[mtp, mtp_tvl1], [mtp_dis, mtp_tvl1], [mtp_gt, mtp_tvl1]]

@@ -16,3 +16,12 @@ seeds: [22, 42, 62]
 episodes: 50
 demos: 50
 train_seed: 42
+# Paired differences in the tables: within DP and within FP, multiple RGB frames and two streams
+# against one observation step, and two streams against multiple RGB frames.
+differences:
+  - [dp_multi_obs, dp_single_obs]
+  - [dp_two_stream, dp_single_obs]
+  - [dp_two_stream, dp_multi_obs]
+  - [fp_multi_obs, fp_single_obs]
+  - [fp_two_stream, fp_single_obs]
+  - [fp_two_stream, fp_multi_obs]

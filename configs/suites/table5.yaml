@@ -14,3 +14,5 @@ seeds: [22, 42, 62]
 episodes: 50
 demos: 50
 train_seed: 42
+# Paired differences in the tables: MTP (TempoFormer) minus each other fusion.
+differences: [[mtp, mtp_concat], [mtp, mtp_average], [mtp, mtp_cross_attention]]

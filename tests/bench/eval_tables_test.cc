@@ -351,6 +351,27 @@ TEST_F(TablesTest, FlowMethodsShowTheirAccuracyBesideSuccess) {
   EXPECT_THROW(WriteTables(dir_.string(), paper_, (dir_ / "missing.csv").string()), InputError);
 }
 
+// The paired differences: without a list, the best mean minus every other row with records, the
+// best taken over the tasks every such row has complete (B lacks PullCube's seed 62, so over
+// PushCube alone; C has no record and no line); with the suite's list (plan.json), exactly its
+// pairs, a minus b.
+TEST_F(TablesTest, PairedDifferencesAreTheSuitesOrTheBestMinusTheOthers) {
+  WriteTables(dir_.string(), paper_);
+  std::string md = Read(dir_ / "tables" / "table_I_clean.md");
+  EXPECT_NE(md.find("B (best mean over PushCube) minus each other method"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| B − A | +0.300 ["), std::string::npos) << md;  // PullCube: 0.5 - 0.2
+  EXPECT_EQ(md.find("| B − C |"), std::string::npos) << md;
+  nlohmann::json plan = nlohmann::json::parse(Read(dir_ / "plan.json"));
+  plan["differences"] = nlohmann::json::array({nlohmann::json::array({"A", "B"})});
+  WriteJsonAtomic((dir_ / "plan.json").string(), plan);
+  WriteTables(dir_.string(), paper_);
+  md = Read(dir_ / "tables" / "table_I_clean.md");
+  EXPECT_NE(md.find("Differences the suite names: success difference"), std::string::npos) << md;
+  EXPECT_NE(md.find("| A − B |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("| B − A |"), std::string::npos) << md;
+}
+
 TEST_F(TablesTest, BadRecordIsNamed) {
   std::ofstream(dir_ / "records" / "broken.json") << "{not json";
   try {
