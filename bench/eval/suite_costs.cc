@@ -38,6 +38,28 @@ double CostModel::TrainStep(const policy::PolicyConfig& config, const std::strin
   return 0.029 + 0.017 * config.obs.n_obs_steps + 0.012 * flows;
 }
 
+TrainingLogTime ReadTrainingLogTime(const std::string& log_csv) {
+  // Rows "step,loss,lr,grad_norm,seconds"; `seconds` counts from the start of each (resumed)
+  // run, so the time is summed over the runs' own stretches.
+  TrainingLogTime t;
+  std::ifstream in(log_csv);
+  std::string line;
+  std::getline(in, line);
+  double last_step = 0, last_seconds = 0;
+  while (std::getline(in, line)) {
+    double step = 0, loss, lr, gn, seconds = 0;
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &step, &loss, &lr, &gn, &seconds) != 5)
+      continue;
+    if (seconds >= last_seconds && step > last_step) {
+      t.seconds += seconds - last_seconds;
+      t.steps += step - last_step;
+    }
+    last_step = step;
+    last_seconds = seconds;
+  }
+  return t;
+}
+
 CostModel MeasureCosts(const std::string& results_root, const std::string& store_dir) {
   CostModel m;
   std::map<std::string, std::pair<double, double>> eval_sum;  // key -> (seconds, steps)
@@ -66,23 +88,9 @@ CostModel MeasureCosts(const std::string& results_root, const std::string& store
     const auto name = CheckpointName::Parse(file);
     if (!name || file != name->File() + ".log.csv") continue;
     auto& sum = train_sum[CostModel::Key(name->policy, name->preset)];
-    // Rows "step,loss,lr,grad_norm,seconds"; `seconds` counts from the start of each (resumed)
-    // run, so the rate is summed over the runs' own stretches.
-    std::ifstream in(it->path());
-    std::string line;
-    std::getline(in, line);
-    double last_step = 0, last_seconds = 0;
-    while (std::getline(in, line)) {
-      double step = 0, loss, lr, gn, seconds = 0;
-      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &step, &loss, &lr, &gn, &seconds) != 5)
-        continue;
-      if (seconds >= last_seconds && step > last_step) {
-        sum.first += seconds - last_seconds;
-        sum.second += step - last_step;
-      }
-      last_step = step;
-      last_seconds = seconds;
-    }
+    const TrainingLogTime t = ReadTrainingLogTime(it->path().string());
+    sum.first += t.seconds;
+    sum.second += t.steps;
   }
   for (const auto& [k, v] : train_sum)
     if (v.second > 0) m.train_step[k] = v.first / v.second;

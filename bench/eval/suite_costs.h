@@ -25,6 +25,13 @@ struct CostModel {
   double TrainStep(const policy::PolicyConfig& config, const std::string& preset) const;
 };
 
+// The training time a checkpoint's `.log.csv` shows: seconds and steps summed over each
+// (resumed) run's own stretch (a log's `seconds` restart at a resume). Zero for a missing file.
+struct TrainingLogTime {
+  double seconds = 0.0, steps = 0.0;
+};
+TrainingLogTime ReadTrainingLogTime(const std::string& log_csv);
+
 // The costs measured from the records under `results_root` (every results/<suite>/records/) and
 // the training logs in `store_dir`'s checkpoints.
 CostModel MeasureCosts(const std::string& results_root, const std::string& store_dir);

@@ -292,6 +292,34 @@ double Estimate(SuitePlan* p) {
   return eval_est;
 }
 
+// What the work done so far took: the evaluation wall time of the recorded cells (their
+// records) and the training time of the checkpoints the rows evaluate (their logs).
+void PrintMeasured(const SuitePlan& p) {
+  int done = 0;
+  double eval_seconds = 0.0;
+  for (const auto& c : p.cells) {
+    if (!c.done) continue;
+    ++done;
+    try {
+      eval_seconds += ReadRecord(c.record_path)["provenance"].value("wall_seconds", 0.0);
+    } catch (const std::exception&) {
+    }
+  }
+  int logs = 0;
+  double train_seconds = 0.0;
+  for (const auto& [pair, ckpt] : p.ckpt_of) {
+    const TrainingLogTime t = ReadTrainingLogTime(ckpt + ".log.csv");
+    if (t.steps <= 0) continue;
+    ++logs;
+    train_seconds += t.seconds;
+  }
+  if (done == 0 && logs == 0) return;
+  std::printf(
+      "  measured  %d cells recorded: %s of evaluation (their records); %d checkpoints' "
+      "training: %s (their logs; one shared with another suite counts in each)\n",
+      done, FormatDuration(eval_seconds).c_str(), logs, FormatDuration(train_seconds).c_str());
+}
+
 void PrintPlan(const Suite& suite, const SuiteOptions& options, const CostModel& costs,
                const SuitePlan& p, double eval_est) {
   std::printf("suite %s -> %s (store %s)\n", suite.name.c_str(), p.out.c_str(), p.store.c_str());
@@ -317,6 +345,7 @@ void PrintPlan(const Suite& suite, const SuiteOptions& options, const CostModel&
               costs.eval_step.empty() && costs.train_step.empty()
                   ? "built-in 2-core defaults"
                   : "earlier records/training logs, built-in defaults elsewhere");
+  PrintMeasured(p);
   if (options.plan_only) {
     const SimulatedSchedule s = SimulateSchedule(p.jobs, options.plan_ranks);
     std::printf("  schedule  %zu jobs on %d rank%s: ~%s wall, %.1f%% idle\n", p.jobs.size(),

@@ -58,6 +58,21 @@ TEST(CostModelTest, DefaultCostsFollowTheConfigNotThePolicyName) {
   EXPECT_EQ(measured.TrainStep(config("dp"), "cpu"), 2.0);
 }
 
+// A training log's time sums each run's own stretch: a resumed run restarts `seconds` (and may
+// repeat steps the killed run logged after its last checkpoint), so neither the last row nor
+// last - first is the time; an unreadable row is skipped, a missing file is zero.
+TEST(TrainingLogTimeTest, SumsTheStretchesOfResumedRuns) {
+  test::TempDir dir("training_log");
+  const std::string log = (dir.path() / "x.ckpt.log.csv").string();
+  std::ofstream(log) << "step,loss,lr,grad_norm,seconds\n"
+                        "20,1,0.1,1,2\n40,1,0.1,1,4\n60,1,0.1,1,6\n"           // killed after 60
+                        "50,1,0.1,1,1\n70,1,0.1,1,3\nbroken\n90,1,0.1,1,5\n";  // resumed at 40
+  const TrainingLogTime t = ReadTrainingLogTime(log);
+  EXPECT_DOUBLE_EQ(t.seconds, 6.0 + 4.0);  // 0..6 s, then 1..5 s
+  EXPECT_DOUBLE_EQ(t.steps, 60.0 + 40.0);  // 0..60, then 50..90
+  EXPECT_EQ(ReadTrainingLogTime((dir.path() / "none.log.csv").string()).steps, 0.0);
+}
+
 // Every registered policy and preset, hashes that look like the separators ("d..."), and the
 // log and sidecar names: parsed back to what wrote them.
 TEST(CheckpointNameTest, EveryRegisteredNameRoundTrips) {
