@@ -103,6 +103,26 @@ sim::GtFlow PolicyGtFlow(const sim::GtFlow& gt, int size) {
   return out;
 }
 
+// The renderer's truth between two poses at side a.size, rendered a.repeat times; the fastest
+// wall and CPU time go to `time`.
+sim::GtFlow TimedGtFlow(sim::Renderer& renderer, const sim::SceneDescription& scene,
+                        const sim::ScenePoses& poses0, const sim::ScenePoses& poses1,
+                        const sim::Camera& camera, const FlowAccuracyOptions& a,
+                        FlowPairScore* time) {
+  time->ms = time->cpu_ms = INFINITY;
+  sim::GtFlow gt;
+  for (int rep = 0; rep < a.repeat; ++rep) {
+    const double c0 = ProcessCpuMs();
+    const auto t0 = std::chrono::steady_clock::now();
+    gt = PolicyGtFlow(sim::RenderGtFlow(renderer, scene, poses0, poses1, camera), a.size);
+    time->ms = std::min(
+        time->ms,
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    time->cpu_ms = std::min(time->cpu_ms, ProcessCpuMs() - c0);
+  }
+  return gt;
+}
+
 // Runs each task's scripted expert from one seed and keeps every `stride`-th consecutive frame
 // pair (from step stride / 2 on) with the renderer's ground-truth flow, up to pairs_per_task,
 // at side a.size; the truth is rendered `repeat` times and the fastest counts.
@@ -134,19 +154,10 @@ std::vector<Pair> RolloutPairs(const FlowAccuracyOptions& a, std::string* device
                  {},
                  {},
                  {}};
-          p.gt.ms = p.gt.cpu_ms = INFINITY;
-          for (int rep = 0; rep < a.repeat; ++rep) {
-            const double c0 = ProcessCpuMs();
-            const auto t0 = std::chrono::steady_clock::now();
-            const sim::GtFlow gt = PolicyGtFlow(
-                sim::RenderGtFlow(*renderer, env.world().scene(), poses0, poses1, camera), a.size);
-            p.gt.ms = std::min(p.gt.ms, std::chrono::duration<double, std::milli>(
-                                            std::chrono::steady_clock::now() - t0)
-                                            .count());
-            p.gt.cpu_ms = std::min(p.gt.cpu_ms, ProcessCpuMs() - c0);
-            p.truth = gt.flow;
-            p.valid = gt.valid;
-          }
+          const sim::GtFlow gt =
+              TimedGtFlow(*renderer, env.world().scene(), poses0, poses1, camera, a, &p.gt);
+          p.truth = gt.flow;
+          p.valid = gt.valid;
           pairs.push_back(p);
           ++in_episode;
         }

@@ -496,50 +496,59 @@ const TableRow* RowOf(const ResultsTable& t, const std::string& method) {
   return nullptr;
 }
 
-// The differences the suite names (plan.json's `differences`), else the row with the best mean
-// minus every other row; the best by the tasks every row has complete while some are missing.
+using RowPairs = std::vector<std::pair<const TableRow*, const TableRow*>>;
+
+// The row with the best mean minus every other row with a record; the best by the tasks every
+// such row has complete while some are missing (empty when there is no such task). `intro`
+// says which.
+RowPairs BestMinusOthers(const ResultsTable& t, std::string* intro) {
+  std::vector<const TableRow*> rows;
+  for (const auto& r : t.rows) {
+    bool any = false;
+    for (const auto& [task, cell] : r.cells) any = any || Summarize(cell).present;
+    if (any) rows.push_back(&r);
+  }
+  std::vector<std::string> common;
+  for (const auto& task : t.tasks) {
+    bool all = true;
+    for (const TableRow* r : rows) {
+      auto it = r->cells.find(task);
+      all = all && it != r->cells.end() && Summarize(it->second).complete;
+    }
+    if (all) common.push_back(task);
+  }
+  if (rows.size() < 2 || common.empty()) return {};
+  const TableRow* best = rows[0];
+  double best_mean = -1.0;
+  for (const TableRow* r : rows) {
+    const CellStats m = r->Mean(common);
+    if (m.present && m.mean > best_mean) {
+      best_mean = m.mean;
+      best = r;
+    }
+  }
+  RowPairs lines;
+  for (const TableRow* r : rows)
+    if (r != best) lines.push_back({best, r});
+  *intro = best->label +
+           (common.size() == t.tasks.size() ? " (best mean)"
+                                            : " (best mean over " + JoinList(common) + ")") +
+           " minus each other method";
+  return lines;
+}
+
+// The differences the suite names (plan.json's `differences`), else BestMinusOthers.
 std::string DifferencesMarkdown(const ResultsTable& t) {
   if (t.rows.size() < 2) return "";
-  std::vector<std::pair<const TableRow*, const TableRow*>> lines;
-  std::string intro;
-  if (!t.differences.empty()) {
+  RowPairs lines;
+  std::string intro = "Differences the suite names";
+  if (t.differences.empty()) {
+    lines = BestMinusOthers(t, &intro);
+  } else {
     for (const auto& [a, b] : t.differences) {
       const TableRow *ra = RowOf(t, a), *rb = RowOf(t, b);
       if (ra && rb) lines.push_back({ra, rb});
     }
-    intro = "Differences the suite names";
-  } else {
-    std::vector<const TableRow*> rows;  // those with a record
-    for (const auto& r : t.rows) {
-      bool any = false;
-      for (const auto& [task, cell] : r.cells) any = any || Summarize(cell).present;
-      if (any) rows.push_back(&r);
-    }
-    std::vector<std::string> common;
-    for (const auto& task : t.tasks) {
-      bool all = true;
-      for (const TableRow* r : rows) {
-        auto it = r->cells.find(task);
-        all = all && it != r->cells.end() && Summarize(it->second).complete;
-      }
-      if (all) common.push_back(task);
-    }
-    if (rows.size() < 2 || common.empty()) return "";
-    const TableRow* best = nullptr;
-    double best_mean = -1.0;
-    for (const TableRow* r : rows) {
-      const CellStats m = r->Mean(common);
-      if (m.present && m.mean > best_mean) {
-        best_mean = m.mean;
-        best = r;
-      }
-    }
-    for (const TableRow* r : rows)
-      if (r != best) lines.push_back({best, r});
-    intro = best->label +
-            (common.size() == t.tasks.size() ? " (best mean)"
-                                             : " (best mean over " + JoinList(common) + ")") +
-            " minus each other method";
   }
   if (lines.empty()) return "";
   std::ostringstream os;
