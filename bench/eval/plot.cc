@@ -61,10 +61,77 @@ bool GnuplotAvailable(std::string* why) {
   return false;
 }
 
-int WritePlots(const std::string& dir) {
+namespace {
+
+std::string Rate(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", v);
+  return buf;
+}
+
+// Fig. 5 of a table whose methods have a figure_x: their mean success over tasks against x
+// (mean +/- std over seeds), the paper's mean at the same x where the paper has one, and every
+// other method as a horizontal line beside the paper's (dashed, dotted). Returns 1 if drawn.
+int WriteFigure5(const ResultsTable& t, const PaperTable& paper, const fs::path& pdir) {
+  std::vector<const TableRow*> on_fig, others;
+  for (const auto& r : t.rows) (r.figure_x > 0 ? on_fig : others).push_back(&r);
+  if (on_fig.empty()) return 0;
+  std::sort(on_fig.begin(), on_fig.end(),
+            [](const TableRow* a, const TableRow* b) { return a->figure_x < b->figure_x; });
+  auto paper_mean = [&](const TableRow& r) {
+    const auto* row = r.paper.empty() ? nullptr : FindPaperRow(paper, t.id, t.condition, r.paper);
+    auto v = row ? row->find("mean") : std::map<std::string, double>::const_iterator();
+    return row && v != row->end() ? v->second : -1.0;
+  };
+  std::ostringstream fdat, pdat;
+  fdat << "x\tmean\tstd\n";
+  pdat << "x\tpaper_mean\n";
+  for (const TableRow* r : on_fig) {
+    const CellStats s = r->Mean(t.tasks);
+    if (s.present) fdat << r->figure_x << "\t" << s.mean << "\t" << s.std << "\n";
+    if (paper_mean(*r) >= 0) pdat << r->figure_x << "\t" << paper_mean(*r) << "\n";
+  }
+  const std::string fstem = "fig5_" + t.FileStem();
+  const fs::path data = pdir / (fstem + ".dat"), paper_data = pdir / (fstem + "_paper.dat");
+  WriteTextAtomic(data.string(), fdat.str());
+  WriteTextAtomic(paper_data.string(), pdat.str());
+  std::ostringstream fg;
+  fg << kTerminal << "set output " << GpText((pdir / (fstem + ".png")).string()) << "\n"
+     << "set title "
+     << GpText("mean success rate over tasks against flow steps T (" + t.condition + ")")
+     << "\nset xlabel 'flow steps T'\nset ylabel 'mean success rate'\nset yrange [0:1.05]\n"
+     << "set grid\nset key outside right top\nset offsets 0.5, 0.5, 0, 0\n"
+     << "set datafile separator '\\t'\n";
+  fg << "plot " << GpText(data.string())
+     << " using 1:2:3 with yerrorlines lw 2 pt 7 lc 1 title 'MTP (mean +/- std)', "
+     << GpText(paper_data.string()) << " using 1:2 with points pt 6 ps 2 lc 1 title 'paper: MTP'";
+  int colour = 2;
+  for (const TableRow* r : others) {
+    const CellStats s = r->Mean(t.tasks);
+    if (s.present)
+      fg << ", " << s.mean << " with lines dt 2 lw 2 lc " << colour << " title "
+         << GpText(r->label + " " + Rate(s.mean));
+    if (paper_mean(*r) >= 0)
+      fg << ", " << paper_mean(*r) << " with lines dt 3 lw 1 lc " << colour << " title "
+         << GpText("paper: " + r->paper + " " + Rate(paper_mean(*r)));
+    ++colour;
+  }
+  fg << "\n";
+  const fs::path fscript = pdir / (fstem + ".gp");
+  WriteTextAtomic(fscript.string(), fg.str());
+  RunGnuplot(fscript);
+  return 1;
+}
+
+}  // namespace
+
+int WritePlots(const std::string& dir, const std::string& paper_csv) {
   std::string why;
   if (!GnuplotAvailable(&why)) throw SystemError(why);
   const auto tables = LoadTables(dir);
+  if (!paper_csv.empty() && !fs::is_regular_file(paper_csv))
+    throw InputError(Msg("--paper '", paper_csv, "' is not a file"));
+  const PaperTable paper = ReadPaperTable(paper_csv.empty() ? DefaultPaperTablePath() : paper_csv);
   const fs::path pdir = fs::path(dir) / "plots";
   fs::create_directories(pdir);
   int n = 0;
@@ -116,46 +183,7 @@ int WritePlots(const std::string& dir) {
     RunGnuplot(script);
     ++n;
 
-    // Fig. 5: methods with a figure_x against x, the best other method as a line.
-    std::vector<const TableRow*> on_fig, others;
-    for (const auto& r : t.rows) (r.figure_x > 0 ? on_fig : others).push_back(&r);
-    if (on_fig.empty()) continue;
-    std::sort(on_fig.begin(), on_fig.end(),
-              [](const TableRow* a, const TableRow* b) { return a->figure_x < b->figure_x; });
-    std::ostringstream fdat;
-    fdat << "x\tmean\tstd\n";
-    for (const TableRow* r : on_fig) {
-      const CellStats s = r->Mean(t.tasks);
-      if (s.present) fdat << r->figure_x << "\t" << s.mean << "\t" << s.std << "\n";
-    }
-    double best = -1.0;
-    std::string best_label;
-    for (const TableRow* r : others) {
-      const CellStats s = r->Mean(t.tasks);
-      if (s.present && s.mean > best) {
-        best = s.mean;
-        best_label = r->label;
-      }
-    }
-    const std::string fstem = "fig5_" + t.FileStem();
-    WriteTextAtomic((pdir / (fstem + ".dat")).string(), fdat.str());
-    std::ostringstream fg;
-    fg << kTerminal << "set output " << GpText((pdir / (fstem + ".png")).string()) << "\n"
-       << "set title "
-       << GpText("mean success rate over tasks against flow steps T (" + t.condition + ")")
-       << "\nset xlabel 'flow steps T'\nset ylabel 'mean success rate'\nset yrange [0:1.05]\n"
-       << "set grid\nset key bottom right\nset offsets 0.5, 0.5, 0, 0\n"
-       << "set datafile separator '\\t'\n";
-    fg << "plot " << GpText((pdir / (fstem + ".dat")).string())
-       << " using 1:2:3 with yerrorlines lw 2 pt 7 title 'MTP (mean +/- std)'";
-    if (best >= 0)
-      fg << ", " << best << " with lines dt 2 lw 2 title "
-         << GpText("best baseline: " + best_label);
-    fg << "\n";
-    const fs::path fscript = pdir / (fstem + ".gp");
-    WriteTextAtomic(fscript.string(), fg.str());
-    RunGnuplot(fscript);
-    ++n;
+    n += WriteFigure5(t, paper, pdir);
   }
   return n;
 }

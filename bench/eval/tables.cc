@@ -112,6 +112,16 @@ std::string ResultsTable::FileStem() const {
   return Msg("table_", id.empty() ? suite : id, "_", condition);
 }
 
+const std::map<std::string, double>* FindPaperRow(const PaperTable& paper, const std::string& id,
+                                                  const std::string& condition,
+                                                  const std::string& label) {
+  auto it = paper.find({id, condition, label});
+  if (it != paper.end()) return &it->second;
+  for (const auto& [key, row] : paper)
+    if (std::get<1>(key) == condition && std::get<2>(key) == label) return &row;
+  return nullptr;
+}
+
 std::string DefaultPaperTablePath() { return ProjectRoot() + "/results/paper_tables.csv"; }
 
 namespace {
@@ -676,26 +686,15 @@ std::string TableMarkdown(const ResultsTable& t, const PaperTable& paper,
          << (blind ? " †" : "") << " |";
     }
     os << "\n";
-    if (r.paper.empty()) continue;
-    // The paper's row of this table, else the same condition and label in another table (the
-    // clean DP row is Table I's and Table IV's).
-    auto it = paper.find({t.id, t.condition, r.paper});
-    if (it == paper.end()) {
-      for (auto p = paper.begin(); p != paper.end(); ++p)
-        if (std::get<1>(p->first) == t.condition && std::get<2>(p->first) == r.paper) {
-          it = p;
-          break;
-        }
-    }
-    if (it == paper.end()) continue;
+    const auto* row = r.paper.empty() ? nullptr : FindPaperRow(paper, t.id, t.condition, r.paper);
+    if (!row) continue;
     os << "| *paper: " << r.paper << "* |";
     for (size_t c = 0; c <= t.tasks.size(); ++c) {
       const std::string key = c < t.tasks.size() ? t.tasks[c] : "mean";
-      auto v = it->second.find(key);
+      auto v = row->find(key);
       // The paper's mean is over its five tasks; show it only when we have all five too.
       const bool mean_comparable = c < t.tasks.size() || t.tasks.size() == TableTaskOrder().size();
-      os << " " << (v != it->second.end() && mean_comparable ? "*" + Fixed(v->second) + "*" : "")
-         << " |";
+      os << " " << (v != row->end() && mean_comparable ? "*" + Fixed(v->second) + "*" : "") << " |";
     }
     os << "\n";
   }

@@ -100,6 +100,12 @@ using PaperTable =
 PaperTable ReadPaperTable(const std::string& path);
 // ProjectRoot()/results/paper_tables.csv.
 std::string DefaultPaperTablePath();
+// The paper's row (task or "mean" -> value) for a row labelled `label` of table `id` on
+// `condition`: that table's, else the same condition and label in another table (the clean DP
+// row is Table I's and Table IV's); null when the paper has none.
+const std::map<std::string, double>* FindPaperRow(const PaperTable& paper, const std::string& id,
+                                                  const std::string& condition,
+                                                  const std::string& label);
 
 // Reads DIR/plan.json (optional) and DIR/records/*.json, and fills every cell's vision check
 // from the folder's clean and no_image cells. InputError naming a bad record.

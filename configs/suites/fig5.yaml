@@ -1,5 +1,6 @@
 # Fig. 5: MTP's mean success rate against the number of flow steps T in {2, 4, 6, 8} (figure_x),
-# with the best baseline (ACT, DP, FP: table1's checkpoints) as a horizontal line; cpu preset.
+# with the baselines (ACT, DP, FP: table1's checkpoints) as horizontal lines beside the paper's
+# (its Table I means) and the paper's points at T = 2 and 8; cpu preset.
 name: fig5
 table: Fig5
 title: flow steps T
@@ -9,9 +10,9 @@ methods:
   - {policy: mtp_t4, preset: cpu, label: MTP T=4, figure_x: 4}
   - {policy: mtp_t6, preset: cpu, label: MTP T=6, figure_x: 6}
   - {policy: mtp, preset: cpu, label: MTP T=8, paper: MTP flow steps=8, figure_x: 8}
-  - {policy: act, preset: cpu, label: ACT}
-  - {policy: dp, preset: cpu, label: DP}
-  - {policy: fp, preset: cpu, label: FP}
+  - {policy: act, preset: cpu, label: ACT, paper: ACT}
+  - {policy: dp, preset: cpu, label: DP, paper: DP}
+  - {policy: fp, preset: cpu, label: FP, paper: FP}
 conditions: [clean, no_image]
 seeds: [22, 42, 62]
 episodes: 50

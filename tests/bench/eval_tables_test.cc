@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "bench/eval/plot.h"
 #include "bench/eval/record.h"
 #include "bench/eval/tables.h"
 #include "common/config_fields.h"
@@ -370,6 +371,34 @@ TEST_F(TablesTest, PairedDifferencesAreTheSuitesOrTheBestMinusTheOthers) {
   EXPECT_NE(md.find("Differences the suite names: success difference"), std::string::npos) << md;
   EXPECT_NE(md.find("| A − B |"), std::string::npos) << md;
   EXPECT_EQ(md.find("| B − A |"), std::string::npos) << md;
+}
+
+// Fig. 5: the methods with a figure_x against x beside the paper's means at the same x, and
+// every other method as a line beside the paper's (from its paper label, in any table).
+TEST_F(TablesTest, Figure5DrawsThePapersPointsAndEveryBaseline) {
+  std::string why;
+  if (!GnuplotAvailable(&why)) GTEST_SKIP() << why;
+  nlohmann::json plan = nlohmann::json::parse(Read(dir_ / "plan.json"));
+  for (auto& c : plan["cells"]) {
+    if (c["method"] == "A") {
+      c["figure_x"] = 2.0;
+      c["paper"] = "MTP flow steps=2";
+    }
+    if (c["method"] == "B") c["paper"] = "DP";
+  }
+  WriteJsonAtomic((dir_ / "plan.json").string(), plan);
+  std::ofstream(paper_, std::ios::app) << "Fig5,clean,MTP flow steps=2,,,,,,0.594\n";
+  EXPECT_EQ(WritePlots(dir_.string(), paper_), 2);  // the bar chart and Fig. 5
+  const fs::path plots = dir_ / "plots";
+  EXPECT_TRUE(fs::file_size(plots / "fig5_table_I_clean.png") > 0);
+  EXPECT_EQ(Read(plots / "fig5_table_I_clean.dat"), "x\tmean\tstd\n2\t0.5\t0.05\n");
+  EXPECT_EQ(Read(plots / "fig5_table_I_clean_paper.dat"), "x\tpaper_mean\n2\t0.594\n");
+  const std::string gp = Read(plots / "fig5_table_I_clean.gp");
+  EXPECT_NE(gp.find("title 'paper: MTP'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("0.7 with lines dt 2 lw 2 lc 2 title \"B 0.700\""), std::string::npos) << gp;
+  EXPECT_NE(gp.find("0.593 with lines dt 3 lw 1 lc 2 title \"paper: DP 0.593\""), std::string::npos)
+      << gp;
+  EXPECT_EQ(gp.find("\"C "), std::string::npos) << gp;  // no record, no line
 }
 
 TEST_F(TablesTest, BadRecordIsNamed) {
