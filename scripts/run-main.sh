@@ -2,7 +2,8 @@
 # The main job: builds mtpbench, then `mtpbench run`: the quick suite (configs/suites/quick.yaml:
 # PushCube, DP and MTP on the quick preset, clean and green light, 3 sampling seeds x 50
 # episodes) from nothing into results/quick/ (records, tables, plots; demonstrations and
-# checkpoints in results/store/), then the flow-accuracy suite (results/flow_accuracy.md) and the microbenchmarks with JSON output and a Markdown table
+# checkpoints in results/store/), then the flow-accuracy suite (results/flow_accuracy.md and its
+# summary CSV) and the microbenchmarks with JSON output and a Markdown table
 # of their medians in runs/main/ (override: $1). About 15 minutes for the suite on 2 cores after
 # the build, plus ~5 minutes of microbenchmarks.
 set -euo pipefail
