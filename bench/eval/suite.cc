@@ -82,6 +82,7 @@ void Suite::Describe(ConfigFields* f) {
   f->Add("iterations", &iterations);
   f->Add("video_episodes", &video_episodes);
   f->Add("differences", &differences);
+  f->Add("reuse", &reuse);
   f->Add("world", &world);
 }
 
@@ -212,6 +213,10 @@ void ValidateSuite(Suite* s) {
         throw InputError(
             UnknownName("method", n, {names.begin(), names.end()}, Msg("differences[", i, "]")));
   }
+  for (size_t i = 0; i < s->reuse.size(); ++i)
+    if (s->reuse[i].empty())
+      throw InputError(Msg("reuse[", i, "]: empty (another suite's results folder or name)"));
+  RejectRepeats("reuse", s->reuse);
   if (s->conditions.empty()) throw InputError("conditions: the list is empty");
   const auto conds = tasks::ConditionNames();
   for (size_t i = 0; i < s->conditions.size(); ++i)

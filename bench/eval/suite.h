@@ -57,6 +57,14 @@ struct Suite {
   // Paired differences the tables show, each [a, b] by method name: a's success minus b's per
   // task and over the mean, with bootstrap intervals; none: the best mean minus every other.
   std::vector<std::vector<std::string>> differences;
+  // Results folders of other suites whose records stand for cells of this one (a row that is
+  // another suite's policy, as Table V's MTP is Table I's): a bare name is the folder of that
+  // name beside this suite's results folder (else results/<name> in the working folder), any
+  // other value a path. A record is taken for a missing cell of the same task, condition and
+  // sampling seed when its policy config (identity), demonstration count, checkpoint and
+  // evaluation settings are what this cell's would be: it is copied in under this suite's cell
+  // block, its provenance naming where it came from, instead of training and evaluating again.
+  std::vector<std::string> reuse;
   // World settings (a YAML of sim::WorldConfig fields, e.g. configs/world/maniskill_grip.yaml,
   // relative to the working folder or the repository root); "" = the default world. The
   // demonstrations are made, and every policy is trained and evaluated, in it.

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <tuple>
 
+#include "bench/eval/store_names.h"
 #include "bench/eval/suite_costs.h"
 #include "common/config_fields.h"
 #include "common/error.h"
@@ -114,13 +115,12 @@ class RecordChecker {
   RecordChecker(const Suite& suite, const SuitePlan& p)
       : suite_(suite), p_(p), batch_(ResolvedBatch(suite.Settings())) {}
 
-  // Why the existing record of cell `c` does not stand for it ("" = it does). Marks `c` as an
-  // orphan when its checkpoint is not in the store.
-  std::string Mismatch(PlannedCell* c) {
-    const auto rec = ReadRecord(c->record_path);
+  // Why the record `rec` (read from `where`) does not stand for cell `c` ("" = it does). Marks
+  // `c` as an orphan when its checkpoint is not in the store.
+  std::string Mismatch(PlannedCell* c, const nlohmann::json& rec, const std::string& where) {
     const std::string& ckpt = p_.ckpt_of.at({c->id.task, c->method});
     const int steps = EpisodeSteps(suite_, c->id.task);
-    const std::string where = Msg("record '", c->record_path, "'");
+    c->orphan = false;
     if (!fs::exists(ckpt)) {
       // A store without the checkpoint (a fresh clone: records are committed, the store is
       // not). The record stands if this suite's config and settings made it; whether its pair
@@ -157,10 +157,69 @@ class RecordChecker {
   std::map<std::string, std::string> hash_;  // checkpoint -> content hash
 };
 
+// The records of the suites a suite reuses (Suite::reuse), by the cell they are of.
+class ReuseIndex {
+ public:
+  ReuseIndex(const Suite& suite, const std::string& out) : demos_(suite.demos) {
+    for (size_t i = 0; i < suite.reuse.size(); ++i) Add(Folder(suite.reuse[i], out, i));
+  }
+
+  // The path of a record of another suite that stands for cell `c` ("" = none): the same task,
+  // condition and sampling seed, made from a checkpoint of this suite's demonstration count,
+  // and standing for `c` by `checker` (policy identity, checkpoint, evaluation settings).
+  std::string Find(PlannedCell* c, RecordChecker* checker) const {
+    const auto range = by_cell_.equal_range({c->id.task, c->id.condition, c->id.sampling_seed});
+    for (auto it = range.first; it != range.second; ++it) {
+      const auto& [path, rec] = it->second;
+      const auto name = CheckpointName::Parse(
+          fs::path(rec["checkpoint"].value("path", "")).filename().string());
+      if (!name || name->demos != demos_) continue;
+      if (checker->Mismatch(c, rec, Msg("record '", path, "'")).empty()) return path;
+    }
+    c->orphan = false;
+    return "";
+  }
+
+ private:
+  using Key = std::tuple<std::string, std::string, std::uint64_t>;  // task, condition, seed
+
+  // `given` as a folder: a bare name beside `out`, else under results/; any other value as is.
+  static std::string Folder(const std::string& given, const std::string& out, size_t i) {
+    std::vector<fs::path> tried;
+    if (given.find('/') == std::string::npos) {
+      tried.push_back(fs::absolute(out).lexically_normal().parent_path() / given);
+      tried.push_back(fs::path("results") / given);
+    } else {
+      tried.push_back(given);
+    }
+    for (const auto& t : tried)
+      if (fs::is_directory(t / "records")) return t.string();
+    throw InputError(Msg("reuse[", i, "]: '", given, "' is no results folder with records (",
+                         tried.front().string(), ")"));
+  }
+
+  void Add(const std::string& folder) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(fs::path(folder) / "records"))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());  // the first match wins: the same on every machine
+    for (const auto& f : files) {
+      nlohmann::json rec = ReadRecord(f.string());
+      const CellIdentity id = CellIdentityFromJson(rec.at("cell"));
+      by_cell_.emplace(Key{id.task, id.condition, id.sampling_seed},
+                       std::make_pair(f.string(), std::move(rec)));
+    }
+  }
+
+  int demos_;
+  std::multimap<Key, std::pair<std::string, nlohmann::json>> by_cell_;
+};
+
 // Every cell of the suite, each existing record checked: a record that does not stand for its
 // cell stops the plan (InputError naming it) unless --force redoes it.
 void PlanCells(const Suite& suite, const SuiteOptions& options, SuitePlan* p) {
   RecordChecker checker(suite, *p);
+  const ReuseIndex reuse(suite, p->out);
   for (const auto& task : suite.tasks) {
     for (size_t mi = 0; mi < suite.methods.size(); ++mi) {
       for (const auto& cond : suite.conditions) {
@@ -169,8 +228,12 @@ void PlanCells(const Suite& suite, const SuiteOptions& options, SuitePlan* p) {
           c.method = mi;
           c.id = CellOf(suite, mi, task, cond, seed);
           c.record_path = (fs::path(p->records_dir) / RecordFileName(c.id)).string();
-          if (fs::exists(c.record_path)) {
-            std::string why = checker.Mismatch(&c);
+          if (!fs::exists(c.record_path)) {
+            c.reuse_from = reuse.Find(&c, &checker);
+            c.done = !c.reuse_from.empty();
+          } else {
+            const std::string where = Msg("record '", c.record_path, "'");
+            std::string why = checker.Mismatch(&c, ReadRecord(c.record_path), where);
             // An orphan record cannot be checked against its checkpoint: --force redoes it.
             if (why.empty() && c.orphan && options.force)
               why = "its checkpoint is not in the store";
@@ -210,8 +273,10 @@ void DropOrphanTrainings(const Suite& suite, SuitePlan* p) {
     }
     for (auto& c : p->cells) {
       if (c.method != t->method || c.id.task != t->task || !c.done) continue;
-      spdlog::info("record '{}' is redone: its checkpoint is trained anew", c.record_path);
+      if (c.reuse_from.empty())
+        spdlog::info("record '{}' is redone: its checkpoint is trained anew", c.record_path);
       c.done = false;
+      c.reuse_from.clear();
     }
     ++t;
   }
@@ -301,7 +366,8 @@ void PrintMeasured(const SuitePlan& p) {
     if (!c.done) continue;
     ++done;
     try {
-      eval_seconds += ReadRecord(c.record_path)["provenance"].value("wall_seconds", 0.0);
+      const std::string& rec = c.reuse_from.empty() ? c.record_path : c.reuse_from;
+      eval_seconds += ReadRecord(rec)["provenance"].value("wall_seconds", 0.0);
     } catch (const std::exception&) {
     }
   }
@@ -338,6 +404,11 @@ void PrintPlan(const Suite& suite, const SuiteOptions& options, const CostModel&
                 static_cast<long long>(t.total_steps), FormatDuration(j.cost).c_str(),
                 fs::path(t.ckpt).filename().c_str());
   }
+  const auto reused = std::count_if(p.cells.begin(), p.cells.end(),
+                                    [](const PlannedCell& c) { return !c.reuse_from.empty(); });
+  if (reused > 0)
+    std::printf("  reuse     %ld cells' records from other suites (reuse: in the suite file)\n",
+                static_cast<long>(reused));
   std::printf("  evaluate  %d of %zu cells (%d episodes each)         ~%s\n", p.todo,
               p.cells.size(), suite.episodes, FormatDuration(eval_est).c_str());
   std::printf("  estimated %s (per-step costs from %s)\n",
@@ -356,6 +427,18 @@ void PrintPlan(const Suite& suite, const SuiteOptions& options, const CostModel&
 }
 
 }  // namespace
+
+void WriteReusedRecords(const SuitePlan& p) {
+  const fs::path results_root = fs::absolute(p.out).lexically_normal().parent_path();
+  for (const auto& c : p.cells) {
+    if (!c.done || c.reuse_from.empty()) continue;
+    nlohmann::json rec = ReadRecord(c.reuse_from);
+    rec["cell"] = CellIdentityJson(c.id);
+    rec["provenance"]["reused_from"] =
+        fs::absolute(c.reuse_from).lexically_normal().lexically_relative(results_root).string();
+    WriteJsonAtomic(c.record_path, rec);
+  }
+}
 
 SuitePlan MakePlan(const Suite& suite, const SuiteOptions& options, bool print) {
   SuitePlan p;

@@ -41,6 +41,8 @@ struct PlannedCell {
   size_t method = 0;
   bool done = false;
   bool orphan = false;  // a record whose checkpoint is not in the store
+  // Done by another suite's record (Suite::reuse), copied in when the run starts ("" = none).
+  std::string reuse_from;
 };
 
 struct Training {
@@ -73,6 +75,10 @@ struct SuiteLocks {
   SuiteLocks(const Suite& suite, const SuiteOptions& options);
   std::unique_ptr<FolderLock> results, store_lock;
 };
+
+// Copies the records the plan takes from other suites (PlannedCell::reuse_from) into this
+// suite's records folder, under this suite's cell block, their provenance naming the source.
+void WriteReusedRecords(const SuitePlan& p);
 
 // Checks every input and existing record, lists the missing jobs with their costs and (when
 // `print`) prints the plan.

@@ -54,6 +54,7 @@ void PrepareOutputs(const Suite& suite, const SuitePlan& p) {
       removed += fs::remove(it->path(), ec);
   }
   if (removed > 0) spdlog::info("removed {} temporary file(s) of a killed run", removed);
+  WriteReusedRecords(p);
 
   // The plan (every cell of the suite) lets tables mark the cells still missing.
   nlohmann::json plan = nlohmann::json::array();

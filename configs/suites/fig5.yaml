@@ -21,3 +21,5 @@ train_seed: 42
 # Paired differences in the tables: T = 8 minus each shorter history, and minus FP (Table I's best
 # baseline).
 differences: [[mtp, mtp_t2], [mtp, mtp_t4], [mtp, mtp_t6], [mtp, fp]]
+# Cells that are another suite's: T = 8 (MTP) and the baselines are table1_default's records.
+reuse: [table1_default]

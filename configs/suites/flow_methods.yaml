@@ -17,3 +17,6 @@ demos: 50
 train_seed: 42
 # Paired differences in the tables: each flow against the paper's estimator, OpenCV TV-L1.
 differences: [[mtp, mtp_tvl1], [mtp_dis, mtp_tvl1], [mtp_gt, mtp_tvl1]]
+# Cells that are another suite's: MTP fast (MTP's default flow) is table2_default's records,
+# green light included.
+reuse: [table2_default]

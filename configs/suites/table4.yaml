@@ -25,3 +25,5 @@ differences:
   - [fp_multi_obs, fp_single_obs]
   - [fp_two_stream, fp_single_obs]
   - [fp_two_stream, fp_multi_obs]
+# No row is another suite's: Table I's DP and FP see 2 frames (the cpu preset's n_obs_steps), so
+# the single-step rows are trained here (a `reuse: [table1_default]` finds no cell of theirs).

@@ -16,3 +16,5 @@ demos: 50
 train_seed: 42
 # Paired differences in the tables: MTP (TempoFormer) minus each other fusion.
 differences: [[mtp, mtp_concat], [mtp, mtp_average], [mtp, mtp_cross_attention]]
+# Cells that are another suite's: MTP's cells are table1_default's records.
+reuse: [table1_default]

@@ -6,6 +6,7 @@
 #   - a suite killed with SIGKILL after its first record and restarted ends with exactly the
 #     records of an uninterrupted run (compared without wall-time, date and host fields);
 #   - on a fresh clone (records, no store) `suite` keeps the records, `run` redoes them;
+#   - a suite reusing another's records (`reuse:`) copies in those of the same cells only;
 #   - `tables` is byte-identical when the records are unchanged; `eval` reproduces a cell.
 set -u
 bin="$1"
@@ -138,6 +139,41 @@ rm "$(ls "$tmp/h/tiny/records"/*.json | head -1)"
 [ "$(grep -c "is redone" "$tmp/h2.log")" -eq 5 ] || { cat "$tmp/h2.log"; fail "fresh clone, one record missing: the other 5 were not redone"; }
 ls "$tmp/h/store/checkpoints/PushCube/"*.ckpt >/dev/null 2>&1 || fail "fresh clone, one record missing: nothing was trained"
 diff <(strip_records "$tmp/a/tiny/records") <(strip_records "$tmp/h/tiny/records") >/dev/null || fail "fresh clone: retrained records differ from the first run's"
+
+# ---- reuse: another suite's records stand for this suite's same cells, with its store and
+# without (a fresh clone), and only for them ----
+suite "$tmp/reuse.yaml" "reuse: [tiny]"
+sed -i 's/^name: tiny$/name: tiny2/; s/label: FP}/label: FP again}/' "$tmp/reuse.yaml"
+"$bin" suite "$tmp/reuse.yaml" --out "$tmp/a/tiny2" --plan >"$tmp/r0.log" 2>&1 || { cat "$tmp/r0.log"; fail "reuse plan failed"; }
+grep -q "reuse     6 cells' records" "$tmp/r0.log" && grep -q "evaluate  0 of 6 cells" "$tmp/r0.log" &&
+  ! grep -q "^  train " "$tmp/r0.log" || { cat "$tmp/r0.log"; fail "reuse: the plan does not take the 6 records"; }
+"$bin" suite "$tmp/reuse.yaml" --out "$tmp/a/tiny2" --no-progress >"$tmp/r1.log" 2>&1 || { cat "$tmp/r1.log"; fail "reuse run failed"; }
+! grep -q "\] cell PushCube" "$tmp/r1.log" || { cat "$tmp/r1.log"; fail "reuse: a reused cell was evaluated"; }
+python3 - "$tmp/a/tiny/records" "$tmp/a/tiny2/records" <<'PY' || fail "reuse: the records are not the source's under this suite's cell block"
+import json, os, sys
+src, dst = sys.argv[1:]
+names = sorted(os.listdir(dst))
+assert names == sorted(os.listdir(src)), names
+for n in names:
+    a, b = (json.load(open(os.path.join(d, n))) for d in (src, dst))
+    assert b["cell"]["suite"] == "tiny2" and b["cell"]["label"] == "FP again", b["cell"]
+    assert b["provenance"].pop("reused_from") == "tiny/records/" + n, b["provenance"]
+    for k in set(a) | set(b):
+        if k != "cell":
+            assert a.get(k) == b.get(k), (n, k)
+PY
+grep -q "| FP again |" "$tmp/a/tiny2/tables.md" || fail "reuse: the tables do not show this suite's label"
+mkdir -p "$tmp/r"
+cp -r "$tmp/a/tiny" "$tmp/r/"
+"$bin" suite "$tmp/reuse.yaml" --out "$tmp/r/tiny2" --no-progress >"$tmp/r2.log" 2>&1 || { cat "$tmp/r2.log"; fail "reuse without a store failed"; }
+grep -q "every cell has its record" "$tmp/r2.log" && [ ! -e "$tmp/r/store/checkpoints" ] || { cat "$tmp/r2.log"; fail "reuse without a store: something was trained"; }
+diff <(strip_records "$tmp/a/tiny2/records") <(strip_records "$tmp/r/tiny2/records") >/dev/null || fail "reuse without a store: other records"
+sed 's/^name: tiny2$/name: tiny3/' "$tmp/reuse.yaml" >"$tmp/reuse3.yaml"
+echo "train_seed: 7" >>"$tmp/reuse3.yaml"
+"$bin" suite "$tmp/reuse3.yaml" --out "$tmp/r/tiny3" --plan >"$tmp/r3.log" 2>&1 || { cat "$tmp/r3.log"; fail "reuse plan (another seed) failed"; }
+grep -q "evaluate  6 of 6 cells" "$tmp/r3.log" && ! grep -q "^  reuse " "$tmp/r3.log" || { cat "$tmp/r3.log"; fail "reuse: records of another training seed were taken"; }
+suite "$tmp/reuse4.yaml" "reuse: [nope]"
+expect_error 2 "reuse[0]: 'nope' is no results folder with records" suite "$tmp/reuse4.yaml" --out "$tmp/r/tiny4" --plan
 
 # ---- two methods: the first is trained and evaluated before the second is trained ----
 suite "$tmp/two.yaml"
