@@ -171,8 +171,8 @@ class ReuseIndex {
     const auto range = by_cell_.equal_range({c->id.task, c->id.condition, c->id.sampling_seed});
     for (auto it = range.first; it != range.second; ++it) {
       const auto& [path, rec] = it->second;
-      const auto name = CheckpointName::Parse(
-          fs::path(rec["checkpoint"].value("path", "")).filename().string());
+      const auto name =
+          CheckpointName::Parse(fs::path(rec["checkpoint"].value("path", "")).filename().string());
       if (!name || name->demos != demos_) continue;
       if (checker->Mismatch(c, rec, Msg("record '", path, "'")).empty()) return path;
     }
