@@ -65,7 +65,8 @@ MachineInfo CurrentMachine() {
 bool KeepLargeAllocationsInHeap() {
   const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
   const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
-  return mmap_ok && trim_ok;
+  const bool arena_ok = mallopt(M_ARENA_MAX, 1) == 1;
+  return mmap_ok && trim_ok && arena_ok;
 }
 
 long AvailableMemoryMb() {

@@ -31,8 +31,13 @@ std::string LoadedBlas();
 // are such blocks (MTP's batch of 32 x 8 flows: 30-70 MB), so every step faulted in and zeroed
 // them again. This sets glibc's mmap threshold to 256 MB and its trim threshold to 1 GB.
 // Measured (cpu preset, batch 32, two runs each way): MTP's training step 236-442 -> 104-111 ms,
-// FP's 102-172 -> 53 ms; the same losses and checkpoint tensors (docs/policy.md). Returns false
-// if glibc refused a setting (the process then runs with glibc's defaults).
+// FP's 102-172 -> 53 ms; the same losses and checkpoint tensors (docs/policy.md).
+// It also keeps every thread on the one main heap (M_ARENA_MAX 1): a thread of its own (a suite's
+// job worker) gets an arena of 64 MB heaps, and glibc unmaps such a heap whenever all of it is
+// free, whatever the trim threshold, so a step needing more than one heap faulted the rest in
+// again every step (an MPI rank training MTP's cross-attention variant: 38 million page faults
+// and 210 ms a step against the other rank's 70). Call it before the process starts a thread.
+// Returns false if glibc refused a setting (the process then runs with glibc's defaults).
 bool KeepLargeAllocationsInHeap();
 
 // The memory this machine has available now (MemAvailable of /proc/meminfo), in MB; 0 if unknown.
