@@ -26,6 +26,10 @@ PACKAGES=(
   python3-h5py python3-pytest ffmpeg
   # The Python module (python/): pybind11 against Debian's python3 and numpy.
   pybind11-dev python3-pybind11 python3-dev python3-numpy
+  # The example that trains a policy elsewhere and exports it as TorchScript
+  # (examples/python/train_torchscript_policy.py, tests/python/test_torchscript.py): torch 1.13,
+  # the build's libtorch version, for Debian's python3.
+  python3-torch
   # OpenMPI: `mpirun -np N mtpbench suite ...` spreads a suite's jobs over processes (optional).
   libopenmpi-dev openmpi-bin
 )
