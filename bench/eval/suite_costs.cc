@@ -29,13 +29,15 @@ double CostModel::TrainStep(const policy::PolicyConfig& config, const std::strin
   auto it = train_step.find(Key(config.policy, preset));
   if (it != train_step.end()) return it->second;
   if (preset != "quick" && preset != "cpu") return 30.0;
-  // quick and cpu share their networks (batch 32, one thread each of two ranks): fitted to the
-  // cpu-preset training logs, 29 ms plus 17 ms per RGB frame and 12 ms per optical flow a sample
-  // puts through an encoder (FP single-obs 46 ms, DP/FP 63 ms, MTP 141 ms measured); ACT's
-  // transformer 107 ms.
+  // quick and cpu share their networks (batch 32, one thread each of two ranks): 29 ms plus
+  // 17 ms per RGB frame a sample puts through an encoder (the Tables I-III logs: FP single-obs
+  // 46 ms, DP/FP 63 ms), 5 ms per optical flow (Fig. 5 and Table V's logs since every thread
+  // shares glibc's main heap, common/machine.h: T = 2 46 ms, T = 4 56 ms, T = 8 fusions 76-77 ms;
+  // the older logs' 12 ms per flow, MTP 141 ms, were a worker thread faulting its heaps in again);
+  // ACT's transformer 107 ms.
   if (policy::FindPolicy(config.policy).family->name == "act") return 0.107;
   const int flows = config.HasTemporalStream() ? config.optical_flow.steps : 0;
-  return 0.029 + 0.017 * config.obs.n_obs_steps + 0.012 * flows;
+  return 0.029 + 0.017 * config.obs.n_obs_steps + 0.005 * flows;
 }
 
 TrainingLogTime ReadTrainingLogTime(const std::string& log_csv) {
