@@ -170,7 +170,9 @@ int WritePlots(const std::string& dir, const std::string& paper_csv) {
                  " success rate (mean +/- std over seeds)")
        << "\nset style data histograms\nset style histogram errorbars gap 2 lw 1\n"
        << "set style fill solid 0.8 border -1\nset yrange [0:1.05]\nset ylabel 'success rate'\n"
-       << "set key outside right top\nset grid ytics\nset datafile separator '\\t'\n"
+       // The key goes below the bars: beside them it takes the width the task labels need.
+       << "set key outside below center horizontal\nset grid ytics\n"
+       << "set datafile separator '\\t'\n"
        << "set datafile missing 'NaN'\n";
     gp << "plot ";
     for (size_t i = 0; i < t.rows.size(); ++i) {
