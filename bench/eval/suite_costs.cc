@@ -29,15 +29,14 @@ double CostModel::TrainStep(const policy::PolicyConfig& config, const std::strin
   auto it = train_step.find(Key(config.policy, preset));
   if (it != train_step.end()) return it->second;
   if (preset != "quick" && preset != "cpu") return 30.0;
-  // quick and cpu share their networks (batch 32, one thread each of two ranks): 29 ms plus
-  // 17 ms per RGB frame a sample puts through an encoder (the Tables I-III logs: FP single-obs
-  // 46 ms, DP/FP 63 ms), 5 ms per optical flow (Fig. 5 and Table V's logs since every thread
-  // shares glibc's main heap, common/machine.h: T = 2 46 ms, T = 4 56 ms, T = 8 fusions 76-77 ms;
-  // the older logs' 12 ms per flow, MTP 141 ms, were a worker thread faulting its heaps in again);
-  // ACT's transformer 107 ms.
+  // quick and cpu share their networks (batch 32, one thread each of two ranks on the 2 cores):
+  // 25 ms plus 7.5 ms per RGB frame a sample puts through an encoder and 5.5 ms per optical flow,
+  // fitted to the training logs since every thread shares glibc's main heap (common/machine.h):
+  // DP single-obs 32.4 ms, multi-obs (9 frames) 93.3 ms, two-stream (1 frame, 8 flows) 78.7 ms;
+  // MTP T = 2, 4, 6 48-49, 58-60, 70 ms, the T = 8 fusions 76-77 ms. ACT's transformer 107 ms.
   if (policy::FindPolicy(config.policy).family->name == "act") return 0.107;
   const int flows = config.HasTemporalStream() ? config.optical_flow.steps : 0;
-  return 0.029 + 0.017 * config.obs.n_obs_steps + 0.005 * flows;
+  return 0.025 + 0.0075 * config.obs.n_obs_steps + 0.0055 * flows;
 }
 
 TrainingLogTime ReadTrainingLogTime(const std::string& log_csv) {
