@@ -6,7 +6,7 @@ set style histogram errorbars gap 2 lw 1
 set style fill solid 0.8 border -1
 set yrange [0:1.05]
 set ylabel 'success rate'
-set key outside below center horizontal
+set key outside right top
 set grid ytics
 set datafile separator '\t'
 set datafile missing 'NaN'
