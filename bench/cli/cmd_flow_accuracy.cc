@@ -12,6 +12,7 @@
 #include "bench/eval/record.h"
 #include "common/error.h"
 #include "flow/estimator.h"
+#include "tasks/env.h"
 
 namespace mtp::cli {
 namespace {
@@ -57,6 +58,9 @@ void AddFlowAccuracyCommand(CLI::App& app) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", args->options.seed, "seed of the synthetic textures and the rollouts")
       ->check(kSeedValue);
+  cmd->add_option("--condition", args->options.condition,
+                  "visual perturbation of the rollout frames (the truth stays the scene's motion)")
+      ->check(CLI::IsMember(tasks::ConditionNames()));
   cmd->add_flag("!--no-rollouts", args->options.rollouts,
                 "synthetic pairs only (no renderer needed)");
   cmd->add_option("--write-test-data", args->options.write_test_data,
@@ -73,6 +77,7 @@ void AddFlowAccuracyCommand(CLI::App& app) {
     c << "mtpbench flow-accuracy --out " << a.out << " --size " << o.size << " --seeds " << o.seeds
       << " --episodes " << o.episodes << " --pairs-per-episode " << o.pairs_per_episode
       << " --stride " << o.stride << " --seed " << o.seed << " --repeat " << o.repeat
+      << (o.condition == "clean" ? "" : " --condition " + o.condition)
       << (o.rollouts ? "" : " --no-rollouts");
     if (o.methods != flow::FlowMethods()) {
       c << " --methods";

@@ -133,6 +133,7 @@ std::vector<Pair> RolloutPairs(const FlowAccuracyOptions& a, std::string* device
   for (const std::string& task : tasks::TaskNames()) {
     tasks::EnvConfig ec;
     ec.task = task;
+    ec.condition = a.condition;
     tasks::Env env(ec, renderer.get());
     int kept = 0;
     for (int e = 0; e < a.episodes; ++e) {
@@ -318,7 +319,8 @@ std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAcc
        << " rollout pairs (scripted experts, " << a.episodes << " episodes per task from seed "
        << a.seed * 1000 + 1 << ", every " << a.stride << "th step, up to " << a.pairs_per_episode
        << " per episode; frames and truth at " << a.size
-       << " px as a policy with that obs.image_size sees them; renderer: " << device << ")";
+       << " px as a policy with that obs.image_size sees them; condition " << a.condition
+       << "; renderer: " << device << ")";
   md << "\n";
   if (!rollout_note.empty()) md << "- " << rollout_note << "\n";
   {

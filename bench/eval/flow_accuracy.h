@@ -28,6 +28,10 @@ struct FlowAccuracyOptions {
   int pairs_per_episode = 10;
   int stride = 4;  // keep every stride-th step of a rollout (from step stride / 2 on)
   std::uint64_t seed = 0;
+  // Visual perturbation of the rollout frames (tasks::ConditionNames()): the experts move as in
+  // clean, and the truth stays the renderer's flow of the scene's motion, so a condition
+  // measures how far the light (or a distractor) moves each estimator's flow.
+  std::string condition = "clean";
   bool rollouts = true;         // false: synthetic pairs only (no renderer needed)
   std::string write_test_data;  // "" or a folder for the first rollout pair(s) of each task
   int test_pairs_per_task = 1;

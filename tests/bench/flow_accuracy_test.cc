@@ -125,5 +125,30 @@ TEST(FlowAccuracy, RolloutPairsAtThePolicySizeMatchTheirTruth) {
   EXPECT_LT(rows[0].rollout_epe_valid, 0.3);
 }
 
+// A condition perturbs the frames and keeps the truth: under no_image (one constant frame) the
+// estimated flow is zero, so its EPE is the truth's own mean magnitude, above clean's; the green
+// light changes the frames and so the flow.
+TEST(FlowAccuracy, ConditionPerturbsTheFramesAndKeepsTheTruth) {
+  FlowAccuracyOptions o = SmallOptions();
+  o.methods = {"fast"};
+  o.size = 48;
+  o.episodes = 1;
+  o.pairs_per_episode = 1;
+  o.rollouts = true;
+  auto rollout_epe = [&](const std::string& condition) {
+    o.condition = condition;
+    const FlowAccuracyResult r = RunFlowAccuracy(o);
+    EXPECT_TRUE(r.rollout_note.empty()) << r.rollout_note;
+    return SummarizeFlowAccuracy(r).at(0).rollout_epe_valid;
+  };
+  const double clean = rollout_epe("clean");
+  const double grey = rollout_epe("no_image");
+  const double green = rollout_epe("green_light");
+  EXPECT_GT(grey, clean);
+  EXPECT_NE(green, clean);
+  o.condition = "purple_light";
+  EXPECT_THROW(RunFlowAccuracy(o), InputError);
+}
+
 }  // namespace
 }  // namespace mtp::eval
