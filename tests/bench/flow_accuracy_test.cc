@@ -106,13 +106,19 @@ TEST(FlowAccuracy, SummaryCsvRoundTripsAndNamesABadLine) {
 
 // Rollout pairs at a policy's 48 px: frames and the renderer's truth are resized together, so
 // the fast flow stays within a fraction of a pixel of it; the truth's own row costs its render.
-TEST(FlowAccuracy, RolloutPairsAtThePolicySizeMatchTheirTruth) {
+// One rollout pair per task at a policy's 48 px, the fast flow only.
+FlowAccuracyOptions RolloutOptions() {
   FlowAccuracyOptions o = SmallOptions();
   o.methods = {"fast"};
   o.size = 48;
   o.episodes = 1;
   o.pairs_per_episode = 1;
   o.rollouts = true;
+  return o;
+}
+
+TEST(FlowAccuracy, RolloutPairsAtThePolicySizeMatchTheirTruth) {
+  const FlowAccuracyOptions o = RolloutOptions();
   const FlowAccuracyResult r = RunFlowAccuracy(o);
   ASSERT_TRUE(r.rollout_note.empty()) << r.rollout_note;
   EXPECT_EQ(r.gt.size(), 5u);  // one pair per task
@@ -125,16 +131,11 @@ TEST(FlowAccuracy, RolloutPairsAtThePolicySizeMatchTheirTruth) {
   EXPECT_LT(rows[0].rollout_epe_valid, 0.3);
 }
 
-// A condition perturbs the frames and keeps the truth: under no_image (one constant frame) the
-// estimated flow is zero, so its EPE is the truth's own mean magnitude, above clean's; the green
-// light changes the frames and so the flow.
-TEST(FlowAccuracy, ConditionPerturbsTheFramesAndKeepsTheTruth) {
-  FlowAccuracyOptions o = SmallOptions();
-  o.methods = {"fast"};
-  o.size = 48;
-  o.episodes = 1;
-  o.pairs_per_episode = 1;
-  o.rollouts = true;
+// A condition perturbs the rollout frames: under no_image (one constant frame) the estimated
+// flow is zero, so its EPE is the truth's own mean magnitude, above clean's; the green light
+// changes the frames and so the flow; an unknown condition is an input error.
+TEST(FlowAccuracy, ConditionPerturbsTheRolloutFrames) {
+  FlowAccuracyOptions o = RolloutOptions();
   auto rollout_epe = [&](const std::string& condition) {
     o.condition = condition;
     const FlowAccuracyResult r = RunFlowAccuracy(o);
