@@ -1,5 +1,6 @@
 #include "flow/estimator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
@@ -403,12 +404,20 @@ void ToGray32(const cv::Mat& image, cv::Mat* gray) {
   }
 }
 
+namespace {
+// The inputs of an end-point error: two CV_32FC2 flows of one size, an empty or matching mask.
+void CheckEndPointErrorInputs(const char* who, const cv::Mat& flow, const cv::Mat& truth,
+                              const cv::Mat& valid) {
+  if (flow.type() != CV_32FC2 || truth.type() != CV_32FC2 || flow.size() != truth.size())
+    throw InputError(Msg(who, ": flows must be CV_32FC2 of the same size"));
+  if (!valid.empty() && (valid.type() != CV_8UC1 || valid.size() != flow.size()))
+    throw InputError(Msg(who, ": valid mask must be CV_8UC1 of the flow's size"));
+}
+}  // namespace
+
 double MeanEndPointError(const cv::Mat& flow, const cv::Mat& truth, const cv::Mat& valid,
                          int border) {
-  if (flow.type() != CV_32FC2 || truth.type() != CV_32FC2 || flow.size() != truth.size())
-    throw InputError("MeanEndPointError: flows must be CV_32FC2 of the same size");
-  if (!valid.empty() && (valid.type() != CV_8UC1 || valid.size() != flow.size()))
-    throw InputError("MeanEndPointError: valid mask must be CV_8UC1 of the flow's size");
+  CheckEndPointErrorInputs("MeanEndPointError", flow, truth, valid);
   double sum = 0;
   long n = 0;
   for (int y = border; y < flow.rows - border; ++y) {
@@ -423,6 +432,39 @@ double MeanEndPointError(const cv::Mat& flow, const cv::Mat& truth, const cv::Ma
     }
   }
   return n ? sum / n : std::nan("");
+}
+
+double SpeedBandError::Mean(std::size_t band) const {
+  return band < pixels.size() && pixels[band] > 0 ? epe_sum[band] / pixels[band] : std::nan("");
+}
+
+void AccumulateEndPointErrorBySpeed(const cv::Mat& flow, const cv::Mat& truth,
+                                    const cv::Mat& valid, const std::vector<double>& edges,
+                                    SpeedBandError* bands) {
+  CheckEndPointErrorInputs("AccumulateEndPointErrorBySpeed", flow, truth, valid);
+  for (std::size_t i = 0; i < edges.size(); ++i)
+    if (!(edges[i] > 0) || (i > 0 && !(edges[i] > edges[i - 1])))
+      throw InputError("AccumulateEndPointErrorBySpeed: speed edges must be positive and ascending");
+  const std::size_t n_bands = edges.size() + 1;
+  if (bands->pixels.empty()) {
+    bands->epe_sum.assign(n_bands, 0.0);
+    bands->pixels.assign(n_bands, 0);
+  }
+  if (bands->pixels.size() != n_bands || bands->epe_sum.size() != n_bands)
+    throw InputError(Msg("AccumulateEndPointErrorBySpeed: the bands hold ", bands->pixels.size(),
+                         " speed bands, the edges make ", n_bands));
+  for (int y = 0; y < flow.rows; ++y) {
+    const cv::Vec2f* f = flow.ptr<cv::Vec2f>(y);
+    const cv::Vec2f* t = truth.ptr<cv::Vec2f>(y);
+    const std::uint8_t* v = valid.empty() ? nullptr : valid.ptr<std::uint8_t>(y);
+    for (int x = 0; x < flow.cols; ++x) {
+      if (v && !v[x]) continue;
+      const double speed = std::hypot(t[x][0], t[x][1]);
+      const std::size_t b = std::upper_bound(edges.begin(), edges.end(), speed) - edges.begin();
+      bands->epe_sum[b] += std::hypot(f[x][0] - t[x][0], f[x][1] - t[x][1]);
+      ++bands->pixels[b];
+    }
+  }
 }
 
 }  // namespace mtp::flow

@@ -50,4 +50,17 @@ void ToGray32(const cv::Mat& image, cv::Mat* gray);
 double MeanEndPointError(const cv::Mat& flow, const cv::Mat& truth, const cv::Mat& valid = {},
                          int border = 0);
 
+// End-point error by band of true speed. Band b (0 <= b <= edges.size()) holds the pixels with
+// edges[b-1] <= |truth| < edges[b] px (band 0 from 0, the last band unbounded; `edges` ascending
+// and positive) where `valid` is set (as MeanEndPointError, no border). Sums add up over calls,
+// so one SpeedBandError can pool many pairs.
+struct SpeedBandError {
+  std::vector<double> epe_sum;  // per band, px
+  std::vector<long> pixels;     // per band
+  double Mean(std::size_t band) const;  // epe_sum / pixels; NaN for an empty band
+};
+void AccumulateEndPointErrorBySpeed(const cv::Mat& flow, const cv::Mat& truth,
+                                    const cv::Mat& valid, const std::vector<double>& edges,
+                                    SpeedBandError* bands);
+
 }  // namespace mtp::flow

@@ -212,6 +212,60 @@ std::string F(double v, int prec = 3) {
   return buf;
 }
 
+
+// The rollout pixels' EPE by band of true speed: one row per band pooled over every task (with
+// its share of the pixels), then one row per task over the moving bands.
+std::string SpeedBandTables(const FlowAccuracyResult& r) {
+  const std::vector<double>& e = kRolloutSpeedEdges;
+  auto pooled = [&](const std::string& m, const std::string& task, std::size_t first,
+                    std::size_t last) {  // bands [first, last): EPE sum and pixels
+    double sum = 0;
+    long pixels = 0;
+    for (const auto& [t, bands] : r.speed_bands.at(m))
+      if (task.empty() || t == task)
+        for (std::size_t b = first; b < last && b < bands.pixels.size(); ++b)
+          sum += bands.epe_sum[b], pixels += bands.pixels[b];
+    return std::make_pair(sum, pixels);
+  };
+  const std::string& m0 = r.methods[0];
+  const long total = pooled(m0, "", 0, e.size() + 1).second;
+  std::ostringstream md;
+  md << "\n## Rollout pixels by true speed (EPE on valid pixels, pooled over every rollout "
+        "pair)\n\nThe mean EPE above is mostly static pixels; this splits it by the "
+        "renderer's speed |truth| at "
+     << r.size << " px.\n\n| true speed, px | pixels | share |";
+  for (const auto& m : r.methods) md << " " << m << " |";
+  md << "\n|---|---|---|";
+  for (std::size_t i = 0; i < r.methods.size(); ++i) md << "---|";
+  md << "\n";
+  for (std::size_t b = 0; b <= e.size(); ++b) {
+    const long n = pooled(m0, "", b, b + 1).second;
+    const std::string band = b == e.size() ? ">= " + F(e[b - 1], 2)
+                                            : (b == 0 ? "0" : F(e[b - 1], 2)) + " - " + F(e[b], 2);
+    md << "| " << band << " | " << n << " | " << F(total ? 100.0 * n / total : NAN, 1) << "% |";
+    for (const auto& m : r.methods) {
+      const auto [sum, pixels] = pooled(m, "", b, b + 1);
+      md << " " << F(pixels ? sum / pixels : NAN) << " |";
+    }
+    md << "\n";
+  }
+  md << "\n### Moving pixels (true speed >= " << F(e[kFirstMovingBand - 1], 2)
+     << " px) per task\n\n| task | pixels |";
+  for (const auto& m : r.methods) md << " " << m << " |";
+  md << "\n|---|---|";
+  for (std::size_t i = 0; i < r.methods.size(); ++i) md << "---|";
+  md << "\n";
+  for (const auto& [task, unused] : r.speed_bands.at(m0)) {
+    md << "| " << task << " | " << pooled(m0, task, kFirstMovingBand, e.size() + 1).second
+       << " |";
+    for (const auto& m : r.methods) {
+      const auto [sum, pixels] = pooled(m, task, kFirstMovingBand, e.size() + 1);
+      md << " " << F(pixels ? sum / pixels : NAN) << " |";
+    }
+    md << "\n";
+  }
+  return md.str();
+}
 }  // namespace
 
 FlowAccuracyResult RunFlowAccuracy(const FlowAccuracyOptions& options) {
@@ -253,6 +307,9 @@ FlowAccuracyResult RunFlowAccuracy(const FlowAccuracyOptions& options) {
       }
       results[m].push_back({flow::MeanEndPointError(f, p.truth),
                             flow::MeanEndPointError(f, p.truth, p.valid), ms, cpu});
+      if (p.group != "synthetic")
+        flow::AccumulateEndPointErrorBySpeed(f, p.truth, p.valid, kRolloutSpeedEdges,
+                                             &out.speed_bands[m][p.group]);
     }
     spdlog::info("flow-accuracy: {} done", m);
   }
@@ -409,6 +466,7 @@ std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result, const FlowAcc
       md << "\n";
     }
   }
+  if (have_rollouts) md << SpeedBandTables(result);
   md << "\nReproduce: `" << command << "` (Release build).\n";
 
   return md.str();

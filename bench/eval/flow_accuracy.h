@@ -14,7 +14,16 @@
 #include <string>
 #include <vector>
 
+#include "flow/estimator.h"
+
 namespace mtp::eval {
+
+// Edges (px, at the pairs' side) of the bands of true speed the report splits rollout pixels
+// into: static (< 0.05), slow, moving, fast, and >= 3 px.
+inline const std::vector<double> kRolloutSpeedEdges = {0.05, 0.5, 1.5, 3.0};
+// The first band the report's per-task table counts as moving: true speed from
+// kRolloutSpeedEdges[kFirstMovingBand - 1] = 0.5 px on.
+inline constexpr std::size_t kFirstMovingBand = 2;
 
 struct FlowAccuracyOptions {
   std::vector<std::string> methods;  // flow::FlowMethods() names; empty = all of them
@@ -60,6 +69,8 @@ struct FlowAccuracyResult {
   // construction, the time of rendering and resizing it (what the gt flow method costs a
   // rollout step).
   std::vector<FlowPairScore> gt;
+  // Rollout pairs' valid pixels by band of true speed (kRolloutSpeedEdges), per method and task.
+  std::map<std::string, std::map<std::string, flow::SpeedBandError>> speed_bands;
   int size = 0;              // of the pairs (FlowAccuracyOptions::size)
   std::string device;        // renderer ("" without rollouts)
   std::string rollout_note;  // why rollout pairs were skipped ("" if they were not)
@@ -71,8 +82,9 @@ struct FlowAccuracyResult {
 FlowAccuracyResult RunFlowAccuracy(const FlowAccuracyOptions& options);
 
 // The Markdown report of a run: how it was made (`command`, the build's commit, date, machine,
-// pairs, timing rule), the summary table with the fast-vs-tvl1 target, and per-motion and
-// per-task tables.
+// pairs, timing rule), the summary table with the fast-vs-tvl1 target, per-motion and per-task
+// tables, and the rollout pixels' EPE by band of true speed (pooled, and per task for the
+// moving bands).
 std::string FlowAccuracyMarkdown(const FlowAccuracyResult& result,
                                  const FlowAccuracyOptions& options, const std::string& command);
 

@@ -151,5 +151,36 @@ TEST(FlowAccuracy, ConditionPerturbsTheRolloutFrames) {
   EXPECT_THROW(RunFlowAccuracy(o), InputError);
 }
 
+// Under no_image the estimated flow is 0, so each speed band's EPE is its pixels' mean true
+// speed, between the band's edges; the bands count the same pixels for every method, and the
+// report has the pooled and the per-task table.
+TEST(FlowAccuracy, SpeedBandsOfAZeroFlowAreTheirTrueSpeeds) {
+  FlowAccuracyOptions o = RolloutOptions();
+  o.methods = {"fast", "farneback"};
+  o.condition = "no_image";
+  const FlowAccuracyResult r = RunFlowAccuracy(o);
+  ASSERT_TRUE(r.rollout_note.empty()) << r.rollout_note;
+  const std::vector<double>& e = kRolloutSpeedEdges;
+  ASSERT_EQ(r.speed_bands.at("fast").size(), 5u);  // one per task
+  long moving = 0;
+  for (const auto& [task, bands] : r.speed_bands.at("fast")) {
+    ASSERT_EQ(bands.pixels.size(), e.size() + 1) << task;
+    EXPECT_EQ(bands.pixels, r.speed_bands.at("farneback").at(task).pixels) << task;
+    for (std::size_t b = 0; b <= e.size(); ++b) {
+      if (bands.pixels[b] == 0) continue;
+      EXPECT_GE(bands.Mean(b), b == 0 ? 0.0 : e[b - 1] - 1e-6) << task << " band " << b;
+      if (b < e.size()) {
+        EXPECT_LT(bands.Mean(b), e[b]) << task << " band " << b;
+      }
+    }
+    for (std::size_t b = kFirstMovingBand; b <= e.size(); ++b) moving += bands.pixels[b];
+  }
+  EXPECT_GT(moving, 0);  // the experts move something by half a pixel or more
+  const std::string md = FlowAccuracyMarkdown(r, o, "mtpbench flow-accuracy --test");
+  for (const char* part : {"## Rollout pixels by true speed", "| >= 3.00 |",
+                           "### Moving pixels (true speed >= 0.50 px) per task", "| PushCube |"})
+    EXPECT_NE(md.find(part), std::string::npos) << part;
+}
+
 }  // namespace
 }  // namespace mtp::eval

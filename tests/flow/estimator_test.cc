@@ -271,5 +271,34 @@ TEST(FlowMetricsTest, EndPointErrorHonoursMaskAndBorder) {
   EXPECT_DOUBLE_EQ(MeanEndPointError(a, b, {}, 1), 5.0);
 }
 
+// Each pixel's error goes to the band of its true speed (a speed on an edge to the band above),
+// masked pixels to none, and sums pool over calls.
+TEST(FlowMetricsTest, EndPointErrorBySpeedBandsPixelsByTheirTrueSpeed) {
+  // Columns of true speed 0, 0.3, 0.5 (on an edge), 2 and 10 px; the estimate is 0 everywhere
+  // but in the last column, where it is exact.
+  const std::vector<float> speed = {0.f, 0.3f, 0.5f, 2.f, 10.f};
+  cv::Mat truth(4, 5, CV_32FC2), est(4, 5, CV_32FC2, cv::Scalar(0, 0));
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 5; ++x) truth.at<cv::Vec2f>(y, x) = {0.6f * speed[x], -0.8f * speed[x]};
+  est.col(4) = cv::Scalar(6, -8);
+  cv::Mat valid(4, 5, CV_8UC1, cv::Scalar(255));
+  valid.at<std::uint8_t>(0, 3) = 0;
+  const std::vector<double> edges = {0.1, 0.5, 5.0};
+  SpeedBandError bands;
+  AccumulateEndPointErrorBySpeed(est, truth, valid, edges, &bands);
+  EXPECT_EQ(bands.pixels, (std::vector<long>{4, 4, 7, 4}));
+  EXPECT_NEAR(bands.Mean(0), 0.0, 1e-9);
+  EXPECT_NEAR(bands.Mean(1), 0.3, 1e-6);
+  EXPECT_NEAR(bands.Mean(2), (4 * 0.5 + 3 * 2.0) / 7, 1e-6);
+  EXPECT_NEAR(bands.Mean(3), 0.0, 1e-6);
+  AccumulateEndPointErrorBySpeed(est, truth, {}, edges, &bands);
+  EXPECT_EQ(bands.pixels, (std::vector<long>{8, 8, 15, 8}));
+  EXPECT_TRUE(std::isnan(SpeedBandError{}.Mean(0)));
+  EXPECT_THROW(AccumulateEndPointErrorBySpeed(est, truth, {}, {0.5, 0.1}, &bands), InputError);
+  EXPECT_THROW(AccumulateEndPointErrorBySpeed(est, truth, {}, {0.1, 0.5}, &bands), InputError);
+  EXPECT_THROW(AccumulateEndPointErrorBySpeed(est, truth.colRange(0, 4), {}, edges, &bands),
+               InputError);
+}
+
 }  // namespace
 }  // namespace mtp::flow
