@@ -214,7 +214,7 @@ std::string F(double v, int prec = 3) {
 
 
 // The rollout pixels' EPE by band of true speed: one row per band pooled over every task (with
-// its share of the pixels), then one row per task over the moving bands.
+// its share of the pixels), then one row per task and one for all tasks over the moving bands.
 std::string SpeedBandTables(const FlowAccuracyResult& r) {
   const std::vector<double>& e = kRolloutSpeedEdges;
   auto pooled = [&](const std::string& m, const std::string& task, std::size_t first,
@@ -255,9 +255,12 @@ std::string SpeedBandTables(const FlowAccuracyResult& r) {
   md << "\n|---|---|";
   for (std::size_t i = 0; i < r.methods.size(); ++i) md << "---|";
   md << "\n";
-  for (const auto& [task, unused] : r.speed_bands.at(m0)) {
-    md << "| " << task << " | " << pooled(m0, task, kFirstMovingBand, e.size() + 1).second
-       << " |";
+  std::vector<std::string> rows;
+  for (const auto& [task, unused] : r.speed_bands.at(m0)) rows.push_back(task);
+  rows.push_back("");  // every task
+  for (const std::string& task : rows) {
+    md << "| " << (task.empty() ? "all tasks" : task) << " | "
+       << pooled(m0, task, kFirstMovingBand, e.size() + 1).second << " |";
     for (const auto& m : r.methods) {
       const auto [sum, pixels] = pooled(m, task, kFirstMovingBand, e.size() + 1);
       md << " " << F(pixels ? sum / pixels : NAN) << " |";
