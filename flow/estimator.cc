@@ -438,13 +438,13 @@ double SpeedBandError::Mean(std::size_t band) const {
   return band < pixels.size() && pixels[band] > 0 ? epe_sum[band] / pixels[band] : std::nan("");
 }
 
-void AccumulateEndPointErrorBySpeed(const cv::Mat& flow, const cv::Mat& truth,
-                                    const cv::Mat& valid, const std::vector<double>& edges,
-                                    SpeedBandError* bands) {
+void AccumulateEndPointErrorBySpeed(const cv::Mat& flow, const cv::Mat& truth, const cv::Mat& valid,
+                                    const std::vector<double>& edges, SpeedBandError* bands) {
   CheckEndPointErrorInputs("AccumulateEndPointErrorBySpeed", flow, truth, valid);
   for (std::size_t i = 0; i < edges.size(); ++i)
     if (!(edges[i] > 0) || (i > 0 && !(edges[i] > edges[i - 1])))
-      throw InputError("AccumulateEndPointErrorBySpeed: speed edges must be positive and ascending");
+      throw InputError(
+          "AccumulateEndPointErrorBySpeed: speed edges must be positive and ascending");
   const std::size_t n_bands = edges.size() + 1;
   if (bands->pixels.empty()) {
     bands->epe_sum.assign(n_bands, 0.0);

@@ -55,12 +55,11 @@ double MeanEndPointError(const cv::Mat& flow, const cv::Mat& truth, const cv::Ma
 // and positive) where `valid` is set (as MeanEndPointError, no border). Sums add up over calls,
 // so one SpeedBandError can pool many pairs.
 struct SpeedBandError {
-  std::vector<double> epe_sum;  // per band, px
-  std::vector<long> pixels;     // per band
+  std::vector<double> epe_sum;          // per band, px
+  std::vector<long> pixels;             // per band
   double Mean(std::size_t band) const;  // epe_sum / pixels; NaN for an empty band
 };
-void AccumulateEndPointErrorBySpeed(const cv::Mat& flow, const cv::Mat& truth,
-                                    const cv::Mat& valid, const std::vector<double>& edges,
-                                    SpeedBandError* bands);
+void AccumulateEndPointErrorBySpeed(const cv::Mat& flow, const cv::Mat& truth, const cv::Mat& valid,
+                                    const std::vector<double>& edges, SpeedBandError* bands);
 
 }  // namespace mtp::flow

@@ -212,7 +212,6 @@ std::string F(double v, int prec = 3) {
   return buf;
 }
 
-
 // The rollout pixels' EPE by band of true speed: one row per band pooled over every task (with
 // its share of the pixels), then one row per task and one for all tasks over the moving bands.
 std::string SpeedBandTables(const FlowAccuracyResult& r) {
@@ -241,7 +240,7 @@ std::string SpeedBandTables(const FlowAccuracyResult& r) {
   for (std::size_t b = 0; b <= e.size(); ++b) {
     const long n = pooled(m0, "", b, b + 1).second;
     const std::string band = b == e.size() ? ">= " + F(e[b - 1], 2)
-                                            : (b == 0 ? "0" : F(e[b - 1], 2)) + " - " + F(e[b], 2);
+                                           : (b == 0 ? "0" : F(e[b - 1], 2)) + " - " + F(e[b], 2);
     md << "| " << band << " | " << n << " | " << F(total ? 100.0 * n / total : NAN, 1) << "% |";
     for (const auto& m : r.methods) {
       const auto [sum, pixels] = pooled(m, "", b, b + 1);

@@ -178,9 +178,9 @@ TEST(FlowAccuracy, SpeedBandsOfAZeroFlowAreTheirTrueSpeeds) {
   EXPECT_GT(moving, 0);  // the experts move something by half a pixel or more
   const std::string md = FlowAccuracyMarkdown(r, o, "mtpbench flow-accuracy --test");
   const std::string all_tasks = "| all tasks | " + std::to_string(moving) + " |";
-  for (const char* part : {"## Rollout pixels by true speed", "| >= 3.00 |",
-                           "### Moving pixels (true speed >= 0.50 px) per task", "| PushCube |",
-                           all_tasks.c_str()})
+  for (const char* part :
+       {"## Rollout pixels by true speed", "| >= 3.00 |",
+        "### Moving pixels (true speed >= 0.50 px) per task", "| PushCube |", all_tasks.c_str()})
     EXPECT_NE(md.find(part), std::string::npos) << part;
 }
 
