@@ -274,13 +274,13 @@ TEST(FlowMetricsTest, EndPointErrorHonoursMaskAndBorder) {
 // Each pixel's error goes to the band of its true speed (a speed on an edge to the band above),
 // masked pixels to none, and sums pool over calls.
 TEST(FlowMetricsTest, EndPointErrorBySpeedBandsPixelsByTheirTrueSpeed) {
-  // Columns of true speed 0, 0.3, 0.5 (on an edge), 2 and 10 px; the estimate is 0 everywhere
-  // but in the last column, where it is exact.
+  // Columns of true speed 0, 0.3, 0.5 (exactly on an edge), 2 and 10 px along x; the estimate
+  // is 0 everywhere but in the last column, where it is exact.
   const std::vector<float> speed = {0.f, 0.3f, 0.5f, 2.f, 10.f};
   cv::Mat truth(4, 5, CV_32FC2), est(4, 5, CV_32FC2, cv::Scalar(0, 0));
   for (int y = 0; y < 4; ++y)
-    for (int x = 0; x < 5; ++x) truth.at<cv::Vec2f>(y, x) = {0.6f * speed[x], -0.8f * speed[x]};
-  est.col(4) = cv::Scalar(6, -8);
+    for (int x = 0; x < 5; ++x) truth.at<cv::Vec2f>(y, x) = {speed[x], 0.f};
+  est.col(4) = cv::Scalar(10, 0);
   cv::Mat valid(4, 5, CV_8UC1, cv::Scalar(255));
   valid.at<std::uint8_t>(0, 3) = 0;
   const std::vector<double> edges = {0.1, 0.5, 5.0};
